@@ -1,0 +1,257 @@
+//! `cargo run --release -p c3p-bench -- [--smoke]`: the C3P benchmark (issue 6).
+//!
+//! Measures the generated dynamics (crate `c3p-generated`) against CasADi-generated C of the same
+//! functions, side by side in one run, plus op counts, sympy's op count, the generator's wall
+//! time and the real-time factors of a 10 s scenario; prints a table and writes
+//! `<target>/bench/summary.json`. See bench/README.md. It only measures: the exit code is 0
+//! whether or not the targets are met (non-zero only when the bench itself cannot run).
+
+mod casadi_so;
+#[allow(dead_code)] // also compiled into the N-caster runner crates, which use all of it
+mod driver;
+mod growth;
+mod harness;
+mod native;
+mod sides;
+mod util;
+
+use serde_json::{json, Value};
+use util::Ctx;
+
+/// Targets of shared/spec/architecture.md "Performance targets".
+const TARGET_MR_HR_OPS: usize = 400;
+const TARGET_RHS_RATIO: f64 = 0.5;
+const TARGET_GENERATOR_S: f64 = 1.0;
+const TARGET_NATIVE_RTF: f64 = 10_000.0;
+/// Length of the scenario behind the real-time factors [s].
+const SCENARIO_S: f64 = 10.0;
+
+fn usage() -> ! {
+    eprintln!("usage: c3p-bench [--smoke] [--no-sympy] [--no-growth]\n  --smoke      few repetitions, no sympy, no N-caster growth (for CI)\n  env C3P_BENCH_PYTHON  python with casadi/sympy/fmpy (else target/bench/.venv is made)\n  env C3P_MODELGEN      modelgen binary (else target/release/modelgen, built if missing)");
+    std::process::exit(2)
+}
+
+fn main() {
+    let mut smoke = false;
+    let mut with_sympy = true;
+    let mut with_growth = true;
+    for a in std::env::args().skip(1) {
+        match a.as_str() {
+            "--smoke" => smoke = true,
+            "--no-sympy" => with_sympy = false,
+            "--no-growth" => with_growth = false,
+            "-h" | "--help" => usage(),
+            _ => {
+                eprintln!("unknown argument {a}");
+                usage()
+            }
+        }
+    }
+    if smoke {
+        with_sympy = false;
+        with_growth = false;
+    }
+    let mut ctx = Ctx::new(smoke);
+    let plan = if smoke { harness::Plan::SMOKE } else { harness::Plan::FULL };
+
+    let py = match util::python(&mut ctx) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("bench: no Python with casadi: {e}");
+            std::process::exit(1)
+        }
+    };
+
+    // ---- C3P: generated Rust vs CasADi, same harness, same inputs ------------------------------
+    let alpha_c3p: Vec<f64> = c3p_generated::ALPHA.iter().map(|a| a.to_degrees()).collect();
+    let alpha_c3p: Vec<f64> = alpha_c3p.iter().map(|a| (a * 1e9).round() / 1e9).collect();
+    let cas = match sides::casadi_build(&ctx, &py, &alpha_c3p) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("bench: building the CasADi model failed: {e}");
+            std::process::exit(1)
+        }
+    };
+    eprintln!("bench: checking agreement and timing (generated Rust vs CasADi C)…");
+    let m = match driver::run(&cas.so, plan) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("bench: {e}");
+            std::process::exit(1)
+        }
+    };
+    if !m.agree {
+        ctx.note(format!(
+            "generated Rust and CasADi DISAGREE: max relative error {:.3e} > {:.0e}; timings are of different functions",
+            m.max_rel_err,
+            driver::AGREE_TOL
+        ));
+    }
+    let (mr_hr_ops, rhs_ops) = sides::generated_ops(&ctx.root.join("generated/src"));
+    if mr_hr_ops.is_none() || rhs_ops.is_none() {
+        ctx.note("generated crate exports no MR_HR_OPS/RHS_OPS and its header has no `// ops:` lines");
+    }
+
+    // ---- sympy, generator, real-time factors ---------------------------------------------------
+    let sympy_cse_ops = if with_sympy { sides::sympy_ops(&mut ctx, &py, &alpha_c3p) } else { None };
+    let modelgen = sides::modelgen_binary(&mut ctx);
+    let generator_s = modelgen.as_ref().and_then(|bin| {
+        let out = ctx.out.join("modelgen-c3p");
+        match sides::run_modelgen(bin, &ctx.root, &ctx.root.join("robots/c3p.toml"), &out, if smoke { 1 } else { 3 }) {
+            Ok(s) => Some(s),
+            Err(e) => {
+                ctx.note(format!("modelgen failed: {e}"));
+                None
+            }
+        }
+    });
+    let native = native::fig9p_rtf(&mut ctx, SCENARIO_S, if smoke { 1 } else { 5 });
+    let fmpy_rtf = sides::fmpy_rtf(&mut ctx, &py, SCENARIO_S);
+
+    // ---- growth with the number of casters ---------------------------------------------------
+    let mut rows = vec![growth::Row {
+        name: "c3p".into(),
+        n_casters: c3p_generated::N_CASTERS,
+        mr_hr_ops,
+        rhs_ops,
+        casadi_mr_hr_ops: cas.info["mr_hr_ops"].as_u64(),
+        casadi_rhs_ops: cas.info["rhs_ops"].as_u64(),
+        mr_hr_ns: Some(m.mr_hr_ns),
+        rhs_ns: Some(m.rhs_ns),
+        casadi_mr_hr_ns: Some(m.casadi_mr_hr_ns),
+        casadi_rhs_ns: Some(m.casadi_rhs_ns),
+        generator_s,
+        max_rel_err: Some(m.max_rel_err),
+    }];
+    if with_growth {
+        match &modelgen {
+            Some(bin) => {
+                for robot in ["bench/robots/c4p.toml", "bench/robots/c6p.toml"] {
+                    let path = ctx.root.join(robot);
+                    match growth::measure(&mut ctx, &py, bin, &path) {
+                        Ok(r) => rows.push(r),
+                        Err(e) => ctx.note(format!("growth {robot}: {e}")),
+                    }
+                }
+            }
+            None => ctx.note("N-caster growth skipped: no modelgen binary"),
+        }
+    }
+
+    // ---- report ------------------------------------------------------------------------------
+    let summary = json!({
+        "mr_hr_ops": mr_hr_ops,
+        "rhs_ops": rhs_ops,
+        "mr_hr_ns": m.mr_hr_ns,
+        "rhs_ns": m.rhs_ns,
+        "casadi_mr_hr_ns": m.casadi_mr_hr_ns,
+        "casadi_rhs_ns": m.casadi_rhs_ns,
+        "casadi_mr_hr_ops": cas.info["mr_hr_ops"],
+        "casadi_rhs_ops": cas.info["rhs_ops"],
+        "casadi_mr_hr_ops_no_cse": cas.info["mr_hr_ops_no_cse"],
+        "casadi_rhs_ops_no_cse": cas.info["rhs_ops_no_cse"],
+        "casadi_version": cas.info["casadi_version"],
+        "sympy_cse_ops": sympy_cse_ops,
+        "generator_s": generator_s,
+        "native_rtf": native.as_ref().map(|n| n.rtf),
+        "native_steps": native.as_ref().map(|n| n.steps),
+        "fmpy_rtf": fmpy_rtf,
+        "agreement": { "max_rel_err": m.max_rel_err, "tolerance": driver::AGREE_TOL, "ok": m.agree },
+        "growth": rows.iter().map(growth::Row::to_json).collect::<Vec<Value>>(),
+        "targets": {
+            "mr_hr_ops_max": TARGET_MR_HR_OPS,
+            "rhs_ns_max_ratio_to_casadi": TARGET_RHS_RATIO,
+            "generator_s_max": TARGET_GENERATOR_S,
+            "native_rtf_min": TARGET_NATIVE_RTF,
+        },
+        "timing": { "reps": plan.reps, "calls_per_rep": plan.calls, "statistic": "min over reps of mean ns per call" },
+        "smoke": smoke,
+        "notes": ctx.notes,
+    });
+    print_table(&summary, &rows);
+    let path = ctx.out.join("summary.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&summary).unwrap() + "\n").expect("write summary.json");
+    println!("\nwrote {}", path.display());
+}
+
+fn fmt_opt<T: std::fmt::Display>(v: Option<T>) -> String {
+    v.map(|x| x.to_string()).unwrap_or_else(|| "—".into())
+}
+
+fn verdict(ok: Option<bool>) -> &'static str {
+    match ok {
+        Some(true) => "met",
+        Some(false) => "MISSED",
+        None => "n/a",
+    }
+}
+
+fn print_table(s: &Value, rows: &[growth::Row]) {
+    let u = |k: &str| s[k].as_u64();
+    let f = |k: &str| s[k].as_f64();
+    let ratio = match (f("rhs_ns"), f("casadi_rhs_ns")) {
+        (Some(a), Some(b)) if b > 0.0 => Some(a / b),
+        _ => None,
+    };
+    let mr_ratio = match (f("mr_hr_ns"), f("casadi_mr_hr_ns")) {
+        (Some(a), Some(b)) if b > 0.0 => Some(a / b),
+        _ => None,
+    };
+    println!("\nC3P benchmark{}", if s["smoke"] == true { " (smoke: few repetitions)" } else { "" });
+    println!("{:<44} {:>14} {:>14}  {}", "figure", "value", "target", "");
+    let line = |name: &str, val: String, target: &str, ok: Option<bool>| {
+        println!("{:<44} {:>14} {:>14}  {}", name, val, target, if target.is_empty() { "" } else { verdict(ok) });
+    };
+    line("mr_hr_ops   generated M_r+h_r, after CSE", fmt_opt(u("mr_hr_ops")), "<= 400", u("mr_hr_ops").map(|v| v <= TARGET_MR_HR_OPS as u64));
+    line("rhs_ops     generated RHS, after CSE", fmt_opt(u("rhs_ops")), "", None);
+    line("casadi_mr_hr_ops  CasADi SX (cse=True)", fmt_opt(u("casadi_mr_hr_ops")), "", None);
+    line("  CasADi SX without cse", fmt_opt(u("casadi_mr_hr_ops_no_cse")), "", None);
+    line("casadi_rhs_ops    CasADi SX (cse=True)", fmt_opt(u("casadi_rhs_ops")), "", None);
+    line("sympy_cse_ops     cse(basic) of M_r+h_r", fmt_opt(u("sympy_cse_ops")), "", None);
+    line("mr_hr_ns          generated Rust [ns]", format!("{:.1}", f("mr_hr_ns").unwrap_or(f64::NAN)), "", None);
+    line("casadi_mr_hr_ns   CasADi C -O3 [ns]", format!("{:.1}", f("casadi_mr_hr_ns").unwrap_or(f64::NAN)), "", None);
+    line("  ratio", fmt_opt(mr_ratio.map(|r| format!("{r:.3}"))), "", None);
+    line("rhs_ns            generated Rust [ns]", format!("{:.1}", f("rhs_ns").unwrap_or(f64::NAN)), "", None);
+    line("casadi_rhs_ns     CasADi C -O3 [ns]", format!("{:.1}", f("casadi_rhs_ns").unwrap_or(f64::NAN)), "", None);
+    line("  rhs_ns / casadi_rhs_ns", fmt_opt(ratio.map(|r| format!("{r:.3}"))), "<= 0.5", ratio.map(|r| r <= TARGET_RHS_RATIO));
+    line("generator_s       modelgen end to end [s]", fmt_opt(f("generator_s").map(|v| format!("{v:.3}"))), "< 1", f("generator_s").map(|v| v < TARGET_GENERATOR_S));
+    line("native_rtf        fig9p 10 s, Rust runtime", fmt_opt(f("native_rtf").map(|v| format!("{v:.0}"))), ">= 10000", f("native_rtf").map(|v| v >= TARGET_NATIVE_RTF));
+    line("fmpy_rtf          fig9p 10 s, fmpy 1 ms", fmt_opt(f("fmpy_rtf").map(|v| format!("{v:.1}"))), "", None);
+    line("agreement         max rel err vs CasADi", format!("{:.1e}", s["agreement"]["max_rel_err"].as_f64().unwrap_or(f64::NAN)), "<= 1e-10", s["agreement"]["ok"].as_bool());
+
+    println!("\nGrowth with the number of casters (ops after CSE; ns per evaluation)");
+    println!(
+        "{:<5} {:>2} {:>9} {:>9} {:>10} {:>10} {:>9} {:>9} {:>10} {:>10} {:>7} {:>8}",
+        "robot", "N", "mrhr_ops", "rhs_ops", "cas_mrhr", "cas_rhs", "mrhr_ns", "rhs_ns", "cas_mrhr", "cas_rhs", "rhs/cas", "gen_s"
+    );
+    let ns = |v: Option<f64>| v.map(|x| format!("{x:.1}")).unwrap_or_else(|| "—".into());
+    for r in rows {
+        let rr = match (r.rhs_ns, r.casadi_rhs_ns) {
+            (Some(a), Some(b)) if b > 0.0 => format!("{:.3}", a / b),
+            _ => "—".into(),
+        };
+        println!(
+            "{:<5} {:>2} {:>9} {:>9} {:>10} {:>10} {:>9} {:>9} {:>10} {:>10} {:>7} {:>8}",
+            r.name,
+            r.n_casters,
+            fmt_opt(r.mr_hr_ops),
+            fmt_opt(r.rhs_ops),
+            fmt_opt(r.casadi_mr_hr_ops),
+            fmt_opt(r.casadi_rhs_ops),
+            ns(r.mr_hr_ns),
+            ns(r.rhs_ns),
+            ns(r.casadi_mr_hr_ns),
+            ns(r.casadi_rhs_ns),
+            rr,
+            r.generator_s.map(|x| format!("{x:.3}")).unwrap_or_else(|| "—".into())
+        );
+    }
+    if let Some(notes) = s["notes"].as_array() {
+        if !notes.is_empty() {
+            println!("\nnotes:");
+            for n in notes {
+                println!("  - {}", n.as_str().unwrap_or(""));
+            }
+        }
+    }
+}
