@@ -87,6 +87,9 @@ fn main() {
             driver::AGREE_TOL
         ));
     }
+    #[cfg(c3p_ops_consts)]
+    let (mr_hr_ops, rhs_ops) = (Some(c3p_generated::MR_HR_OPS), Some(c3p_generated::RHS_OPS));
+    #[cfg(not(c3p_ops_consts))]
     let (mr_hr_ops, rhs_ops) = sides::generated_ops(&ctx.root.join("generated/src"));
     if mr_hr_ops.is_none() || rhs_ops.is_none() {
         ctx.note("generated crate exports no MR_HR_OPS/RHS_OPS and its header has no `// ops:` lines");
