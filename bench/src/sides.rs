@@ -104,7 +104,7 @@ pub fn generated_ops(src_dir: &Path) -> (Option<usize>, Option<usize>) {
     let konst = |name: &str| -> Option<usize> {
         let pat = format!("pub const {name}: usize =");
         let i = text.find(&pat)? + pat.len();
-        text[i..].split(';').next()?.trim().replace('_', "").parse().ok()
+        text[i..].split(';').next()?.trim().trim_end_matches("usize").replace('_', "").parse().ok()
     };
     let (hm, hr) = ops_from_header(&text);
     (konst("MR_HR_OPS").or(hm), konst("RHS_OPS").or(hr))
