@@ -1,0 +1,404 @@
+//! Emits `generated/src/c3p.rs`: the functions of the model as straight-line
+//! Rust, formatted by prettyplease, with a header giving the description's
+//! hash and the operation counts. Byte-for-byte deterministic.
+
+use crate::description::{Description, PHYSICAL};
+use crate::emit;
+use crate::ir::Node;
+use crate::lower::Lower;
+use crate::model::Model;
+use proc_macro2::TokenStream;
+use quote::{format_ident, quote};
+use sha2::{Digest, Sha256};
+
+/// Operation counts of the emitted functions (after CSE).
+#[derive(Clone, Debug, Default)]
+pub struct OpCounts {
+    pub rows: Vec<(String, usize)>,
+}
+
+impl OpCounts {
+    pub fn get(&self, name: &str) -> usize {
+        self.rows.iter().find(|(n, _)| n == name).map(|r| r.1).unwrap_or(0)
+    }
+}
+
+pub struct Generated {
+    pub source: String,
+    pub ops: OpCounts,
+    pub description_hash: String,
+    pub model_hash: String,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Rates {
+    /// Independent speeds `pdot[k]`; dependent rates computed from them.
+    Reduced,
+    /// Every coordinate rate is an input `qdot[k]`.
+    Full,
+    /// No rates at all.
+    None,
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn setup<'a>(model: &'a Model, rates: Rates) -> Lower<'a> {
+    let ctx = &model.ctx;
+    let mut lw = Lower::new(ctx);
+    for (field, sym) in &model.robot.params {
+        lw.bind_input(*sym, &format!("p.{field}"));
+    }
+    let sys = &model.robot.system;
+    for (k, c) in sys.coords.iter().enumerate() {
+        lw.bind_input(c.q, &format!("q[{k}]"));
+    }
+    match rates {
+        Rates::Full => {
+            for (k, c) in sys.coords.iter().enumerate() {
+                lw.bind_input(c.qdot, &format!("qdot[{k}]"));
+            }
+        }
+        Rates::Reduced => {
+            for (k, &i) in sys.independent.iter().enumerate() {
+                lw.bind_input(sys.coords[i].qdot, &format!("pdot[{k}]"));
+            }
+            for &(s, d) in model.dependent_rates.iter().chain(&model.group_speeds) {
+                let n = lw.poly(d);
+                lw.bind_node(s, n);
+            }
+        }
+        Rates::None => {}
+    }
+    lw
+}
+
+/// `M_r = Σ_g K_g b_g b_gᵀ` and `h_r = Σ_g b_g s_g` in the emission graph.
+fn assemble(lw: &mut Lower, model: &Model) -> ([[Node; 3]; 3], [Node; 3]) {
+    let zero = lw.ir.constant(0.0);
+    let mut mr = [[zero; 3]; 3];
+    let mut hr = [zero; 3];
+    for g in &model.proj.groups {
+        let k = lw.poly(g.inertia);
+        let b: Vec<Node> = g.base.iter().map(|&e| lw.poly(e)).collect();
+        let s = lw.poly(g.bias);
+        for j in 0..3 {
+            let kb = lw.ir.mul(k, b[j]);
+            for i in 0..=j {
+                let t = lw.ir.mul(b[i], kb);
+                mr[i][j] = lw.ir.add(mr[i][j], t);
+            }
+            let t = lw.ir.mul(b[j], s);
+            hr[j] = lw.ir.add(hr[j], t);
+        }
+    }
+    for j in 0..3 {
+        for i in 0..j {
+            mr[j][i] = mr[i][j];
+        }
+    }
+    (mr, hr)
+}
+
+/// Unrolled `LDLᵀ` solve of the symmetric positive definite 3×3 system `M x = b`.
+fn solve_spd3(lw: &mut Lower, m: &[[Node; 3]; 3], b: &[Node; 3]) -> [Node; 3] {
+    let ir = &mut lw.ir;
+    let d0 = m[0][0];
+    let i0 = ir.recip(d0);
+    let l10 = ir.mul(m[1][0], i0);
+    let l20 = ir.mul(m[2][0], i0);
+    let t = ir.mul(l10, m[1][0]);
+    let d1 = ir.sub(m[1][1], t);
+    let i1 = ir.recip(d1);
+    let t = ir.mul(l20, m[1][0]);
+    let m21 = ir.sub(m[2][1], t);
+    let l21 = ir.mul(m21, i1);
+    let t = ir.mul(l20, m[2][0]);
+    let d2 = ir.sub(m[2][2], t);
+    let t = ir.mul(l21, m21);
+    let d2 = ir.sub(d2, t);
+    let i2 = ir.recip(d2);
+    let y0 = b[0];
+    let t = ir.mul(l10, y0);
+    let y1 = ir.sub(b[1], t);
+    let t = ir.mul(l20, y0);
+    let y2 = ir.sub(b[2], t);
+    let t = ir.mul(l21, y1);
+    let y2 = ir.sub(y2, t);
+    let x2 = ir.mul(y2, i2);
+    let z1 = ir.mul(y1, i1);
+    let t = ir.mul(l21, x2);
+    let x1 = ir.sub(z1, t);
+    let z0 = ir.mul(y0, i0);
+    let t = ir.mul(l10, x1);
+    let x0 = ir.sub(z0, t);
+    let t = ir.mul(l20, x2);
+    let x0 = ir.sub(x0, t);
+    [x0, x1, x2]
+}
+
+struct Func {
+    tokens: TokenStream,
+    ops: usize,
+}
+
+fn finish(lw: &Lower, outputs: &[Node], build: impl Fn(&dyn Fn(Node) -> TokenStream) -> TokenStream) -> (Vec<TokenStream>, TokenStream, usize) {
+    let body = emit::body(&lw.ir, outputs);
+    let r = |n: Node| body.refer(&lw.ir, n);
+    let ret = build(&r);
+    (body.stmts, ret, lw.ir.op_count(outputs))
+}
+
+fn matrix_tokens(r: &dyn Fn(Node) -> TokenStream, m: &[Vec<Node>]) -> TokenStream {
+    let rows = m.iter().map(|row| {
+        let xs = row.iter().map(|&n| r(n));
+        quote!([#(#xs),*])
+    });
+    quote!([#(#rows),*])
+}
+
+fn vector_tokens(r: &dyn Fn(Node) -> TokenStream, v: &[Node]) -> TokenStream {
+    let xs = v.iter().map(|&n| r(n));
+    quote!([#(#xs),*])
+}
+
+fn jacobian_rows(model: &Model, rows: &[usize], doc: &str, name: &str) -> Func {
+    let mut lw = setup(model, Rates::None);
+    let m: Vec<Vec<Node>> = rows.iter().map(|&j| (0..3).map(|k| lw.poly(model.s[j][k])).collect()).collect();
+    let flat: Vec<Node> = m.iter().flatten().copied().collect();
+    let (stmts, ret, ops) = finish(&lw, &flat, |r| matrix_tokens(r, &m));
+    let name = format_ident!("{}", name);
+    Func {
+        tokens: quote! {
+            #[doc = #doc]
+            pub fn #name(p: &Params, q: &[f64; N_Q]) -> [[f64; 3]; N_CASTERS] { #(#stmts)* #ret }
+        },
+        ops,
+    }
+}
+
+fn mr_hr(model: &Model) -> Func {
+    let mut lw = setup(model, Rates::Reduced);
+    let (mr, hr) = assemble(&mut lw, model);
+    let mut outs: Vec<Node> = mr.iter().flatten().copied().collect();
+    outs.extend(hr);
+    let mrv: Vec<Vec<Node>> = mr.iter().map(|r| r.to_vec()).collect();
+    let (stmts, ret, ops) = finish(&lw, &outs, |r| {
+        let m = matrix_tokens(r, &mrv);
+        let h = vector_tokens(r, &hr);
+        quote!((#m, #h))
+    });
+    Func {
+        tokens: quote! {
+            /// Reduced mass matrix `M_r(q)` and bias `h_r(q, ṗ)` of `M_r p̈ + h_r = J_inxᵀ τ` (spec §5).
+            pub fn mr_hr(p: &Params, q: &[f64; N_Q], pdot: &[f64; 3]) -> ([[f64; 3]; 3], [f64; 3]) { #(#stmts)* #ret }
+        },
+        ops,
+    }
+}
+
+fn rhs(model: &mut Model) -> Func {
+    let n = model.n_casters();
+    let ts = model.robot.theta_s.clone();
+    let tx = model.robot.theta_x.clone();
+    let (tsd_syms, txd_syms): (Vec<_>, Vec<_>) = {
+        let sys = &model.robot.system;
+        (ts.iter().map(|&j| sys.coords[j].qdot).collect(), tx.iter().map(|&j| sys.coords[j].qdot).collect())
+    };
+    let mut lw = setup(model, Rates::Reduced);
+    let (mr, hr) = assemble(&mut lw, model);
+    let jx: Vec<Vec<Node>> = tx.iter().map(|&j| (0..3).map(|k| lw.poly(model.s[j][k])).collect()).collect();
+    let tau: Vec<Node> = (0..n).map(|i| lw.ir.input(&format!("tau[{i}]"))).collect();
+    let mut b = [lw.ir.constant(0.0); 3];
+    for k in 0..3 {
+        let mut acc = lw.ir.neg(hr[k]);
+        for i in 0..n {
+            let t = lw.ir.mul(jx[i][k], tau[i]);
+            acc = lw.ir.add(acc, t);
+        }
+        b[k] = acc;
+    }
+    let pdd = solve_spd3(&mut lw, &mr, &b);
+    let ctx = &model.ctx;
+    let tsd: Vec<Node> = tsd_syms.iter().map(|&s| {
+        let e = model.dependent_rates.iter().find(|d| d.0 == s).unwrap().1;
+        let _ = ctx;
+        lw.poly(e)
+    }).collect();
+    let txd: Vec<Node> = txd_syms.iter().map(|&s| {
+        let e = model.dependent_rates.iter().find(|d| d.0 == s).unwrap().1;
+        lw.poly(e)
+    }).collect();
+    let mut outs = pdd.to_vec();
+    outs.extend(&tsd);
+    outs.extend(&txd);
+    let (stmts, ret, ops) = finish(&lw, &outs, |r| {
+        let a = vector_tokens(r, &pdd);
+        let s = vector_tokens(r, &tsd);
+        let x = vector_tokens(r, &txd);
+        quote!(Rhs { pdd: #a, theta_s_dot: #s, theta_x_dot: #x })
+    });
+    Func {
+        tokens: quote! {
+            /// The right-hand side: `p̈ = M_r⁻¹ (J_inxᵀ τ − h_r)` (unrolled LDLᵀ solve), `θ̇s = J_ins ṗ`, `θ̇x = J_inx ṗ`.
+            pub fn rhs(p: &Params, q: &[f64; N_Q], pdot: &[f64; 3], tau: &[f64; N_CASTERS]) -> Rhs { #(#stmts)* #ret }
+        },
+        ops,
+    }
+}
+
+fn g_cs(model: &mut Model) -> Func {
+    let rows: Vec<usize> = model.robot.theta_x.iter().chain(&model.robot.theta_s).copied().collect();
+    let exprs: Vec<_> = rows.iter().map(|&j| {
+        let e = model.sdot_pdot(j);
+        model.ctx.neg(e)
+    }).collect();
+    let mut lw = setup(model, Rates::Reduced);
+    let outs: Vec<Node> = exprs.iter().map(|&e| lw.poly(e)).collect();
+    let (stmts, ret, ops) = finish(&lw, &outs, |r| vector_tokens(r, &outs));
+    Func {
+        tokens: quote! {
+            /// `g_cs(q, ṗ)` of eq. (7): `[q̈x; q̈s] = [J_inx; J_ins] p̈ − g_cs`, rows `[wheel; steer]`.
+            pub fn g_cs(p: &Params, q: &[f64; N_Q], pdot: &[f64; 3]) -> [f64; 2 * N_CASTERS] { #(#stmts)* #ret }
+        },
+        ops,
+    }
+}
+
+fn kinetic_energy(model: &Model) -> Func {
+    let mut lw = setup(model, Rates::Reduced);
+    let t = lw.poly(model.t);
+    let (stmts, ret, ops) = finish(&lw, &[t], |r| r(t));
+    Func {
+        tokens: quote! {
+            /// Kinetic energy `T` [J] on the constraint manifold (`q̇ = S(q) ṗ`).
+            pub fn kinetic_energy(p: &Params, q: &[f64; N_Q], pdot: &[f64; 3]) -> f64 { #(#stmts)* #ret }
+        },
+        ops,
+    }
+}
+
+fn mass_matrix(model: &Model) -> Func {
+    let mut lw = setup(model, Rates::None);
+    let m: Vec<Vec<Node>> = model.m.iter().map(|row| row.iter().map(|&e| lw.poly(e)).collect()).collect();
+    let flat: Vec<Node> = m.iter().flatten().copied().collect();
+    let (stmts, ret, ops) = finish(&lw, &flat, |r| matrix_tokens(r, &m));
+    Func {
+        tokens: quote! {
+            /// Unconstrained mass matrix `M(q) = ∂²T/∂q̇²` of eq. (12), coordinates `(X, Y, φ, θs…, θx…)`.
+            pub fn mass_matrix(p: &Params, q: &[f64; N_Q]) -> [[f64; N_Q]; N_Q] { #(#stmts)* #ret }
+        },
+        ops,
+    }
+}
+
+fn coriolis(model: &Model) -> Func {
+    let mut lw = setup(model, Rates::Full);
+    let g: Vec<Node> = model.g.iter().map(|&e| lw.poly(e)).collect();
+    let (stmts, ret, ops) = finish(&lw, &g, |r| vector_tokens(r, &g));
+    Func {
+        tokens: quote! {
+            /// `G(q, q̇) = (∂(M q̇)/∂q) q̇ − ∂T/∂q` of eq. (12).
+            pub fn coriolis(p: &Params, q: &[f64; N_Q], qdot: &[f64; N_Q]) -> [f64; N_Q] { #(#stmts)* #ret }
+        },
+        ops,
+    }
+}
+
+/// Derives the model of `desc` and emits the Rust source of `c3p.rs`.
+pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Result<Generated, String> {
+    let mut model = Model::derive(desc)?;
+    let n = model.n_casters();
+    let ts = model.robot.theta_s.clone();
+    let tx = model.robot.theta_x.clone();
+    let funcs: Vec<(&str, Func)> = vec![
+        ("j_inx", jacobian_rows(&model, &tx, "Wheel Jacobian `J_inx(q)` of eq. (2), world frame: `θ̇x = J_inx ṗ`.", "j_inx")),
+        ("j_ins", jacobian_rows(&model, &ts, "Steering Jacobian `J_ins(q)` of eq. (3), world frame: `θ̇s = J_ins ṗ`.", "j_ins")),
+        ("mr_hr", mr_hr(&model)),
+        ("rhs", rhs(&mut model)),
+        ("g_cs", g_cs(&mut model)),
+        ("kinetic_energy", kinetic_energy(&model)),
+        ("mass_matrix", mass_matrix(&model)),
+        ("coriolis", coriolis(&model)),
+    ];
+    let ops = OpCounts { rows: funcs.iter().map(|(n, f)| (n.to_string(), f.ops)).collect() };
+    let bodies: Vec<&TokenStream> = funcs.iter().map(|(_, f)| &f.tokens).collect();
+    let functions = quote!(#(#bodies)*);
+    let model_hash = hex(&Sha256::digest(functions.to_string().as_bytes()));
+    let description_hash = hex(&Sha256::digest(desc_bytes));
+
+    let alpha: Vec<TokenStream> = model.robot.alpha.iter().map(|&a| emit::float_literal(a)).collect();
+    let fields: Vec<_> = PHYSICAL.iter().map(|(f, fmu, unit)| {
+        let id = format_ident!("{}", f);
+        let doc = format!("`{fmu}` [{unit}]");
+        quote!(#[doc = #doc] pub #id: f64,)
+    }).collect();
+    let defaults: Vec<_> = PHYSICAL.iter().map(|(f, _, _)| {
+        let id = format_ident!("{}", f);
+        let v = emit::float_literal(desc.parameters.physical(f));
+        quote!(#id: #v,)
+    }).collect();
+    let n_q = 3 + 2 * n;
+    let mr_hr_ops = ops.get("mr_hr");
+    let rhs_ops = ops.get("rhs");
+    let name = &desc.name;
+    let file = quote! {
+        #![allow(unused_variables, clippy::all)]
+        /// Number of casters.
+        pub const N_CASTERS: usize = #n;
+        /// Number of generalized coordinates `(X, Y, φ, θs_1..N, θx_1..N)`.
+        pub const N_Q: usize = #n_q;
+        /// Hip angles `α_i` [rad] in the platform frame, baked in from the description.
+        pub const ALPHA: [f64; N_CASTERS] = [#(#alpha),*];
+        /// Name of the robot description.
+        pub const ROBOT_NAME: &str = #name;
+        /// SHA-256 of the robot description this file was generated from.
+        pub const DESCRIPTION_HASH: &str = #description_hash;
+        /// SHA-256 of the emitted equations (changes when the model changes).
+        pub const MODEL_HASH: &str = #model_hash;
+        /// Floating-point operations of `mr_hr` after CSE.
+        pub const MR_HR_OPS: usize = #mr_hr_ops;
+        /// Floating-point operations of `rhs` after CSE.
+        pub const RHS_OPS: usize = #rhs_ops;
+
+        /// Physical parameters (runtime values; SI units).
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct Params { #(#fields)* }
+
+        impl Params {
+            /// The `[parameters]` of the robot description.
+            pub const DEFAULT: Params = Params { #(#defaults)* };
+        }
+
+        impl Default for Params {
+            fn default() -> Params { Params::DEFAULT }
+        }
+
+        /// Output of [`rhs`].
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct Rhs {
+            /// `p̈ = (Ẍ, Ÿ, φ̈)`, world frame.
+            pub pdd: [f64; 3],
+            /// Steering rates `θ̇s`.
+            pub theta_s_dot: [f64; N_CASTERS],
+            /// Wheel rates `θ̇x`.
+            pub theta_x_dot: [f64; N_CASTERS],
+        }
+
+        #functions
+    };
+    let syntax: syn::File = syn::parse2(file).map_err(|e| format!("internal: emitted code does not parse: {e}"))?;
+    let body = prettyplease::unparse(&syntax);
+    let mut header = String::new();
+    header.push_str("// @generated by modelgen — do not edit. Regenerate with `cargo xtask regen`.\n");
+    header.push_str(&format!("// robot description: {source_name} (sha256 {description_hash})\n"));
+    header.push_str(&format!("// robot: {name}, {n} casters, hip angles [deg]: {}\n",
+        desc.casters.iter().map(|c| format!("{}", c.alpha_deg)).collect::<Vec<_>>().join(", ")));
+    header.push_str("// ops after CSE (+ - * / neg sin cos):\n");
+    for (f, k) in &ops.rows {
+        header.push_str(&format!("// ops: {f} = {k}\n"));
+    }
+    header.push('\n');
+    Ok(Generated { source: header + &body, ops, description_hash, model_hash })
+}

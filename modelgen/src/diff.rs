@@ -1,0 +1,98 @@
+//! Symbolic differentiation on the expression store, memoised per (expression, symbol).
+
+use crate::expr::{Atom, Ctx, ExprId, SymId};
+use crate::rational::Rational;
+
+impl Ctx {
+    /// `∂e/∂s`, treating every other symbol as independent of `s`.
+    pub fn diff(&mut self, e: ExprId, s: SymId) -> ExprId {
+        if let Some(&d) = self.diff_memo.get(&(e, s)) {
+            return d;
+        }
+        let terms = self.terms(e).clone();
+        let mut parts = Vec::new();
+        for (m, c) in &terms {
+            for (k, &(a, p)) in m.iter().enumerate() {
+                if !self.atom_depends_on(a, s) {
+                    continue;
+                }
+                // d(aᵖ) = p·aᵖ⁻¹·da, times the rest of the monomial.
+                let mut rest = m.clone();
+                if p == 1 {
+                    rest.remove(k);
+                } else {
+                    rest[k].1 = p - 1;
+                }
+                let coeff = *c * Rational::int(p as i128);
+                let rest_e = self.from_terms(vec![(rest, coeff)]);
+                let da = self.diff_atom(a, s);
+                parts.push(self.mul(rest_e, da));
+            }
+        }
+        let d = self.sum(parts);
+        self.diff_memo.insert((e, s), d);
+        d
+    }
+
+    fn diff_atom(&mut self, a: crate::expr::AtomId, s: SymId) -> ExprId {
+        match self.atom(a) {
+            Atom::Sym(x) => {
+                if x == s {
+                    self.int(1)
+                } else {
+                    0
+                }
+            }
+            Atom::Sin(u) => {
+                let du = self.diff(u, s);
+                let cu = self.cos(u);
+                self.mul(cu, du)
+            }
+            Atom::Cos(u) => {
+                let du = self.diff(u, s);
+                let su = self.sin(u);
+                let nsu = self.neg(su);
+                self.mul(nsu, du)
+            }
+        }
+    }
+
+    /// Total time derivative `Σ_k ∂e/∂q_k · q̇_k` for coordinates `q` with rate expressions `qdot`.
+    pub fn time_derivative(&mut self, e: ExprId, q: &[SymId], qdot: &[ExprId]) -> ExprId {
+        let mut parts = Vec::new();
+        for (&qk, &vk) in q.iter().zip(qdot) {
+            let d = self.diff(e, qk);
+            if d != 0 {
+                parts.push(self.mul(d, vk));
+            }
+        }
+        self.sum(parts)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::expr::{Ctx, SymKind};
+
+    #[test]
+    fn chain_and_product_rules() {
+        let mut c = Ctx::new();
+        let xs = c.symbol("x", SymKind::Coordinate);
+        let x = c.sym(xs);
+        let sx = c.sin(x);
+        let e = c.mul(x, sx); // x sin x
+        let d = c.diff(e, xs); // sin x + x cos x
+        let cx = c.cos(x);
+        let xcx = c.mul(x, cx);
+        let expected = c.add(sx, xcx);
+        assert_eq!(d, expected);
+        let two = c.int(2);
+        let x2 = c.mul(two, x);
+        let c2 = c.cos(x2);
+        let d2 = c.diff(c2, xs); // -2 sin 2x
+        let s2 = c.sin(x2);
+        let m2 = c.int(-2);
+        let expected2 = c.mul(m2, s2);
+        assert_eq!(d2, expected2);
+    }
+}

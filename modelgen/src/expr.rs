@@ -1,0 +1,562 @@
+//! The expression engine: a hash-consed store of expressions in canonical form.
+//!
+//! Every expression is kept as an expanded sum of monomials with exact rational
+//! coefficients (`Σ c·Π aᵏ`), built only through canonicalising constructors:
+//! terms sorted, like terms merged, zero terms dropped, constants folded. The
+//! atoms are symbols (coordinates, rates, parameters, named intermediates) and
+//! `sin`/`cos` of an argument expression. `sin u` and `cos u` of the same
+//! argument form a pair, and `sin²u = 1 − cos²u` is applied as a fixed
+//! reduction, so a monomial never holds `sin u` to a power above one.
+//!
+//! Because the form is canonical for algebraically independent atoms, two
+//! equal expressions are the same `ExprId`: cancellations such as
+//! `a·w = 0` or `sin² + cos² = 1` happen at construction. Differentiation is
+//! memoised per (expression, symbol) in [`crate::diff`].
+
+use crate::rational::Rational;
+use std::collections::{BTreeMap, HashMap};
+use std::fmt::Write as _;
+
+pub type ExprId = u32;
+pub type AtomId = u32;
+pub type SymId = u32;
+
+/// What a symbol stands for; decides how code generation treats it.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SymKind {
+    /// A generalized coordinate `q_k`.
+    Coordinate,
+    /// A velocity: a generalized speed or a coordinate rate `q̇_k`.
+    Rate,
+    /// A runtime parameter (mass, length, …).
+    Param,
+    /// A constant baked in at generation time (a hip angle), with its value.
+    Constant(f64),
+    /// A named intermediate quantity with its own definition.
+    Intermediate,
+}
+
+#[derive(Clone, Debug)]
+pub struct Symbol {
+    pub name: String,
+    pub kind: SymKind,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug, PartialOrd, Ord)]
+pub enum Atom {
+    Sym(SymId),
+    Sin(ExprId),
+    Cos(ExprId),
+}
+
+/// A monomial: atoms with non-zero exponents, sorted by atom id.
+pub type Mono = Vec<(AtomId, i32)>;
+/// A canonical polynomial: monomials with non-zero coefficients, sorted.
+pub type Terms = Vec<(Mono, Rational)>;
+
+#[derive(Default)]
+pub struct Ctx {
+    syms: Vec<Symbol>,
+    sym_by_name: HashMap<String, SymId>,
+    atoms: Vec<Atom>,
+    atom_ids: HashMap<Atom, AtomId>,
+    exprs: Vec<Terms>,
+    expr_ids: HashMap<Terms, ExprId>,
+    pub(crate) diff_memo: HashMap<(ExprId, SymId), ExprId>,
+}
+
+impl Ctx {
+    pub fn new() -> Ctx {
+        let mut c = Ctx::default();
+        let z = c.intern(Vec::new());
+        debug_assert_eq!(z, 0);
+        c
+    }
+
+    // ----- symbols and atoms -------------------------------------------------------------------
+
+    /// The symbol called `name`, created with `kind` on first use.
+    pub fn symbol(&mut self, name: &str, kind: SymKind) -> SymId {
+        if let Some(&s) = self.sym_by_name.get(name) {
+            assert_eq!(self.syms[s as usize].kind, kind, "symbol {name} redeclared with another kind");
+            return s;
+        }
+        let id = self.syms.len() as SymId;
+        self.syms.push(Symbol { name: name.to_string(), kind });
+        self.sym_by_name.insert(name.to_string(), id);
+        id
+    }
+
+    pub fn sym_info(&self, s: SymId) -> &Symbol {
+        &self.syms[s as usize]
+    }
+
+    pub fn n_syms(&self) -> usize {
+        self.syms.len()
+    }
+
+    pub fn atom(&self, a: AtomId) -> Atom {
+        self.atoms[a as usize]
+    }
+
+    fn atom_id(&mut self, a: Atom) -> AtomId {
+        if let Some(&id) = self.atom_ids.get(&a) {
+            return id;
+        }
+        let id = self.atoms.len() as AtomId;
+        self.atoms.push(a);
+        self.atom_ids.insert(a, id);
+        id
+    }
+
+    fn intern(&mut self, t: Terms) -> ExprId {
+        if let Some(&id) = self.expr_ids.get(&t) {
+            return id;
+        }
+        let id = self.exprs.len() as ExprId;
+        self.expr_ids.insert(t.clone(), id);
+        self.exprs.push(t);
+        id
+    }
+
+    pub fn terms(&self, e: ExprId) -> &Terms {
+        &self.exprs[e as usize]
+    }
+
+    // ----- constructors ------------------------------------------------------------------------
+
+    pub fn zero(&self) -> ExprId {
+        0
+    }
+
+    pub fn num(&mut self, r: Rational) -> ExprId {
+        if r.is_zero() {
+            return 0;
+        }
+        self.intern(vec![(Vec::new(), r)])
+    }
+
+    pub fn int(&mut self, n: i128) -> ExprId {
+        self.num(Rational::int(n))
+    }
+
+    pub fn sym(&mut self, s: SymId) -> ExprId {
+        let a = self.atom_id(Atom::Sym(s));
+        self.intern(vec![(vec![(a, 1)], Rational::ONE)])
+    }
+
+    /// `sin(arg)`, with `sin 0 = 0` and `sin(−u) = −sin u` (the argument's leading
+    /// coefficient is made positive).
+    pub fn sin(&mut self, arg: ExprId) -> ExprId {
+        if arg == 0 {
+            return 0;
+        }
+        let (arg, flip) = self.positive_arg(arg);
+        let a = self.atom_id(Atom::Sin(arg));
+        let s = self.intern(vec![(vec![(a, 1)], Rational::ONE)]);
+        if flip {
+            self.neg(s)
+        } else {
+            s
+        }
+    }
+
+    /// `cos(arg)`, with `cos 0 = 1` and `cos(−u) = cos u`.
+    pub fn cos(&mut self, arg: ExprId) -> ExprId {
+        if arg == 0 {
+            return self.int(1);
+        }
+        let (arg, _) = self.positive_arg(arg);
+        let a = self.atom_id(Atom::Cos(arg));
+        self.intern(vec![(vec![(a, 1)], Rational::ONE)])
+    }
+
+    fn positive_arg(&mut self, arg: ExprId) -> (ExprId, bool) {
+        let lead_negative = self.terms(arg).first().map(|(_, c)| c.is_negative()).unwrap_or(false);
+        if lead_negative {
+            (self.neg(arg), true)
+        } else {
+            (arg, false)
+        }
+    }
+
+    fn build(&mut self, acc: BTreeMap<Mono, Rational>) -> ExprId {
+        let t: Terms = acc.into_iter().filter(|(_, c)| !c.is_zero()).collect();
+        self.intern(t)
+    }
+
+    pub fn add(&mut self, a: ExprId, b: ExprId) -> ExprId {
+        if a == 0 {
+            return b;
+        }
+        if b == 0 {
+            return a;
+        }
+        let mut acc: BTreeMap<Mono, Rational> = BTreeMap::new();
+        for (m, c) in self.terms(a).iter().chain(self.terms(b).iter()) {
+            let e = acc.entry(m.clone()).or_insert(Rational::ZERO);
+            *e = *e + *c;
+        }
+        self.build(acc)
+    }
+
+    pub fn sum<I: IntoIterator<Item = ExprId>>(&mut self, items: I) -> ExprId {
+        let mut acc: BTreeMap<Mono, Rational> = BTreeMap::new();
+        for x in items {
+            for (m, c) in self.terms(x).iter() {
+                let e = acc.entry(m.clone()).or_insert(Rational::ZERO);
+                *e = *e + *c;
+            }
+        }
+        self.build(acc)
+    }
+
+    pub fn scale(&mut self, a: ExprId, r: Rational) -> ExprId {
+        if r.is_zero() || a == 0 {
+            return 0;
+        }
+        let t: Terms = self.terms(a).iter().map(|(m, c)| (m.clone(), *c * r)).collect();
+        self.intern(t)
+    }
+
+    pub fn neg(&mut self, a: ExprId) -> ExprId {
+        self.scale(a, -Rational::ONE)
+    }
+
+    pub fn sub(&mut self, a: ExprId, b: ExprId) -> ExprId {
+        let nb = self.neg(b);
+        self.add(a, nb)
+    }
+
+    fn mono_mul(a: &Mono, b: &Mono) -> Mono {
+        let mut out = Vec::with_capacity(a.len() + b.len());
+        let (mut i, mut j) = (0, 0);
+        while i < a.len() && j < b.len() {
+            if a[i].0 < b[j].0 {
+                out.push(a[i]);
+                i += 1;
+            } else if a[i].0 > b[j].0 {
+                out.push(b[j]);
+                j += 1;
+            } else {
+                let e = a[i].1 + b[j].1;
+                if e != 0 {
+                    out.push((a[i].0, e));
+                }
+                i += 1;
+                j += 1;
+            }
+        }
+        out.extend_from_slice(&a[i..]);
+        out.extend_from_slice(&b[j..]);
+        out
+    }
+
+    /// Adds `c·m` to `acc`, applying `sin²u = 1 − cos²u` until no sine has a power above one.
+    fn add_reduced(&mut self, acc: &mut BTreeMap<Mono, Rational>, m: Mono, c: Rational) {
+        let hit = m.iter().position(|&(a, e)| matches!(self.atoms[a as usize], Atom::Sin(_)) && e >= 2);
+        match hit {
+            None => {
+                let e = acc.entry(m).or_insert(Rational::ZERO);
+                *e = *e + c;
+            }
+            Some(k) => {
+                let (sa, e) = m[k];
+                assert!(e > 0, "negative power of a sine");
+                let arg = match self.atoms[sa as usize] {
+                    Atom::Sin(u) => u,
+                    _ => unreachable!(),
+                };
+                let ca = self.atom_id(Atom::Cos(arg));
+                let mut m1 = m.clone();
+                if e == 2 {
+                    m1.remove(k);
+                } else {
+                    m1[k].1 = e - 2;
+                }
+                let m2 = Ctx::mono_mul(&m1, &vec![(ca, 2)]);
+                self.add_reduced(acc, m1, c);
+                self.add_reduced(acc, m2, -c);
+            }
+        }
+    }
+
+    pub fn mul(&mut self, a: ExprId, b: ExprId) -> ExprId {
+        if a == 0 || b == 0 {
+            return 0;
+        }
+        let ta = self.terms(a).clone();
+        let tb = self.terms(b).clone();
+        let mut acc: BTreeMap<Mono, Rational> = BTreeMap::new();
+        for (ma, ca) in &ta {
+            for (mb, cb) in &tb {
+                let m = Ctx::mono_mul(ma, mb);
+                self.add_reduced(&mut acc, m, *ca * *cb);
+            }
+        }
+        self.build(acc)
+    }
+
+    pub fn product<I: IntoIterator<Item = ExprId>>(&mut self, items: I) -> ExprId {
+        let mut acc = self.int(1);
+        for x in items {
+            acc = self.mul(acc, x);
+        }
+        acc
+    }
+
+    pub fn pow(&mut self, a: ExprId, k: u32) -> ExprId {
+        let mut acc = self.int(1);
+        for _ in 0..k {
+            acc = self.mul(acc, a);
+        }
+        acc
+    }
+
+    /// `1/a` for a single-term `a` whose atoms are symbols (a Laurent monomial);
+    /// `None` for anything else (the engine has no rational functions).
+    pub fn recip(&mut self, a: ExprId) -> Option<ExprId> {
+        let t = self.terms(a);
+        if t.len() != 1 {
+            return None;
+        }
+        let (m, c) = &t[0];
+        if m.iter().any(|&(x, _)| !matches!(self.atoms[x as usize], Atom::Sym(_))) {
+            return None;
+        }
+        let inv: Mono = m.iter().map(|&(x, e)| (x, -e)).collect();
+        let c = c.recip();
+        Some(self.intern(vec![(inv, c)]))
+    }
+
+    pub fn is_zero(&self, e: ExprId) -> bool {
+        e == 0
+    }
+
+    /// The rational value if `e` is a constant.
+    pub fn as_const(&self, e: ExprId) -> Option<Rational> {
+        let t = self.terms(e);
+        match t.len() {
+            0 => Some(Rational::ZERO),
+            1 if t[0].0.is_empty() => Some(t[0].1),
+            _ => None,
+        }
+    }
+
+    /// An expression made of a single term `c·m`.
+    pub fn from_term(&mut self, m: Mono, c: Rational) -> ExprId {
+        if c.is_zero() {
+            return 0;
+        }
+        self.intern(vec![(m, c)])
+    }
+
+    pub fn from_terms(&mut self, t: Terms) -> ExprId {
+        let mut acc = BTreeMap::new();
+        for (m, c) in t {
+            self.add_reduced(&mut acc, m, c);
+        }
+        self.build(acc)
+    }
+
+    /// Number of terms (a size measure used to choose representations).
+    pub fn n_terms(&self, e: ExprId) -> usize {
+        self.terms(e).len()
+    }
+
+    // ----- queries ------------------------------------------------------------------------------
+
+    /// True when `e` contains symbol `s`, also inside trigonometric arguments.
+    pub fn depends_on(&self, e: ExprId, s: SymId) -> bool {
+        self.terms(e).iter().any(|(m, _)| m.iter().any(|&(a, _)| self.atom_depends_on(a, s)))
+    }
+
+    pub fn atom_depends_on(&self, a: AtomId, s: SymId) -> bool {
+        match self.atoms[a as usize] {
+            Atom::Sym(x) => x == s,
+            Atom::Sin(u) | Atom::Cos(u) => self.depends_on(u, s),
+        }
+    }
+
+    /// True when every atom of `a` is a parameter or a baked-in constant.
+    pub fn atom_is_parametric(&self, a: AtomId) -> bool {
+        match self.atoms[a as usize] {
+            Atom::Sym(x) => matches!(self.syms[x as usize].kind, SymKind::Param | SymKind::Constant(_)),
+            Atom::Sin(u) | Atom::Cos(u) => {
+                self.terms(u).iter().all(|(m, _)| m.iter().all(|&(b, _)| self.atom_is_parametric(b)))
+            }
+        }
+    }
+
+    // ----- substitution and evaluation ----------------------------------------------------------
+
+    /// Replaces symbols by expressions (also inside trigonometric arguments) and re-canonicalises.
+    pub fn subst(&mut self, e: ExprId, map: &HashMap<SymId, ExprId>) -> ExprId {
+        let mut memo = HashMap::new();
+        self.subst_memo(e, map, &mut memo)
+    }
+
+    fn subst_memo(&mut self, e: ExprId, map: &HashMap<SymId, ExprId>, memo: &mut HashMap<ExprId, ExprId>) -> ExprId {
+        if let Some(&r) = memo.get(&e) {
+            return r;
+        }
+        let terms = self.terms(e).clone();
+        let mut parts = Vec::with_capacity(terms.len());
+        for (m, c) in terms {
+            let mut t = self.num(c);
+            for (a, k) in m {
+                let base = match self.atoms[a as usize] {
+                    Atom::Sym(s) => match map.get(&s) {
+                        Some(&x) => x,
+                        None => self.sym(s),
+                    },
+                    Atom::Sin(u) => {
+                        let u2 = self.subst_memo(u, map, memo);
+                        self.sin(u2)
+                    }
+                    Atom::Cos(u) => {
+                        let u2 = self.subst_memo(u, map, memo);
+                        self.cos(u2)
+                    }
+                };
+                let f = if k >= 0 {
+                    self.pow(base, k as u32)
+                } else {
+                    let inv = self
+                        .recip(base)
+                        .unwrap_or_else(|| panic!("substitution makes a non-monomial denominator"));
+                    self.pow(inv, (-k) as u32)
+                };
+                t = self.mul(t, f);
+            }
+            parts.push(t);
+        }
+        let r = self.sum(parts);
+        memo.insert(e, r);
+        r
+    }
+
+    /// Evaluates `e` with symbol values `env` (indexed by `SymId`; constants use their value).
+    pub fn eval(&self, e: ExprId, env: &[f64]) -> f64 {
+        let mut memo = HashMap::new();
+        self.eval_memo(e, env, &mut memo)
+    }
+
+    fn eval_memo(&self, e: ExprId, env: &[f64], memo: &mut HashMap<ExprId, f64>) -> f64 {
+        if let Some(&v) = memo.get(&e) {
+            return v;
+        }
+        let mut total = 0.0;
+        for (m, c) in self.terms(e) {
+            let mut t = c.to_f64();
+            for &(a, k) in m {
+                let v = match self.atoms[a as usize] {
+                    Atom::Sym(s) => match self.syms[s as usize].kind {
+                        SymKind::Constant(x) => x,
+                        _ => env[s as usize],
+                    },
+                    Atom::Sin(u) => self.eval_memo(u, env, memo).sin(),
+                    Atom::Cos(u) => self.eval_memo(u, env, memo).cos(),
+                };
+                t *= v.powi(k);
+            }
+            total += t;
+        }
+        memo.insert(e, total);
+        total
+    }
+
+    /// Floating-point operations of the expanded form, evaluated term by term
+    /// (the cost before any factoring or common-subexpression elimination).
+    pub fn naive_ops(&self, e: ExprId) -> usize {
+        let t = self.terms(e);
+        let mut ops = t.len().saturating_sub(1);
+        for (m, c) in t {
+            let factors: i32 = m.iter().map(|&(_, k)| k.abs()).sum();
+            ops += factors.max(1) as usize - 1 + usize::from(!c.abs().is_one() && !m.is_empty());
+        }
+        ops
+    }
+
+    pub fn to_string(&self, e: ExprId) -> String {
+        let t = self.terms(e);
+        if t.is_empty() {
+            return "0".into();
+        }
+        let mut s = String::new();
+        for (i, (m, c)) in t.iter().enumerate() {
+            if i > 0 {
+                s.push_str(" + ");
+            }
+            write!(s, "{c}").unwrap();
+            for &(a, k) in m {
+                s.push('*');
+                s.push_str(&self.atom_to_string(a));
+                if k != 1 {
+                    write!(s, "^{k}").unwrap();
+                }
+            }
+        }
+        s
+    }
+
+    pub fn atom_to_string(&self, a: AtomId) -> String {
+        match self.atoms[a as usize] {
+            Atom::Sym(x) => self.syms[x as usize].name.clone(),
+            Atom::Sin(u) => format!("sin({})", self.to_string(u)),
+            Atom::Cos(u) => format!("cos({})", self.to_string(u)),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn canonical_forms_cancel_at_construction() {
+        let mut c = Ctx::new();
+        let x = c.symbol("x", SymKind::Coordinate);
+        let y = c.symbol("y", SymKind::Coordinate);
+        let (x, y) = (c.sym(x), c.sym(y));
+        let a = c.add(x, y);
+        let b = c.add(y, x);
+        assert_eq!(a, b, "sums are sorted");
+        let d = c.sub(a, b);
+        assert_eq!(d, c.zero(), "x - x vanishes");
+        let s = c.sin(x);
+        let co = c.cos(x);
+        let s2 = c.mul(s, s);
+        let c2 = c.mul(co, co);
+        let one = c.add(s2, c2);
+        assert_eq!(c.as_const(one), Some(Rational::ONE), "sin² + cos² = 1");
+        let nx = c.neg(x);
+        let sn = c.sin(nx);
+        let ns = c.neg(s);
+        assert_eq!(sn, ns, "sin(-x) = -sin x");
+        let prod = c.mul(a, a);
+        assert_eq!(c.n_terms(prod), 3, "(x+y)^2 expands to three terms");
+    }
+
+    #[test]
+    fn substitution_and_evaluation_agree() {
+        let mut c = Ctx::new();
+        let xs = c.symbol("x", SymKind::Coordinate);
+        let ps = c.symbol("p", SymKind::Param);
+        let (x, p) = (c.sym(xs), c.sym(ps));
+        let sx = c.sin(x);
+        let e = c.mul(p, sx);
+        let two = c.int(2);
+        let x2 = c.mul(two, x);
+        let mut map = HashMap::new();
+        map.insert(xs, x2);
+        let e2 = c.subst(e, &map);
+        let mut env = vec![0.0; c.n_syms()];
+        env[xs as usize] = 0.3;
+        env[ps as usize] = 1.5;
+        assert!((c.eval(e2, &env) - 1.5 * (0.6f64).sin()).abs() < 1e-15);
+        let inv = c.recip(p).unwrap();
+        let one = c.mul(inv, p);
+        assert_eq!(c.as_const(one), Some(Rational::ONE));
+    }
+}

@@ -1,0 +1,68 @@
+//! `modelgen [--robot robots/c3p.toml] [--out generated/src] [--check] [--crate DIR]`
+//!
+//! Derives the model of the robot description and writes `<out>/c3p.rs`
+//! (`--check`: compare instead of writing, exit 1 when they differ;
+//! `--crate DIR`: write a complete crate into DIR instead).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match real_main(&args) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("modelgen: error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn real_main(args: &[String]) -> Result<ExitCode, String> {
+    let mut robot = PathBuf::from("robots/c3p.toml");
+    let mut out = PathBuf::from("generated/src");
+    let mut krate: Option<PathBuf> = None;
+    let mut check = false;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let mut value = |flag: &str| it.next().cloned().ok_or_else(|| format!("{flag} needs a value"));
+        match a.as_str() {
+            "--robot" => robot = PathBuf::from(value("--robot")?),
+            "--out" => out = PathBuf::from(value("--out")?),
+            "--crate" => krate = Some(PathBuf::from(value("--crate")?)),
+            "--check" => check = true,
+            "-h" | "--help" => {
+                println!("usage: modelgen [--robot FILE] [--out DIR] [--check] [--crate DIR]");
+                return Ok(ExitCode::SUCCESS);
+            }
+            other => return Err(format!("unknown argument `{other}` (see --help)")),
+        }
+    }
+    let report = modelgen::run(&robot)?;
+    let g = &report.generated;
+    println!("modelgen: {} -> derived and emitted in {:.3} s", robot.display(), report.seconds);
+    for (f, k) in &g.ops.rows {
+        println!("  ops {f:<16} {k:>6}");
+    }
+    if let Some(dir) = krate {
+        modelgen::write_crate(&dir, &g.source, "c3p-generated")?;
+        println!("  wrote crate {}", dir.display());
+        return Ok(ExitCode::SUCCESS);
+    }
+    let path = out.join("c3p.rs");
+    if check {
+        let current = std::fs::read_to_string(&path).unwrap_or_default();
+        if current == g.source {
+            println!("  {} is up to date", path.display());
+            Ok(ExitCode::SUCCESS)
+        } else {
+            eprintln!("  {} differs from what modelgen writes: run `cargo xtask regen`", path.display());
+            Ok(ExitCode::from(1))
+        }
+    } else {
+        std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+        std::fs::write(&path, &g.source).map_err(|e| format!("{}: {e}", path.display()))?;
+        println!("  wrote {}", path.display());
+        Ok(ExitCode::SUCCESS)
+    }
+}

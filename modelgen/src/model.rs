@@ -1,0 +1,106 @@
+//! The derivation, start to finish: robot description → Lagrangian → M, G →
+//! constraint Jacobians → reduced dynamics. All symbolic; the closed forms of
+//! the spec appear nowhere on this path.
+
+use crate::description::Description;
+use crate::expr::{Ctx, ExprId, SymId};
+use crate::mech::{self, Projection};
+use crate::robot::Robot;
+
+pub struct Model {
+    pub ctx: Ctx,
+    pub robot: Robot,
+    /// Kinetic energy `T(q, q̇)`.
+    pub t: ExprId,
+    /// `M(q) = ∂²T/∂q̇²`.
+    pub m: Vec<Vec<ExprId>>,
+    /// `G(q, q̇)` of eq. (12).
+    pub g: Vec<ExprId>,
+    /// `q̇ = S(q) ṗ`: rows X, Y, φ (identity), θs (J_ins), θx (J_inx).
+    pub s: Vec<Vec<ExprId>>,
+    /// Kane projection: `M_r = Σ K_g b_g b_gᵀ`, `h_r = Σ b_g s_g`.
+    pub proj: Projection,
+    /// Definitions of the dependent rates, `q̇_dep = S ṗ`, in `ṗ` and `q`.
+    pub dependent_rates: Vec<(SymId, ExprId)>,
+    /// Definitions of the group speeds `u_g = b_g·ṗ`.
+    pub group_speeds: Vec<(SymId, ExprId)>,
+}
+
+impl Model {
+    pub fn derive(desc: &Description) -> Result<Model, String> {
+        let mut ctx = Ctx::new();
+        let robot = Robot::build(&mut ctx, desc);
+        let sys = &robot.system;
+        let t = mech::kinetic_energy(&mut ctx, sys);
+        let m = mech::mass_matrix(&mut ctx, sys, t);
+        let g = mech::bias_forces(&mut ctx, sys, t);
+        let s = mech::solve_constraints(&mut ctx, sys)?;
+        let proj = mech::project(&mut ctx, sys, &s);
+        let group_speeds = mech::group_speed_defs(&mut ctx, sys, &proj);
+        let u: Vec<ExprId> = sys.independent.iter().map(|&i| ctx.sym(sys.coords[i].qdot)).collect();
+        let mut dependent_rates = Vec::new();
+        for j in sys.dependent() {
+            let parts: Vec<ExprId> = (0..u.len()).map(|k| ctx.mul(s[j][k], u[k])).collect();
+            let def = ctx.sum(parts);
+            dependent_rates.push((sys.coords[j].qdot, def));
+        }
+        Ok(Model { ctx, robot, t, m, g, s, proj, dependent_rates, group_speeds })
+    }
+
+    pub fn n_casters(&self) -> usize {
+        self.robot.n_casters
+    }
+
+    /// `(S ṗ)_j` in `ṗ` and `q`.
+    pub fn rate(&mut self, j: usize) -> ExprId {
+        let sys = &self.robot.system;
+        let u: Vec<ExprId> = sys.independent.iter().map(|&i| self.ctx.sym(sys.coords[i].qdot)).collect();
+        let parts: Vec<ExprId> = (0..u.len()).map(|k| self.ctx.mul(self.s[j][k], u[k])).collect();
+        self.ctx.sum(parts)
+    }
+
+    /// `(Ṡ ṗ)_j = Σ_k ∂(Sṗ)_j/∂q_k q̇_k`, with the dependent rates left as symbols.
+    pub fn sdot_pdot(&mut self, j: usize) -> ExprId {
+        let e = self.rate(j);
+        let sys = &self.robot.system;
+        let q = sys.q_syms();
+        let qd = sys.qdot_exprs(&mut self.ctx);
+        self.ctx.time_derivative(e, &q, &qd)
+    }
+
+    /// Replaces the dependent rates and group speeds by their definitions.
+    pub fn expand_intermediates(&mut self, e: ExprId) -> ExprId {
+        let mut map = std::collections::HashMap::new();
+        for &(s, d) in self.dependent_rates.iter().chain(&self.group_speeds) {
+            map.insert(s, d);
+        }
+        self.ctx.subst(e, &map)
+    }
+
+    /// `M_r`, `h_r` from the grouped projection, fully expanded (for checks).
+    pub fn reduced_from_projection(&mut self) -> (Vec<Vec<ExprId>>, Vec<ExprId>) {
+        let nu = 3;
+        let mut mr = vec![vec![0; nu]; nu];
+        let mut hr = vec![0; nu];
+        let groups: Vec<(ExprId, Vec<ExprId>, ExprId)> =
+            self.proj.groups.iter().map(|g| (g.inertia, g.base.clone(), g.bias)).collect();
+        for (k, b, s) in groups {
+            for i in 0..nu {
+                for j in 0..nu {
+                    let kb = self.ctx.mul(k, b[j]);
+                    let t = self.ctx.mul(b[i], kb);
+                    mr[i][j] = self.ctx.add(mr[i][j], t);
+                }
+                let t = self.ctx.mul(b[i], s);
+                hr[i] = self.ctx.add(hr[i], t);
+            }
+        }
+        let hr = hr.into_iter().map(|e| self.expand_intermediates(e)).collect();
+        (mr, hr)
+    }
+
+    /// `M_r = SᵀMS`, `h_r = Sᵀ(MṠṗ + G(q, Sṗ))`, the plain projection.
+    pub fn reduced_plain(&mut self) -> (Vec<Vec<ExprId>>, Vec<ExprId>) {
+        mech::project_plain(&mut self.ctx, &self.robot.system, &self.m, &self.g, &self.s)
+    }
+}
