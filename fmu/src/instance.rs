@@ -1,0 +1,685 @@
+//! One FMU instance: the FMI 2.0 co-simulation state machine, value access by value reference,
+//! stepping, and FMU states, all in safe Rust. The C layer (`ffi.rs`) only converts pointers.
+//!
+//! Refusals (bad value reference, wrong type, wrong state, bad value, bad step) return
+//! [`Status::Error`] with a log line naming the function and the value, and change nothing: the
+//! instance stays usable.
+
+use crate::fmi2_types::Status;
+use crate::logger::{Category, Logger};
+use crate::model::{derivative, outputs, Inputs, ModelParams, Outputs, NS};
+use crate::solver::{integrate, Settings, Stats};
+use crate::variables::{self, Causality, Field, Type, Variable};
+
+/// Where the instance is in the FMI 2.0 co-simulation state machine. A refused call leaves it
+/// where it was; fmi2Discard leaves it in `StepComplete` at the last successful time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    Instantiated = 0,
+    InitializationMode = 1,
+    StepComplete = 2,
+    Terminated = 3,
+}
+
+impl Phase {
+    pub fn from_u8(v: u8) -> Option<Phase> {
+        Some(match v {
+            0 => Phase::Instantiated,
+            1 => Phase::InitializationMode,
+            2 => Phase::StepComplete,
+            3 => Phase::Terminated,
+            _ => return None,
+        })
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Phase::Instantiated => "Instantiated",
+            Phase::InitializationMode => "InitializationMode",
+            Phase::StepComplete => "StepComplete",
+            Phase::Terminated => "Terminated",
+        }
+    }
+}
+
+/// Everything that decides the future of an instance: the FMU state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Core {
+    pub phase: Phase,
+    pub params: ModelParams,
+    pub inputs: Inputs,
+    pub t: f64,
+    pub y: [f64; NS],
+    /// Step-size proposal of the internal solver (≤ 0: choose anew).
+    pub h: f64,
+    pub start_time: f64,
+    pub stop_time: Option<f64>,
+    pub last_successful_time: f64,
+}
+
+impl Core {
+    pub fn new() -> Self {
+        let params = ModelParams::default();
+        Self {
+            phase: Phase::Instantiated,
+            params,
+            inputs: Inputs::new(0.0),
+            t: 0.0,
+            y: params.initial_state(),
+            h: 0.0,
+            start_time: 0.0,
+            stop_time: None,
+            last_successful_time: 0.0,
+        }
+    }
+}
+
+impl Default for Core {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Which of the kinds of fmi2Get*Status are asked for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StatusKind {
+    DoStepStatus,
+    PendingStatus,
+    LastSuccessfulTime,
+    Terminated,
+    Unknown(i32),
+}
+
+pub struct Instance {
+    pub logger: Logger,
+    pub core: Core,
+    cache: Option<Outputs>,
+    pub stats: Stats,
+}
+
+fn fmt_vr(v: &Variable) -> String {
+    format!("\"{}\" (vr {})", v.name, v.vr)
+}
+
+impl Instance {
+    pub fn new(logger: Logger) -> Self {
+        Self { logger, core: Core::new(), cache: None, stats: Stats::default() }
+    }
+
+    fn error(&mut self, msg: String) -> Status {
+        self.logger.status(Status::Error, &msg);
+        Status::Error
+    }
+
+    /// Debug trace of a call (formatted only when someone listens).
+    pub fn trace(&mut self, f: impl FnOnce() -> String) {
+        if self.logger.wants(Status::Ok, Category::Calls) {
+            let m = f();
+            self.logger.log(Status::Ok, Category::Calls, &m);
+        }
+    }
+
+    fn event(&mut self, msg: &str) {
+        self.logger.log(Status::Ok, Category::Events, msg);
+    }
+
+    fn require(&mut self, func: &str, allowed: &[Phase]) -> Result<(), Status> {
+        if allowed.contains(&self.core.phase) {
+            Ok(())
+        } else {
+            let names: Vec<&str> = allowed.iter().map(|p| p.name()).collect();
+            Err(self.error(format!(
+                "{func}: not allowed in state {} (allowed in: {})",
+                self.core.phase.name(),
+                names.join(", ")
+            )))
+        }
+    }
+
+    /// Parameters changed before initialization: the state follows them.
+    fn restart_from_params(&mut self) {
+        let c = &mut self.core;
+        c.t = c.start_time;
+        c.y = c.params.initial_state();
+        c.h = 0.0;
+        c.last_successful_time = c.start_time;
+        self.cache = None;
+    }
+
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Status {
+        match self.logger.set_debug_logging(on, categories) {
+            Ok(()) => Status::Ok,
+            Err(e) => self.error(format!("fmi2SetDebugLogging: {e}")),
+        }
+    }
+
+    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Status {
+        if let Err(s) = self.require("fmi2SetupExperiment", &[Phase::Instantiated]) {
+            return s;
+        }
+        if !start.is_finite() {
+            return self.error(format!("fmi2SetupExperiment: startTime = {start} must be finite"));
+        }
+        if let Some(s) = stop {
+            if !(s.is_finite() && s >= start) {
+                return self.error(format!("fmi2SetupExperiment: stopTime = {s} must be finite and >= startTime = {start}"));
+            }
+        }
+        if let Some(tol) = tolerance {
+            self.logger.log(
+                Status::Ok,
+                Category::Events,
+                &format!("fmi2SetupExperiment: tolerance {tol:e} ignored; the internal solver uses the parameters rel_tol and abs_tol"),
+            );
+        }
+        self.core.start_time = start;
+        self.core.stop_time = stop;
+        self.core.inputs.t_set = [start; 3];
+        self.restart_from_params();
+        Status::Ok
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Status {
+        if let Err(s) = self.require("fmi2EnterInitializationMode", &[Phase::Instantiated]) {
+            return s;
+        }
+        self.core.phase = Phase::InitializationMode;
+        self.restart_from_params();
+        self.event("entered initialization mode");
+        Status::Ok
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> Status {
+        if let Err(s) = self.require("fmi2ExitInitializationMode", &[Phase::InitializationMode]) {
+            return s;
+        }
+        if let Err(e) = self.core.params.validate() {
+            return self.error(format!("fmi2ExitInitializationMode: {e}"));
+        }
+        self.restart_from_params();
+        self.core.phase = Phase::StepComplete;
+        self.event("initialized");
+        Status::Ok
+    }
+
+    pub fn terminate(&mut self) -> Status {
+        if let Err(s) = self.require("fmi2Terminate", &[Phase::StepComplete]) {
+            return s;
+        }
+        self.core.phase = Phase::Terminated;
+        self.event("terminated");
+        Status::Ok
+    }
+
+    pub fn reset(&mut self) -> Status {
+        self.core = Core::new();
+        self.cache = None;
+        self.stats = Stats::default();
+        self.event("reset to the instantiated state");
+        Status::Ok
+    }
+
+    fn outputs(&mut self) -> Outputs {
+        if let Some(o) = self.cache {
+            return o;
+        }
+        let c = &self.core;
+        let o = outputs(&c.params, &c.inputs, c.t, &c.y);
+        self.cache = Some(o);
+        o
+    }
+
+    fn lookup(&mut self, func: &str, vr: u32, ty: Type) -> Result<&'static Variable, String> {
+        let _ = self;
+        match variables::by_vr(vr) {
+            None => Err(format!("{func}: unknown value reference {vr}")),
+            Some(v) if v.ty != ty => Err(format!(
+                "{func}: variable {} is of type {:?}, not {:?}",
+                fmt_vr(v),
+                v.ty,
+                ty
+            )),
+            Some(v) => Ok(v),
+        }
+    }
+
+    const GET_PHASES: [Phase; 3] = [Phase::InitializationMode, Phase::StepComplete, Phase::Terminated];
+
+    pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Status {
+        if let Err(s) = self.require("fmi2GetReal", &Self::GET_PHASES) {
+            return s;
+        }
+        let mut status = Status::Ok;
+        for (vr, out) in vrs.iter().zip(values.iter_mut()) {
+            let v = match self.lookup("fmi2GetReal", *vr, Type::Real) {
+                Ok(v) => v,
+                Err(e) => {
+                    status = self.error(e);
+                    continue;
+                }
+            };
+            *out = match v.causality {
+                Causality::Parameter => variables::real_param(&self.core.params, v.field).unwrap_or(f64::NAN),
+                Causality::Input => match v.field {
+                    Field::Tau(i) => self.core.inputs.tau[i],
+                    Field::VRef(k) => self.core.inputs.v_ref[k],
+                    Field::ARef(k) => self.core.inputs.a_ref[k],
+                    _ => f64::NAN,
+                },
+                Causality::Output | Causality::Local => match v.field {
+                    Field::Alpha(_) => variables::real_param(&self.core.params, v.field).unwrap_or(f64::NAN),
+                    f => {
+                        let o = self.outputs();
+                        variables::output_value(&o, f).unwrap_or(f64::NAN)
+                    }
+                },
+            };
+        }
+        status
+    }
+
+    pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Status {
+        if let Err(s) = self.require("fmi2GetInteger", &Self::GET_PHASES) {
+            return s;
+        }
+        let mut status = Status::Ok;
+        for (vr, out) in vrs.iter().zip(values.iter_mut()) {
+            match self.lookup("fmi2GetInteger", *vr, Type::Integer) {
+                Ok(v) => {
+                    *out = match v.field {
+                        Field::Mode => self.core.params.mode,
+                        Field::MaxInternalSteps => self.core.params.max_internal_steps,
+                        _ => 0,
+                    }
+                }
+                Err(e) => status = self.error(e),
+            }
+        }
+        status
+    }
+
+    /// Boolean and String variables: the FMU has none, so any value reference is refused.
+    pub fn no_variables_of_type(&mut self, func: &str, vrs: &[u32], setter: bool) -> Status {
+        let phases: &[Phase] = if setter {
+            &[Phase::Instantiated, Phase::InitializationMode, Phase::StepComplete]
+        } else {
+            &Self::GET_PHASES
+        };
+        if let Err(s) = self.require(func, phases) {
+            return s;
+        }
+        let mut status = Status::Ok;
+        for vr in vrs {
+            let msg = match variables::by_vr(*vr) {
+                None => format!("{func}: unknown value reference {vr}"),
+                Some(v) => format!("{func}: variable {} is of type {:?}", fmt_vr(v), v.ty),
+            };
+            status = self.error(msg);
+        }
+        status
+    }
+
+    /// Can this variable be set now? Err: the reason.
+    fn settable(&self, func: &str, v: &Variable) -> Result<(), String> {
+        let phase = self.core.phase;
+        let ok = match v.causality {
+            Causality::Parameter => matches!(phase, Phase::Instantiated | Phase::InitializationMode),
+            Causality::Input => {
+                matches!(phase, Phase::Instantiated | Phase::InitializationMode | Phase::StepComplete)
+            }
+            Causality::Output | Causality::Local => {
+                return Err(format!("{func}: variable {} ({}) cannot be set", fmt_vr(v), v.causality.as_str()))
+            }
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(format!(
+                "{func}: variable {} ({}) cannot be set in state {}",
+                fmt_vr(v),
+                v.causality.as_str(),
+                phase.name()
+            ))
+        }
+    }
+
+    /// All values are checked first; if any is refused none is taken.
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
+        const F: &str = "fmi2SetReal";
+        if let Err(s) =
+            self.require(F, &[Phase::Instantiated, Phase::InitializationMode, Phase::StepComplete])
+        {
+            return s;
+        }
+        let mut problems = Vec::new();
+        let mut vars = Vec::with_capacity(vrs.len());
+        for (vr, val) in vrs.iter().zip(values) {
+            match self.lookup(F, *vr, Type::Real).and_then(|v| self.settable(F, v).map(|_| v)) {
+                Ok(v) if !val.is_finite() => problems.push(format!("{F}: value {val} for {} is not finite", fmt_vr(v))),
+                Ok(v) => vars.push((v, *val)),
+                Err(e) => problems.push(e),
+            }
+        }
+        if !problems.is_empty() {
+            for p in problems {
+                self.error(p);
+            }
+            return Status::Error;
+        }
+        let mut params_changed = false;
+        for (v, val) in vars {
+            match v.field {
+                Field::Tau(i) => self.core.inputs.tau[i] = val,
+                Field::VRef(k) => {
+                    self.core.inputs.v_ref[k] = val;
+                    self.core.inputs.t_set[k] = self.core.t;
+                }
+                Field::ARef(k) => self.core.inputs.a_ref[k] = val,
+                f => {
+                    if let Some(p) = variables::real_param_mut(&mut self.core.params, f) {
+                        *p = val;
+                        params_changed = true;
+                    }
+                }
+            }
+        }
+        if params_changed {
+            self.restart_from_params();
+        }
+        self.cache = None;
+        Status::Ok
+    }
+
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
+        const F: &str = "fmi2SetInteger";
+        if let Err(s) =
+            self.require(F, &[Phase::Instantiated, Phase::InitializationMode, Phase::StepComplete])
+        {
+            return s;
+        }
+        let mut problems = Vec::new();
+        let mut vars = Vec::with_capacity(vrs.len());
+        for (vr, val) in vrs.iter().zip(values) {
+            match self.lookup(F, *vr, Type::Integer).and_then(|v| self.settable(F, v).map(|_| v)) {
+                Ok(v) if v.field == Field::Mode && *val != 0 && *val != 1 => {
+                    problems.push(format!("{F}: mode = {val} refused (0 = torque input, 1 = velocity control)"))
+                }
+                Ok(v) if v.field == Field::MaxInternalSteps && *val < 1 => {
+                    problems.push(format!("{F}: max_internal_steps = {val} refused (must be >= 1)"))
+                }
+                Ok(v) => vars.push((v, *val)),
+                Err(e) => problems.push(e),
+            }
+        }
+        if !problems.is_empty() {
+            for p in problems {
+                self.error(p);
+            }
+            return Status::Error;
+        }
+        for (v, val) in vars {
+            match v.field {
+                Field::Mode => self.core.params.mode = val,
+                Field::MaxInternalSteps => self.core.params.max_internal_steps = val,
+                _ => {}
+            }
+        }
+        self.restart_from_params();
+        Status::Ok
+    }
+
+    pub fn do_step(&mut self, current: f64, step: f64) -> Status {
+        const F: &str = "fmi2DoStep";
+        if let Err(s) = self.require(F, &[Phase::StepComplete]) {
+            return s;
+        }
+        self.trace(|| format!("{F}(currentCommunicationPoint = {current}, communicationStepSize = {step})"));
+        if !(step > 0.0 && step.is_finite()) {
+            return self.error(format!("{F}: communicationStepSize = {step} must be > 0 and finite"));
+        }
+        let t = self.core.t;
+        if !current.is_finite() || (current - t).abs() > 1e-9 * t.abs().max(1.0) {
+            return self.error(format!(
+                "{F}: currentCommunicationPoint = {current} does not match the FMU time {t} (tolerance 1e-9*max(1,|t|))"
+            ));
+        }
+        let t_end = t + step;
+        if t_end <= t {
+            return self.error(format!("{F}: communicationStepSize = {step} is too small to advance time from t = {t}"));
+        }
+        let c = &mut self.core;
+        let settings = Settings {
+            rel_tol: c.params.rel_tol,
+            abs_tol: c.params.abs_tol,
+            max_step: c.params.max_step,
+            max_steps: c.params.max_internal_steps.max(1) as u64,
+        };
+        let (params, inputs) = (c.params, c.inputs);
+        let before = self.stats;
+        let result = integrate(
+            |tt, yy| derivative(&params, &inputs, tt, yy),
+            &settings,
+            &mut c.t,
+            &mut c.y,
+            t_end,
+            &mut c.h,
+            &mut self.stats,
+        );
+        c.last_successful_time = c.t;
+        self.cache = None;
+        if self.logger.wants(Status::Ok, Category::Solver) {
+            let s = self.stats;
+            let msg = format!(
+                "{F}: t = {} s, {} accepted / {} rejected steps, {} evaluations, next h = {:e} s",
+                self.core.t,
+                s.accepted - before.accepted,
+                s.rejected - before.rejected,
+                s.evaluations - before.evaluations,
+                self.core.h
+            );
+            self.logger.log(Status::Ok, Category::Solver, &msg);
+        }
+        match result {
+            Ok(()) => Status::Ok,
+            Err(e) => {
+                let msg = format!(
+                    "{F}: {e}; the step from t = {t} to {t_end} is discarded, the state is that at the last successful time {}",
+                    self.core.t
+                );
+                self.logger.status(Status::Discard, &msg);
+                Status::Discard
+            }
+        }
+    }
+
+    pub fn get_real_status(&mut self, kind: StatusKind) -> Result<f64, Status> {
+        const F: &str = "fmi2GetRealStatus";
+        self.require(F, &[Phase::StepComplete, Phase::Terminated])?;
+        match kind {
+            StatusKind::LastSuccessfulTime => Ok(self.core.last_successful_time),
+            k => Err(self.error(format!("{F}: status kind {k:?} has no Real value (only fmi2LastSuccessfulTime)"))),
+        }
+    }
+
+    pub fn get_boolean_status(&mut self, kind: StatusKind) -> Result<bool, Status> {
+        const F: &str = "fmi2GetBooleanStatus";
+        self.require(F, &[Phase::StepComplete, Phase::Terminated])?;
+        match kind {
+            // The FMU never asks the master to stop the simulation.
+            StatusKind::Terminated => Ok(false),
+            k => Err(self.error(format!("{F}: status kind {k:?} has no Boolean value (only fmi2Terminated)"))),
+        }
+    }
+
+    /// fmi2GetStatus, fmi2GetIntegerStatus, fmi2GetStringStatus: there are no asynchronous steps,
+    /// so there is never a pending status to report.
+    pub fn no_status(&mut self, func: &str, kind: StatusKind) -> Status {
+        self.error(format!("{func}: status kind {kind:?} not available (the FMU never returns fmi2Pending)"))
+    }
+
+    /// A function whose capability is off.
+    pub fn unsupported(&mut self, func: &str, why: &str) -> Status {
+        self.error(format!("{func}: not supported ({why})"))
+    }
+
+    pub fn get_state(&mut self) -> Core {
+        self.event("FMU state saved");
+        self.core
+    }
+
+    pub fn set_state(&mut self, core: &Core) -> Status {
+        self.core = *core;
+        self.cache = None;
+        self.event("FMU state restored");
+        Status::Ok
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::logger::Sink;
+    use crate::variables::table;
+
+    fn vr(name: &str) -> u32 {
+        table().iter().find(|v| v.name == name).unwrap_or_else(|| panic!("{name}")).vr
+    }
+
+    fn inst() -> Instance {
+        Instance::new(Logger::new(Sink::Memory(Vec::new()), "test", false))
+    }
+
+    fn last_msg(i: &Instance) -> String {
+        i.logger.messages().last().map(|m| m.2.clone()).unwrap_or_default()
+    }
+
+    fn initialized(mode: i32) -> Instance {
+        let mut i = inst();
+        assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
+        assert_eq!(i.set_integer(&[vr("mode")], &[mode]), Status::Ok);
+        assert_eq!(i.enter_initialization_mode(), Status::Ok);
+        assert_eq!(i.exit_initialization_mode(), Status::Ok);
+        i
+    }
+
+    fn get(i: &mut Instance, name: &str) -> f64 {
+        let mut v = [0.0];
+        assert_eq!(i.get_real(&[vr(name)], &mut v), Status::Ok, "{name}");
+        v[0]
+    }
+
+    #[test]
+    fn wrong_state_unknown_vr_wrong_type() {
+        let mut i = inst();
+        let mut v = [0.0];
+        assert_eq!(i.get_real(&[vr("X")], &mut v), Status::Error);
+        assert!(last_msg(&i).contains("fmi2GetReal"));
+        assert_eq!(i.do_step(0.0, 0.1), Status::Error);
+        assert!(last_msg(&i).contains("fmi2DoStep"));
+        let mut i = initialized(0);
+        assert_eq!(i.get_real(&[99999], &mut v), Status::Error);
+        assert!(last_msg(&i).contains("99999"));
+        assert_eq!(i.get_real(&[vr("mode")], &mut v), Status::Error);
+        assert!(last_msg(&i).contains("\"mode\""));
+        let mut n = [0];
+        assert_eq!(i.get_integer(&[vr("X")], &mut n), Status::Error);
+        // still usable
+        assert_eq!(i.do_step(0.0, 0.1), Status::Ok);
+    }
+
+    #[test]
+    fn refusals_do_not_change_anything() {
+        let mut i = initialized(0);
+        // non-finite input: refused, and the whole call is not taken
+        let tau1 = vr("tau[1]");
+        assert_eq!(i.set_real(&[tau1, vr("tau[2]")], &[1.0, f64::NAN]), Status::Error);
+        assert!(last_msg(&i).contains("not finite"));
+        assert_eq!(get(&mut i, "tau[1]"), 0.0);
+        // parameters are fixed after initialization
+        assert_eq!(i.set_real(&[vr("r")], &[0.05]), Status::Error);
+        assert!(last_msg(&i).contains("\"r\""));
+        // outputs are never settable
+        assert_eq!(i.set_real(&[vr("X")], &[1.0]), Status::Error);
+        // bad steps
+        for (tc, h) in [(0.0, -0.1), (0.0, 0.0), (0.0, f64::INFINITY), (0.0, f64::NAN), (0.5, 0.1), (f64::NAN, 0.1)] {
+            assert_eq!(i.do_step(tc, h), Status::Error, "tc {tc}, h {h}");
+        }
+        assert!(last_msg(&i).contains("currentCommunicationPoint"));
+        assert_eq!(i.core.t, 0.0);
+        assert_eq!(i.do_step(0.0, 0.25), Status::Ok);
+        assert_eq!(i.core.t, 0.25);
+        // tolerance of the communication point check
+        assert_eq!(i.do_step(0.25 + 1e-10, 0.25), Status::Ok);
+        assert_eq!(i.core.t, 0.5);
+    }
+
+    #[test]
+    fn mode_refused_when_set_and_params_checked_at_exit() {
+        let mut i = inst();
+        assert_eq!(i.set_integer(&[vr("mode")], &[2]), Status::Error);
+        assert!(last_msg(&i).contains("mode = 2"));
+        assert_eq!(i.core.params.mode, 0);
+        assert_eq!(i.set_real(&[vr("e_l")], &[1.5]), Status::Ok);
+        assert_eq!(i.enter_initialization_mode(), Status::Ok);
+        assert_eq!(i.exit_initialization_mode(), Status::Error);
+        assert!(last_msg(&i).contains("e_l"), "{}", last_msg(&i));
+        assert_eq!(i.core.phase, Phase::InitializationMode);
+        for (name, bad) in [("d", 0.0), ("r", -1.0), ("M_p", 0.0), ("I_wz", -1e-3), ("rel_tol", 0.0), ("max_step", -1.0), ("K_p", -1.0), ("lambda2", -1e-3)] {
+            assert_eq!(i.set_real(&[vr("e_l"), vr(name)], &[0.5, bad]), Status::Ok);
+            assert_eq!(i.exit_initialization_mode(), Status::Error);
+            assert!(last_msg(&i).contains(&format!("parameter {name} ")), "{}", last_msg(&i));
+            let good = variables::real_param(&ModelParams::default(), table()[vr(name) as usize].field).unwrap();
+            assert_eq!(i.set_real(&[vr(name)], &[good]), Status::Ok);
+        }
+        assert_eq!(i.exit_initialization_mode(), Status::Ok);
+    }
+
+    #[test]
+    fn outputs_consistent_at_start_and_feedthrough() {
+        let mut i = inst();
+        i.set_real(&[vr("theta_s_0[1]"), vr("theta_s_0[2]"), vr("theta_s_0[3]"), vr("v_0[1]"), vr("v_0[2]"), vr("v_0[3]")], &[0.7, -0.7, 1.5, 0.2, -0.1, 0.3]);
+        i.enter_initialization_mode();
+        assert_eq!(get(&mut i, "theta_s[2]"), -0.7);
+        assert_eq!(get(&mut i, "v[2]"), -0.1);
+        i.exit_initialization_mode();
+        let a0 = get(&mut i, "a[1]");
+        assert_eq!(i.set_real(&[vr("tau[1]")], &[0.5]), Status::Ok);
+        let a1 = get(&mut i, "a[1]");
+        assert_ne!(a0, a1);
+        assert_eq!(get(&mut i, "tau_applied[1]"), 0.5);
+        let p = get(&mut i, "power");
+        assert!((p - 0.5 * get(&mut i, "theta_x_dot[1]")).abs() < 1e-15);
+    }
+
+    #[test]
+    fn discard_keeps_last_good_state() {
+        let mut i = inst();
+        i.set_integer(&[vr("max_internal_steps")], &[3]);
+        i.set_real(&[vr("v_0[2]")], &[0.5]);
+        i.enter_initialization_mode();
+        i.exit_initialization_mode();
+        assert_eq!(i.do_step(0.0, 1.0), Status::Discard);
+        let t_last = i.get_real_status(StatusKind::LastSuccessfulTime).unwrap();
+        assert!(t_last > 0.0 && t_last <= 3.0 * 0.05 + 1e-12, "{t_last}");
+        assert_eq!(i.core.t, t_last);
+        assert!((get(&mut i, "Y") - 0.5 * t_last).abs() < 1e-9);
+        assert_eq!(i.logger.messages().last().unwrap().0, Status::Discard);
+        // the next step starts there
+        assert_eq!(i.do_step(t_last, 0.1), Status::Ok);
+        assert_eq!(i.core.t, t_last + 0.1);
+    }
+
+    #[test]
+    fn reference_extrapolation_and_t_set() {
+        let mut i = initialized(1);
+        i.set_real(&[vr("v_ref[2]"), vr("a_ref[2]")], &[0.0, 0.17]);
+        for k in 0..10 {
+            assert_eq!(i.do_step(k as f64 * 0.1, 0.1), Status::Ok);
+        }
+        // not re-set: the ramp goes on
+        assert!((get(&mut i, "v_ref_eff[2]") - 0.17).abs() < 1e-12);
+        i.set_real(&[vr("v_ref[2]")], &[0.3]);
+        assert!((get(&mut i, "v_ref_eff[2]") - 0.3).abs() < 1e-15);
+        assert!((i.core.inputs.t_set[1] - 1.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,290 @@
+//! The model runtime: parameters, inputs, the continuous state vector, its time derivative in
+//! both modes, and every output of the contract. Safe Rust on top of the generated equations.
+//!
+//! State vector `y` (length [`NS`]):
+//! `q = (X, Y, φ, θs[1..N], θx[1..N])`, then `ṗ = (Ẋ, Ẏ, φ̇)`, then the PI integrator `∫e` (3).
+
+use crate::control::{desired_acceleration, dls_torque, sensed_velocity};
+use crate::linalg::{det, dot, gram, mat_t_vec, mat_vec, Cholesky};
+use c3p_generated::{self as gen, Params, N_CASTERS as N, N_Q};
+
+/// Length of the continuous state vector.
+pub const NS: usize = N_Q + 3 + 3;
+/// Offset of ṗ in the state vector.
+pub const I_PDOT: usize = N_Q;
+/// Offset of the PI integrator in the state vector.
+pub const I_EINT: usize = N_Q + 3;
+
+/// Defaults of the non-physics parameters (robots/c3p.toml `[parameters]`; a test checks them).
+pub const DEFAULT_K_P: f64 = 4.0;
+pub const DEFAULT_K_I: f64 = 4.0;
+pub const DEFAULT_LAMBDA2: f64 = 1.0e-2;
+pub const DEFAULT_REL_TOL: f64 = 1.0e-8;
+pub const DEFAULT_ABS_TOL: f64 = 1.0e-10;
+pub const DEFAULT_MAX_STEP: f64 = 0.05;
+/// Not in the robot description: limit of attempted internal steps per communication step.
+pub const DEFAULT_MAX_INTERNAL_STEPS: i32 = 100_000;
+
+/// Every parameter of the FMU.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModelParams {
+    pub phys: Params,
+    pub mode: i32,
+    pub k_p: f64,
+    pub k_i: f64,
+    pub lambda2: f64,
+    pub x_0: f64,
+    pub y_0: f64,
+    pub phi_0: f64,
+    pub theta_s_0: [f64; N],
+    pub theta_x_0: [f64; N],
+    pub v_0: [f64; 3],
+    pub rel_tol: f64,
+    pub abs_tol: f64,
+    pub max_step: f64,
+    pub max_internal_steps: i32,
+}
+
+impl Default for ModelParams {
+    fn default() -> Self {
+        Self {
+            phys: Params::DEFAULT,
+            mode: 0,
+            k_p: DEFAULT_K_P,
+            k_i: DEFAULT_K_I,
+            lambda2: DEFAULT_LAMBDA2,
+            x_0: 0.0,
+            y_0: 0.0,
+            phi_0: 0.0,
+            theta_s_0: [0.0; N],
+            theta_x_0: [0.0; N],
+            v_0: [0.0; 3],
+            rel_tol: DEFAULT_REL_TOL,
+            abs_tol: DEFAULT_ABS_TOL,
+            max_step: DEFAULT_MAX_STEP,
+            max_internal_steps: DEFAULT_MAX_INTERNAL_STEPS,
+        }
+    }
+}
+
+impl ModelParams {
+    /// The physical-validity rules of the contract; the error names the parameter.
+    pub fn validate(&self) -> Result<(), String> {
+        let p = &self.phys;
+        let positive = [
+            ("h", p.h),
+            ("d", p.d),
+            ("r", p.r),
+            ("M_p", p.m_p),
+            ("I_p", p.i_p),
+            ("m_w", p.m_w),
+            ("I_wx", p.i_wx),
+            ("I_wz", p.i_wz),
+            ("m_l", p.m_l),
+            ("I_l", p.i_l),
+            ("rel_tol", self.rel_tol),
+            ("abs_tol", self.abs_tol),
+            ("max_step", self.max_step),
+        ];
+        for (name, v) in positive {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(format!("parameter {name} = {v:e} must be positive and finite"));
+            }
+        }
+        if !(0.0..=1.0).contains(&p.e_l) {
+            return Err(format!("parameter e_l = {:e} must lie in [0, 1]", p.e_l));
+        }
+        for (name, v) in [("K_p", self.k_p), ("K_i", self.k_i), ("lambda2", self.lambda2)] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err(format!("parameter {name} = {v:e} must be non-negative and finite"));
+            }
+        }
+        if self.mode != 0 && self.mode != 1 {
+            return Err(format!("parameter mode = {} must be 0 or 1", self.mode));
+        }
+        if self.max_internal_steps < 1 {
+            return Err(format!("parameter max_internal_steps = {} must be >= 1", self.max_internal_steps));
+        }
+        let mut initial = vec![("X_0", self.x_0), ("Y_0", self.y_0), ("phi_0", self.phi_0)];
+        initial.extend(self.theta_s_0.iter().map(|&v| ("theta_s_0", v)));
+        initial.extend(self.theta_x_0.iter().map(|&v| ("theta_x_0", v)));
+        initial.extend(self.v_0.iter().map(|&v| ("v_0", v)));
+        for (name, v) in initial {
+            if !v.is_finite() {
+                return Err(format!("parameter {name} = {v:e} must be finite"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The state at the start: pose, steering and wheel angles, velocity from the parameters,
+    /// integrator zero.
+    pub fn initial_state(&self) -> [f64; NS] {
+        let mut y = [0.0; NS];
+        y[0] = self.x_0;
+        y[1] = self.y_0;
+        y[2] = self.phi_0;
+        y[3..3 + N].copy_from_slice(&self.theta_s_0);
+        y[3 + N..3 + 2 * N].copy_from_slice(&self.theta_x_0);
+        y[I_PDOT..I_PDOT + 3].copy_from_slice(&self.v_0);
+        y
+    }
+}
+
+/// Inputs as last set, and when each reference velocity was set.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Inputs {
+    pub tau: [f64; N],
+    pub v_ref: [f64; 3],
+    pub a_ref: [f64; 3],
+    /// t_set of the contract, per component of `v_ref`.
+    pub t_set: [f64; 3],
+}
+
+impl Inputs {
+    pub fn new(t_start: f64) -> Self {
+        Self { tau: [0.0; N], v_ref: [0.0; 3], a_ref: [0.0; 3], t_set: [t_start; 3] }
+    }
+
+    /// The reference in effect at time t: v_ref + a_ref·(t − t_set).
+    pub fn v_ref_at(&self, t: f64) -> [f64; 3] {
+        let mut v = [0.0; 3];
+        for k in 0..3 {
+            v[k] = self.v_ref[k] + self.a_ref[k] * (t - self.t_set[k]);
+        }
+        v
+    }
+}
+
+fn split(y: &[f64; NS]) -> ([f64; N_Q], [f64; 3], [f64; 3]) {
+    let mut q = [0.0; N_Q];
+    q.copy_from_slice(&y[..N_Q]);
+    let pdot = [y[I_PDOT], y[I_PDOT + 1], y[I_PDOT + 2]];
+    let e_int = [y[I_EINT], y[I_EINT + 1], y[I_EINT + 2]];
+    (q, pdot, e_int)
+}
+
+/// One evaluation of the model at (t, y) with the held inputs.
+#[derive(Clone, Copy, Debug)]
+pub struct Eval {
+    pub pdd: [f64; 3],
+    pub theta_s_dot: [f64; N],
+    pub theta_x_dot: [f64; N],
+    /// Torques acting on the wheels (input in mode 0, controller output in mode 1).
+    pub tau: [f64; N],
+    /// Velocity error e = v_ref_eff − ṗ_meas (zero in mode 0).
+    pub e: [f64; 3],
+}
+
+pub fn evaluate(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> Eval {
+    let (q, pdot, e_int) = split(y);
+    let p = &mp.phys;
+    if mp.mode != 1 {
+        let r = gen::rhs(p, &q, &pdot, &inp.tau);
+        return Eval { pdd: r.pdd, theta_s_dot: r.theta_s_dot, theta_x_dot: r.theta_x_dot, tau: inp.tau, e: [0.0; 3] };
+    }
+    let jx = gen::j_inx(p, &q);
+    let js = gen::j_ins(p, &q);
+    let (m, h) = gen::mr_hr(p, &q, &pdot);
+    let tsd = mat_vec(&js, &pdot);
+    let txd = mat_vec(&jx, &pdot);
+    let nan3 = [f64::NAN; 3];
+    let v_meas = sensed_velocity(&jx, &js, &txd, &tsd).unwrap_or(nan3);
+    let v_ref = inp.v_ref_at(t);
+    let e = [v_ref[0] - v_meas[0], v_ref[1] - v_meas[1], v_ref[2] - v_meas[2]];
+    let pdd_d = desired_acceleration(&inp.a_ref, &e, &e_int, mp.k_p, mp.k_i);
+    let Some(chol) = Cholesky::new(&m) else {
+        return Eval { pdd: nan3, theta_s_dot: tsd, theta_x_dot: txd, tau: [f64::NAN; N], e };
+    };
+    let tau = dls_torque(&jx, &chol, &h, &pdd_d, mp.lambda2);
+    let f = mat_t_vec(&jx, &tau);
+    let pdd = chol.solve(&[f[0] - h[0], f[1] - h[1], f[2] - h[2]]);
+    Eval { pdd, theta_s_dot: tsd, theta_x_dot: txd, tau, e }
+}
+
+/// dy/dt.
+pub fn derivative(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> [f64; NS] {
+    let ev = evaluate(mp, inp, t, y);
+    let mut dy = [0.0; NS];
+    dy[0] = y[I_PDOT];
+    dy[1] = y[I_PDOT + 1];
+    dy[2] = y[I_PDOT + 2];
+    dy[3..3 + N].copy_from_slice(&ev.theta_s_dot);
+    dy[3 + N..3 + 2 * N].copy_from_slice(&ev.theta_x_dot);
+    dy[I_PDOT..I_PDOT + 3].copy_from_slice(&ev.pdd);
+    dy[I_EINT..I_EINT + 3].copy_from_slice(&ev.e);
+    dy
+}
+
+/// Everything the FMU reports at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outputs {
+    pub pose: [f64; 3],
+    pub v: [f64; 3],
+    pub v_body: [f64; 3],
+    pub a: [f64; 3],
+    pub theta_s: [f64; N],
+    pub theta_s_dot: [f64; N],
+    pub theta_s_ddot: [f64; N],
+    pub theta_x: [f64; N],
+    pub theta_x_dot: [f64; N],
+    pub theta_x_ddot: [f64; N],
+    pub tau_applied: [f64; N],
+    pub det_j_inx: f64,
+    pub kinetic_energy: f64,
+    pub power: f64,
+    pub v_ref_eff: [f64; 3],
+    pub e_int: [f64; 3],
+}
+
+/// det J_inx for the square (3-caster) case; for N ≠ 3 the Gram determinant sqrt(det JᵀJ),
+/// which is likewise zero exactly at the singular configurations.
+pub fn det_j_inx(j: &[[f64; 3]; N]) -> f64 {
+    if N == 3 {
+        let mut m = [[0.0; 3]; 3];
+        for (i, row) in m.iter_mut().enumerate() {
+            *row = j[i];
+        }
+        det(&m)
+    } else {
+        det(&gram(j)).max(0.0).sqrt()
+    }
+}
+
+pub fn outputs(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> Outputs {
+    let (q, pdot, e_int) = split(y);
+    let p = &mp.phys;
+    let ev = evaluate(mp, inp, t, y);
+    let jx = gen::j_inx(p, &q);
+    let js = gen::j_ins(p, &q);
+    let g = gen::g_cs(p, &q, &pdot);
+    let mut theta_s_ddot = [0.0; N];
+    let mut theta_x_ddot = [0.0; N];
+    for i in 0..N {
+        theta_x_ddot[i] = dot(&jx[i], &ev.pdd) - g[i];
+        theta_s_ddot[i] = dot(&js[i], &ev.pdd) - g[N + i];
+    }
+    let (s, c) = q[2].sin_cos();
+    let mut theta_s = [0.0; N];
+    let mut theta_x = [0.0; N];
+    theta_s.copy_from_slice(&q[3..3 + N]);
+    theta_x.copy_from_slice(&q[3 + N..3 + 2 * N]);
+    Outputs {
+        pose: [q[0], q[1], q[2]],
+        v: pdot,
+        v_body: [c * pdot[0] + s * pdot[1], -s * pdot[0] + c * pdot[1], pdot[2]],
+        a: ev.pdd,
+        theta_s,
+        theta_s_dot: ev.theta_s_dot,
+        theta_s_ddot,
+        theta_x,
+        theta_x_dot: ev.theta_x_dot,
+        theta_x_ddot,
+        tau_applied: ev.tau,
+        det_j_inx: det_j_inx(&jx),
+        kinetic_energy: gen::kinetic_energy(p, &q, &pdot),
+        power: dot(&ev.tau, &ev.theta_x_dot),
+        v_ref_eff: inp.v_ref_at(t),
+        e_int,
+    }
+}
