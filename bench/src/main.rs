@@ -157,7 +157,10 @@ fn main() {
         "sympy_cse_ops": sympy_cse_ops,
         "generator_s": generator_s,
         "native_rtf": native.as_ref().map(|n| n.rtf),
+        "native_rtf_1ms": native.as_ref().map(|n| n.rtf_1ms),
         "native_steps": native.as_ref().map(|n| n.steps),
+        "native_evaluations": native.as_ref().map(|n| n.evaluations),
+        "native_final_theta_s_deg": native.as_ref().map(|n| n.final_theta_s_deg.clone()),
         "fmpy_rtf": fmpy_rtf,
         "agreement": { "max_rel_err": m.max_rel_err, "tolerance": driver::AGREE_TOL, "ok": m.agree },
         "growth": rows.iter().map(growth::Row::to_json).collect::<Vec<Value>>(),
@@ -219,6 +222,7 @@ fn print_table(s: &Value, rows: &[growth::Row]) {
     line("  rhs_ns / casadi_rhs_ns", fmt_opt(ratio.map(|r| format!("{r:.3}"))), "<= 0.5", ratio.map(|r| r <= TARGET_RHS_RATIO));
     line("generator_s       modelgen end to end [s]", fmt_opt(f("generator_s").map(|v| format!("{v:.3}"))), "< 1", f("generator_s").map(|v| v < TARGET_GENERATOR_S));
     line("native_rtf        fig9p 10 s, Rust runtime", fmt_opt(f("native_rtf").map(|v| format!("{v:.0}"))), ">= 10000", f("native_rtf").map(|v| v >= TARGET_NATIVE_RTF));
+    line("  same, native, 1 ms communication steps", fmt_opt(f("native_rtf_1ms").map(|v| format!("{v:.0}"))), "", None);
     line("fmpy_rtf          fig9p 10 s, fmpy 1 ms", fmt_opt(f("fmpy_rtf").map(|v| format!("{v:.1}"))), "", None);
     line("agreement         max rel err vs CasADi", format!("{:.1e}", s["agreement"]["max_rel_err"].as_f64().unwrap_or(f64::NAN)), "<= 1e-10", s["agreement"]["ok"].as_bool());
 
