@@ -140,24 +140,34 @@ pub fn sympy_ops(ctx: &mut Ctx, py: &Python, alpha_deg: &[f64]) -> Option<u64> {
     v["sympy_cse_ops"].as_u64()
 }
 
-/// The modelgen binary: `C3P_MODELGEN`, else `<target>/release/modelgen`, built with
-/// `cargo build --release -p modelgen` if it is not there yet.
+/// The modelgen binary: `C3P_MODELGEN`, else `<target>/release/modelgen`, (re)built with
+/// `cargo build --release -p modelgen` first so that it is never stale (a no-op when fresh).
 pub fn modelgen_binary(ctx: &mut Ctx) -> Option<PathBuf> {
     if let Some(p) = std::env::var_os("C3P_MODELGEN") {
         return Some(PathBuf::from(p));
     }
     let bin = ctx.target.join("release/modelgen");
-    if !bin.exists() {
-        eprintln!("bench: building the modelgen release binary…");
-        let r = run(ctx.cargo().args(["build", "--quiet", "--release", "-p", "modelgen", "--bin", "modelgen"])
-            .env("CARGO_TARGET_DIR", &ctx.target)
-            .current_dir(&ctx.root));
-        if let Err(e) = r {
+    eprintln!("bench: cargo build --release -p modelgen…");
+    let r = run(ctx
+        .cargo()
+        .args(["build", "--quiet", "--release", "-p", "modelgen", "--bin", "modelgen"])
+        .env("CARGO_TARGET_DIR", &ctx.target)
+        .current_dir(&ctx.root));
+    match r {
+        Ok(_) if bin.exists() => Some(bin),
+        Ok(_) => {
+            ctx.note(format!("{} missing after building modelgen: generator_s and the N-caster growth are null", bin.display()));
+            None
+        }
+        Err(e) if bin.exists() => {
+            ctx.note(format!("building modelgen failed, using the existing (maybe stale) binary: {}", e.lines().last().unwrap_or("")));
+            Some(bin)
+        }
+        Err(e) => {
             ctx.note(format!("modelgen binary not available ({}): generator_s and the N-caster growth are null", e.lines().last().unwrap_or("")));
-            return None;
+            None
         }
     }
-    Some(bin).filter(|b| b.exists())
 }
 
 /// Runs `modelgen --robot <robot> --out <out>` `runs` times; returns the minimum wall time.
