@@ -204,7 +204,7 @@ fn print_table(s: &Value, rows: &[growth::Row]) {
         _ => None,
     };
     println!("\nC3P benchmark{}", if s["smoke"] == true { " (smoke: few repetitions)" } else { "" });
-    println!("{:<44} {:>14} {:>14}  {}", "figure", "value", "target", "");
+    println!("{:<44} {:>14} {:>14}  verdict", "figure", "value", "target");
     let line = |name: &str, val: String, target: &str, ok: Option<bool>| {
         println!("{:<44} {:>14} {:>14}  {}", name, val, target, if target.is_empty() { "" } else { verdict(ok) });
     };
