@@ -13,9 +13,9 @@
 
 #![allow(unused_variables, clippy::all)]
 /// Number of casters.
-pub const N_CASTERS: usize = 3usize;
+pub const N_CASTERS: usize = 3;
 /// Number of generalized coordinates `(X, Y, φ, θs_1..N, θx_1..N)`.
-pub const N_Q: usize = 9usize;
+pub const N_Q: usize = 9;
 /// Hip angles `α_i` [rad] in the platform frame, baked in from the description.
 pub const ALPHA: [f64; N_CASTERS] = [
     0.5235987755982988,
@@ -29,9 +29,9 @@ pub const DESCRIPTION_HASH: &str = "e251126f744ae6e4e7faca887b2073b961a470dbd234
 /// SHA-256 of the emitted equations (changes when the model changes).
 pub const MODEL_HASH: &str = "bf3e0ff1399ce9adcc66529033dc52dd1db44421de5d0bb08501ed08268ce95f";
 /// Floating-point operations of `mr_hr` after CSE.
-pub const MR_HR_OPS: usize = 300usize;
+pub const MR_HR_OPS: usize = 300;
 /// Floating-point operations of `rhs` after CSE.
-pub const RHS_OPS: usize = 368usize;
+pub const RHS_OPS: usize = 368;
 /// Physical parameters (runtime values; SI units).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Params {

@@ -339,14 +339,15 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
         let v = emit::float_literal(desc.parameters.physical(f));
         quote!(#id: #v,)
     }).collect();
-    let n_q = 3 + 2 * n;
-    let mr_hr_ops = ops.get("mr_hr");
-    let rhs_ops = ops.get("rhs");
+    let n_q = proc_macro2::Literal::usize_unsuffixed(3 + 2 * n);
+    let mr_hr_ops = proc_macro2::Literal::usize_unsuffixed(ops.get("mr_hr"));
+    let rhs_ops = proc_macro2::Literal::usize_unsuffixed(ops.get("rhs"));
+    let n_lit = proc_macro2::Literal::usize_unsuffixed(n);
     let name = &desc.name;
     let file = quote! {
         #![allow(unused_variables, clippy::all)]
         /// Number of casters.
-        pub const N_CASTERS: usize = #n;
+        pub const N_CASTERS: usize = #n_lit;
         /// Number of generalized coordinates `(X, Y, φ, θs_1..N, θx_1..N)`.
         pub const N_Q: usize = #n_q;
         /// Hip angles `α_i` [rad] in the platform frame, baked in from the description.

@@ -1,0 +1,129 @@
+//! Shared helpers of the modelgen integration tests.
+#![allow(dead_code)]
+
+use modelgen::description::{Description, PHYSICAL};
+use modelgen::expr::ExprId;
+use modelgen::model::Model;
+
+/// Deterministic pseudo-random numbers (xorshift64*), so failures reproduce.
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next_f64(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next_f64()
+    }
+}
+
+pub fn c3p() -> Description {
+    Description::parse(include_str!("../../../robots/c3p.toml")).unwrap()
+}
+
+/// A description with other hip angles (and the C3P's parameters).
+pub fn with_hips(alpha_deg: &[f64]) -> Description {
+    let mut d = c3p();
+    d.name = format!("test-{}", alpha_deg.len());
+    d.casters = alpha_deg.iter().map(|&a| modelgen::description::Caster { alpha_deg: a }).collect();
+    d
+}
+
+/// One random state and parameter set.
+pub struct Sample {
+    pub params: Vec<(&'static str, f64)>,
+    pub q: Vec<f64>,
+    pub pdot: [f64; 3],
+}
+
+pub fn sample(rng: &mut Rng, n_casters: usize, random_params: bool, defaults: &Description) -> Sample {
+    let params = PHYSICAL
+        .iter()
+        .map(|(f, _, _)| {
+            let v = defaults.parameters.physical(f);
+            let v = if !random_params {
+                v
+            } else if *f == "e_l" {
+                rng.range(0.0, 1.0)
+            } else {
+                v * rng.range(0.5, 2.0)
+            };
+            (*f, v)
+        })
+        .collect();
+    let mut q = vec![rng.range(-2.0, 2.0), rng.range(-2.0, 2.0), rng.range(-3.2, 3.2)];
+    for _ in 0..n_casters {
+        q.push(rng.range(-6.3, 6.3));
+    }
+    for _ in 0..n_casters {
+        q.push(rng.range(-10.0, 10.0));
+    }
+    Sample { params, q, pdot: [rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.5, 1.5)] }
+}
+
+/// The symbol environment of a sample for `Ctx::eval` (rates: ṗ, and `qdot_all` if given).
+pub fn env(model: &Model, s: &Sample, qdot_all: Option<&[f64]>) -> Vec<f64> {
+    let mut env = vec![0.0; model.ctx.n_syms()];
+    for (f, v) in &s.params {
+        env[model.robot.params[f] as usize] = *v;
+    }
+    let sys = &model.robot.system;
+    for (k, c) in sys.coords.iter().enumerate() {
+        env[c.q as usize] = s.q[k];
+    }
+    for (k, &i) in sys.independent.iter().enumerate() {
+        env[sys.coords[i].qdot as usize] = s.pdot[k];
+    }
+    if let Some(qd) = qdot_all {
+        for (k, c) in sys.coords.iter().enumerate() {
+            env[c.qdot as usize] = qd[k];
+        }
+    }
+    env
+}
+
+pub fn eval(model: &Model, e: ExprId, env: &[f64]) -> f64 {
+    model.ctx.eval(e, env)
+}
+
+/// Worst relative deviation, scaled by the largest entry of `want`.
+pub fn rel_dev(got: &[f64], want: &[f64]) -> f64 {
+    let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
+    got.iter().zip(want).fold(0.0f64, |m, (g, w)| m.max((g - w).abs() / scale))
+}
+
+/// Smallest eigenvalue of a symmetric 3×3 matrix (cyclic Jacobi).
+pub fn min_eig3(mut a: [[f64; 3]; 3]) -> f64 {
+    for _ in 0..50 {
+        for (p, q) in [(0, 1), (0, 2), (1, 2)] {
+            if a[p][q].abs() < 1e-300 {
+                continue;
+            }
+            let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+            let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+            let t = if theta == 0.0 { 1.0 } else { t };
+            let c = 1.0 / (t * t + 1.0).sqrt();
+            let s = t * c;
+            let mut b = a;
+            for k in 0..3 {
+                b[k][p] = c * a[k][p] - s * a[k][q];
+                b[k][q] = s * a[k][p] + c * a[k][q];
+            }
+            let b2 = b;
+            for k in 0..3 {
+                b[p][k] = c * b2[p][k] - s * b2[q][k];
+                b[q][k] = s * b2[p][k] + c * b2[q][k];
+            }
+            a = b;
+        }
+    }
+    a[0][0].min(a[1][1]).min(a[2][2])
+}
+
+pub fn det3(m: &[[f64; 3]; 3]) -> f64 {
+    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+}
