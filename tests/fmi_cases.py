@@ -49,7 +49,13 @@ def expect_error(inst: Instance, fn_name: str, call, *values):
 
 
 def usable(inst: Instance, initialized=True):
-    """The instance still answers: getReal works, and a step works if initialized."""
+    """The instance still answers: getReal works and a step works if initialized; before
+    initialization (fmi2GetReal not allowed there) a valid fmi2SetReal works."""
+    if not initialized:
+        vr = (c_uint * 1)(inst.fmu.vr["tau[1]"])
+        v = (c_double * 1)(0.0)
+        assert call_status(lambda: inst.s.fmi2SetReal(inst.s.component, vr, 1, v)) == OK
+        return
     assert np.all(np.isfinite(inst.get(["X", "Y", "phi"])))
     if initialized:
         t = inst.t
@@ -217,16 +223,23 @@ def case_nonfinite_inputs(fmu):
 
 
 def case_nonfinite_parameters(fmu):
+    names = ("d", "M_p", "e_l", "theta_s_0[2]", "v_0[1]", "rel_tol", "lambda2")
     inst = fresh(fmu, init=False)
     s = inst.s
-    for name in ("d", "M_p", "e_l", "theta_s_0[2]", "v_0[1]", "rel_tol", "lambda2"):
-        old = inst.get1(name)
-        for x in (float("nan"), float("inf")):
+    s.setupExperiment(startTime=0.0)
+    for name in names:                     # in Instantiated state
+        for x in (float("nan"), float("inf"), float("-inf")):
             vr = (c_uint * 1)(fmu.vr[name])
             v = (c_double * 1)(x)
             expect_error(inst, "fmi2SetReal", lambda: s.fmi2SetReal(s.component, vr, 1, v), x)
-            assert inst.get1(name) == old, (name, x)
-    inst.initialize({"mode": 0})     # defaults still valid: initializes fine
+    s.enterInitializationMode()
+    for name in names:                     # not taken; also refused in Initialization mode
+        assert inst.get1(name) == float(fmu.vars[name].start), name
+        vr = (c_uint * 1)(fmu.vr[name])
+        v = (c_double * 1)(float("nan"))
+        expect_error(inst, "fmi2SetReal", lambda: s.fmi2SetReal(s.component, vr, 1, v))
+        assert inst.get1(name) == float(fmu.vars[name].start), name
+    assert call_status(lambda: s.fmi2ExitInitializationMode(s.component)) == OK
     usable(inst)
 
 
@@ -271,12 +284,17 @@ def case_mode_refused(fmu):
     for m in (2, -1, 7):
         v = (c_int * 1)(m)
         expect_error(inst, "fmi2SetInteger", lambda: s.fmi2SetInteger(s.component, vr, 1, v), m)
-        assert s.getInteger([fmu.vr["mode"]])[0] == 0
     inst.set({"mode": 1})
-    assert s.getInteger([fmu.vr["mode"]])[0] == 1
-    inst.initialize({"v_0": [0.0, 0.0, 0.0]}, {"v_ref": [0.1, 0.0, 0.0]})
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    assert s.getInteger([fmu.vr["mode"]])[0] == 1          # the valid set was taken
+    v = (c_int * 1)(3)
+    expect_error(inst, "fmi2SetInteger", lambda: s.fmi2SetInteger(s.component, vr, 1, v), 3)
+    assert s.getInteger([fmu.vr["mode"]])[0] == 1          # the refused one not
+    inst.set({"v_ref": [0.0, 0.1, 0.0]})   # theta_s = 0: Y is actuated (X is not)
+    s.exitInitializationMode()
     usable(inst)
-    assert inst.get1("v[1]") > 0.0      # mode 1 active: the loop accelerates towards v_ref
+    assert inst.get1("v[2]") > 0.0      # mode 1 active: the loop accelerates towards v_ref
 
 
 def case_capabilities_off(fmu):
@@ -366,12 +384,16 @@ def case_discard_absurd_torque(fmu):
     inst.set({"tau": [0.1, -0.1, 0.05]})
     if t_last == 0.2:
         assert np.array_equal(y, ref.get(names))      # state is that at the last good time
-        inst.step(0.1, 0.2)
+    # with sane inputs again the run must go on from the last successful time
+    inst.log.clear()
+    st = call_status(lambda: inst.s.fmi2DoStep(inst.s.component, t_last, 0.3 - t_last, 1))
+    assert st == OK, (f"after the Discard, with sane torques, fmi2DoStep(t = {t_last}, "
+                      f"h = {0.3 - t_last}) returned {st} instead of OK; log: {inst.log}")
+    if t_last == 0.2:
         ref.step(0.1, 0.2)
-        assert np.array_equal(inst.get(names), ref.get(names))
-    else:
-        inst.step(0.3 - t_last, t_last)
-        assert abs(inst.get1("X")) < 1e3
+        got, exp = inst.get(names), ref.get(names)
+        # same state, same inputs: equal up to the solver's different internal step sequence
+        assert np.max(np.abs(got - exp)) < 1e-9, (got, exp)
 
 
 def case_discard_step_limit(fmu):

@@ -61,14 +61,35 @@ class Fmu:
         shutil.rmtree(self.dir, ignore_errors=True)
 
 
+# fmpy's native logger proxy (which formats the variadic message) keeps ONE global target
+# logger, so every instance uses the same C callback and we dispatch on componentEnvironment.
+_LOG_TARGETS: dict = {}
+_NEXT_KEY = [1]
+
+
+def _dispatch(env, instance_name, status, category, message):
+    target = _LOG_TARGETS.get(env or 0)
+    entry = (status, (category or b"").decode(errors="replace"),
+             (message or b"").decode(errors="replace"))
+    if target is not None:
+        target.append(entry)
+
+
+_LOGGER_C = fmi2CallbackLoggerTYPE(_dispatch)
+
+
 class Instance:
     def __init__(self, fmu: Fmu, name: str = "c3p", logging: bool = True):
         self.fmu = fmu
         self.log: list[tuple[int, str, str]] = []   # (status, category, message)
+        self._key = _NEXT_KEY[0]
+        _NEXT_KEY[0] += 1
+        _LOG_TARGETS[self._key] = self.log
         cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(self._logger)
+        cb.logger = _LOGGER_C
         cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        cb.componentEnvironment = self._key
         addLoggerProxy(byref(cb))
         self._cb = cb
         md = fmu.md
@@ -80,10 +101,6 @@ class Instance:
         )
         self.s.instantiate(loggingOn=logging, callbacks=cb)
         self.t = 0.0
-
-    def _logger(self, env, instance_name, status, category, message):
-        self.log.append((status, (category or b"").decode(errors="replace"),
-                         (message or b"").decode(errors="replace")))
 
     # ------------------------------------------------------------------ values
     def vr(self, names):

@@ -51,6 +51,7 @@ def test_constraints_hold_along_trajectory(fmu, sc_id):
     accelerations and v_body = R^T v, at every sample, from the outputs alone."""
     out, _ = fmu_run(fmu, sc_id)
     worst = 0.0
+    which = None
     for j in range(0, len(out["t"]), 4):
         phi, ts, v, a = out["phi"][j], out["theta_s"][j], out["v"][j], out["a"][j]
         A = K.A_stack(phi, ts, DEFAULT)
@@ -58,14 +59,19 @@ def test_constraints_hold_along_trajectory(fmu, sc_id):
         e1 = np.max(np.abs(out["theta_s_dot"][j] - A[3:] @ v)) / scale
         e2 = np.max(np.abs(out["theta_x_dot"][j] - A[:3] @ v)) / scale
         qxdd, qsdd = K.joint_accelerations(phi, ts, v, a, DEFAULT)
-        acc_scale = max(1e-12, np.max(np.abs(np.concatenate([qxdd, qsdd]))))
+        # scale of the terms of eq. (7): A pdd, and inside g_cs products of size
+        # |A|^2 |v|^2 min(r, d), which cancel near the aligned (singular) states
+        acc_scale = max(1e-12, np.max(np.abs(A)) * np.max(np.abs(a)),
+                        (np.max(np.abs(A)) * np.max(np.abs(v))) ** 2 * min(DEFAULT.r, DEFAULT.d))
         e3 = np.max(np.abs(np.concatenate([out["theta_x_ddot"][j] - qxdd,
                                            out["theta_s_ddot"][j] - qsdd]))) / acc_scale
         e4 = np.max(np.abs(out["v_body"][j] - K.body_velocity(phi, v))) / max(1e-12, np.max(np.abs(v)))
         e5 = abs(out["power"][j] - out["tau_applied"][j] @ out["theta_x_dot"][j]) / max(
             1e-12, np.abs(out["tau_applied"][j]).max() * np.abs(out["theta_x_dot"][j]).max())
-        worst = max(worst, e1, e2, e3, e4, e5)
-    assert worst <= 1e-9, worst
+        errs = (e1, e2, e3, e4, e5)
+        if max(errs) > worst:
+            worst, which = max(errs), (float(out["t"][j]), errs)
+    assert worst <= 1e-9, (worst, "at t, (ts_dot, tx_dot, eq7, v_body, power):", which)
 
 
 def test_pure_translation_keeps_steering(fmu):

@@ -72,7 +72,9 @@ def test_fig7p_outcomes(fmu):
     t, ts = out["t"], out["theta_s"]
     assert _settle(t, ts[:, 2], ts[-1, 2]) == pytest.approx(1.9, abs=0.1)
     assert np.ptp(ts[-1]) < 1e-6 and np.degrees(ts[-1, 0]) == pytest.approx(-90.0, abs=1.0)
-    assert np.all(np.diff(ts[:, 0]) <= 1e-12) and np.all(np.diff(ts[:, 1]) <= 1e-12)  # monotone
+    # casters 1, 2 turn monotonically towards -90 deg until they are done (~1.0 / 1.4 s)
+    m = t <= 1.4
+    assert np.all(np.diff(ts[m, 0]) < 0) and np.all(np.diff(ts[m, 1]) < 0)
     assert abs(out["v"][-1, 0] - 0.544) < 1e-3
 
 
