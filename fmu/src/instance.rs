@@ -243,7 +243,10 @@ impl Instance {
         }
     }
 
-    const GET_PHASES: [Phase; 3] = [Phase::InitializationMode, Phase::StepComplete, Phase::Terminated];
+    /// Values can be read in every state (in `Instantiated` they follow the parameters set so
+    /// far; FMI 2.0 does not require this, it is harmless and convenient).
+    const GET_PHASES: [Phase; 4] =
+        [Phase::Instantiated, Phase::InitializationMode, Phase::StepComplete, Phase::Terminated];
 
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Status {
         if let Err(s) = self.require("fmi2GetReal", &Self::GET_PHASES) {
@@ -482,6 +485,9 @@ impl Instance {
         match result {
             Ok(()) => Status::Ok,
             Err(e) => {
+                // The step-size proposal of a failed step is useless for the next one (other
+                // inputs, or a shorter step): let the solver choose anew.
+                self.core.h = 0.0;
                 let msg = format!(
                     "{F}: {e}; the step from t = {t} to {t_end} is discarded, the state is that at the last successful time {}",
                     self.core.t
@@ -572,8 +578,9 @@ mod tests {
     fn wrong_state_unknown_vr_wrong_type() {
         let mut i = inst();
         let mut v = [0.0];
-        assert_eq!(i.get_real(&[vr("X")], &mut v), Status::Error);
-        assert!(last_msg(&i).contains("fmi2GetReal"));
+        assert_eq!(i.get_real(&[vr("X")], &mut v), Status::Ok);
+        assert_eq!(i.exit_initialization_mode(), Status::Error);
+        assert!(last_msg(&i).contains("fmi2ExitInitializationMode"));
         assert_eq!(i.do_step(0.0, 0.1), Status::Error);
         assert!(last_msg(&i).contains("fmi2DoStep"));
         let mut i = initialized(0);
@@ -665,8 +672,8 @@ mod tests {
         assert!((get(&mut i, "Y") - 0.5 * t_last).abs() < 1e-9);
         assert_eq!(i.logger.messages().last().unwrap().0, Status::Discard);
         // the next step starts there
-        assert_eq!(i.do_step(t_last, 0.1), Status::Ok);
-        assert_eq!(i.core.t, t_last + 0.1);
+        assert_eq!(i.do_step(t_last, 0.01), Status::Ok);
+        assert_eq!(i.core.t, t_last + 0.01);
     }
 
     #[test]

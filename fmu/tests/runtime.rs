@@ -1,0 +1,335 @@
+//! Runtime tests through the safe Rust API: spec §8 reference values, mode-1 tracking, the §7
+//! fig6a scenario, energy balance, FMU state round trips, many instances on several threads.
+
+use c3p_fmu::control::dls_torque;
+use c3p_fmu::fmi2_types::Status;
+use c3p_fmu::instance::{Instance, StatusKind};
+use c3p_fmu::linalg::Cholesky;
+use c3p_fmu::logger::{Logger, Sink};
+use c3p_fmu::model::{evaluate, outputs, Inputs, ModelParams, NS};
+use c3p_fmu::state_bytes;
+use c3p_fmu::variables::table;
+use c3p_generated::{self as gen, N_Q};
+
+fn deg(d: f64) -> f64 {
+    d * std::f64::consts::PI / 180.0
+}
+
+struct Ts {
+    q: [f64; N_Q],
+    pdot: [f64; 3],
+    pdd_fwd: [f64; 3],
+    tau_inv: [f64; 3],
+    pdd_inv: [f64; 3],
+    t: f64,
+}
+
+/// Spec §8 test states and their reference values.
+fn test_states() -> Vec<Ts> {
+    vec![
+        Ts {
+            q: [0.0; N_Q],
+            pdot: [0.0, 0.5, 0.0],
+            pdd_fwd: [2.947998946162e-18, 3.305785123967e-01, 1.486979979008e+00],
+            tau_inv: [1.613249139175e-01, -1.760483000330e-05, 8.065365454371e-02],
+            pdd_inv: [5.945469690484e-19, 1.999677385382e-01, 2.998913689252e-01],
+            t: 3.781250000000e+00,
+        },
+        Ts {
+            q: [0.1, -0.2, 0.3, deg(45.0), deg(-45.0), deg(90.0), 0.0, 0.0, 0.0],
+            pdot: [0.2, -0.1, 0.3],
+            pdd_fwd: [-6.723029704912e-01, -1.057466422454e-01, 1.387653340145e+00],
+            tau_inv: [9.985407618762e-02, 2.038643021532e-01, -1.420444776752e-01],
+            pdd_inv: [9.998216948751e-02, 1.999045636718e-01, 2.999662382261e-01],
+            t: 9.091828185495e-01,
+        },
+        Ts {
+            q: [1.0, 2.0, -0.7, deg(135.0), deg(20.0), deg(-100.0), 1.0, 2.0, 3.0],
+            pdot: [-0.4, 0.3, -0.5],
+            pdd_fwd: [-4.448702360794e-01, -4.324620812120e-01, 8.765981686503e-01],
+            tau_inv: [7.014919819060e-01, 9.963560015419e-01, 8.038375731273e-01],
+            pdd_inv: [1.023228269806e-01, 1.945711201995e-01, 2.823068041347e-01],
+            t: 4.233645770592e+00,
+        },
+    ]
+}
+
+fn close(a: &[f64], b: &[f64], rel: f64) {
+    let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
+    for (x, y) in a.iter().zip(b) {
+        assert!((x - y).abs() <= rel * scale, "{a:?} vs {b:?}");
+    }
+}
+
+fn state_of(ts: &Ts) -> [f64; NS] {
+    let mut y = [0.0; NS];
+    y[..N_Q].copy_from_slice(&ts.q);
+    y[N_Q..N_Q + 3].copy_from_slice(&ts.pdot);
+    y
+}
+
+#[test]
+fn spec_reference_values_forward_inverse_energy() {
+    let p = ModelParams::default();
+    for ts in test_states() {
+        let y = state_of(&ts);
+        let mut inp = Inputs::new(0.0);
+        inp.tau = [0.5, -0.3, 0.2];
+        let ev = evaluate(&p, &inp, 0.0, &y);
+        close(&ev.pdd, &ts.pdd_fwd, 1e-10);
+        let o = outputs(&p, &inp, 0.0, &y);
+        assert!((o.kinetic_energy - ts.t).abs() < 1e-10 * ts.t);
+
+        let (m, h) = gen::mr_hr(&p.phys, &ts.q, &ts.pdot);
+        let jx = gen::j_inx(&p.phys, &ts.q);
+        let chol = Cholesky::new(&m).unwrap();
+        let tau = dls_torque(&jx, &chol, &h, &[0.1, 0.2, 0.3], 1e-2);
+        close(&tau, &ts.tau_inv, 1e-9);
+        let achieved = gen::rhs(&p.phys, &ts.q, &ts.pdot, &tau).pdd;
+        close(&achieved, &ts.pdd_inv, 1e-9);
+    }
+}
+
+#[test]
+fn mode1_acceleration_equals_generated_rhs_with_controller_torque() {
+    let p = ModelParams { mode: 1, ..ModelParams::default() };
+    for ts in test_states() {
+        let mut y = state_of(&ts);
+        y[NS - 3..].copy_from_slice(&[0.01, -0.02, 0.03]);
+        let mut inp = Inputs::new(0.0);
+        inp.v_ref = [0.3, 0.1, -0.2];
+        inp.a_ref = [0.05, 0.0, 0.1];
+        let ev = evaluate(&p, &inp, 0.7, &y);
+        let r = gen::rhs(&p.phys, &ts.q, &ts.pdot, &ev.tau);
+        close(&ev.pdd, &r.pdd, 1e-12);
+        // e uses the extrapolated reference and the sensed velocity (exact without slip)
+        for k in 0..3 {
+            let want = inp.v_ref[k] + inp.a_ref[k] * 0.7 - ts.pdot[k];
+            assert!((ev.e[k] - want).abs() < 1e-12);
+        }
+    }
+}
+
+/// Eq. (7) outputs agree with finite differences of the simulated rates.
+#[test]
+fn eq7_accelerations_match_trajectory() {
+    let mut i = new_instance();
+    set(&mut i, &[("theta_s_0[1]", deg(45.0)), ("theta_s_0[2]", deg(-45.0)), ("theta_s_0[3]", deg(90.0))]);
+    set(&mut i, &[("v_0[1]", 0.2), ("v_0[2]", -0.1), ("v_0[3]", 0.3)]);
+    init(&mut i);
+    set(&mut i, &[("tau[1]", 0.3), ("tau[2]", -0.2), ("tau[3]", 0.1)]);
+    let dt = 1e-4;
+    let names = ["theta_s_dot[1]", "theta_x_dot[2]", "v[3]"];
+    let acc = ["theta_s_ddot[1]", "theta_x_ddot[2]", "a[3]"];
+    let r0: Vec<f64> = names.iter().map(|n| get(&mut i, n)).collect();
+    let a0: Vec<f64> = acc.iter().map(|n| get(&mut i, n)).collect();
+    assert_eq!(i.do_step(0.0, dt), Status::Ok);
+    let r1: Vec<f64> = names.iter().map(|n| get(&mut i, n)).collect();
+    let a1: Vec<f64> = acc.iter().map(|n| get(&mut i, n)).collect();
+    for k in 0..3 {
+        let fd = (r1[k] - r0[k]) / dt;
+        let mid = 0.5 * (a0[k] + a1[k]);
+        assert!((fd - mid).abs() < 1e-6 * mid.abs().max(1.0), "{}: fd {fd} vs {mid}", acc[k]);
+    }
+}
+
+fn new_instance() -> Instance {
+    let mut i = Instance::new(Logger::new(Sink::Memory(Vec::new()), "rt", false));
+    assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
+    i
+}
+
+fn vr(name: &str) -> u32 {
+    table().iter().find(|v| v.name == name).unwrap_or_else(|| panic!("{name}")).vr
+}
+
+fn set(i: &mut Instance, vals: &[(&str, f64)]) {
+    let vrs: Vec<u32> = vals.iter().map(|(n, _)| vr(n)).collect();
+    let xs: Vec<f64> = vals.iter().map(|(_, x)| *x).collect();
+    assert_eq!(i.set_real(&vrs, &xs), Status::Ok);
+}
+
+fn get(i: &mut Instance, name: &str) -> f64 {
+    let mut v = [0.0];
+    assert_eq!(i.get_real(&[vr(name)], &mut v), Status::Ok);
+    v[0]
+}
+
+fn init(i: &mut Instance) {
+    assert_eq!(i.enter_initialization_mode(), Status::Ok);
+    assert_eq!(i.exit_initialization_mode(), Status::Ok);
+}
+
+/// Spec §7 fig6a: θs0 = 0, Ẏ ramp 0.17 m/s² to 3.2 s, controller gains 0, DLS λ² = 1e-2.
+#[test]
+fn fig6a_open_loop_ramp() {
+    let mut i = new_instance();
+    assert_eq!(i.set_integer(&[vr("mode")], &[1]), Status::Ok);
+    set(&mut i, &[("K_p", 0.0), ("K_i", 0.0)]);
+    init(&mut i);
+    set(&mut i, &[("v_ref[2]", 0.0), ("a_ref[2]", 0.17)]);
+    let dt = 0.01;
+    let mut max_tau: f64 = 0.0;
+    for k in 0..600 {
+        if k == 320 {
+            set(&mut i, &[("v_ref[2]", 0.544), ("a_ref[2]", 0.0)]);
+        }
+        assert_eq!(i.do_step(k as f64 * dt, dt), Status::Ok);
+        for n in ["tau_applied[1]", "tau_applied[2]", "tau_applied[3]"] {
+            max_tau = max_tau.max(get(&mut i, n).abs());
+        }
+    }
+    let ydot = get(&mut i, "v[2]");
+    let y = get(&mut i, "Y");
+    assert!((ydot - 0.543912).abs() < 2e-6, "Ydot(6) = {ydot}");
+    assert!((y - 2.393214).abs() < 2e-6, "Y(6) = {y}");
+    assert!((max_tau - 0.0686).abs() < 1e-4, "max tau {max_tau}");
+    for n in ["theta_s[1]", "theta_s[2]", "theta_s[3]", "X", "phi"] {
+        assert!(get(&mut i, n).abs() < 1e-12, "{n}");
+    }
+}
+
+/// Closed loop: pure rotation reference (a regular configuration), the PI removes the DLS bias.
+#[test]
+fn mode1_pi_tracks_rotation() {
+    let mut i = new_instance();
+    assert_eq!(i.set_integer(&[vr("mode")], &[1]), Status::Ok);
+    set(&mut i, &[("theta_s_0[1]", deg(10.0)), ("theta_s_0[2]", deg(-20.0)), ("theta_s_0[3]", deg(30.0))]);
+    init(&mut i);
+    set(&mut i, &[("v_ref[3]", 0.5)]);
+    for k in 0..1000 {
+        assert_eq!(i.do_step(k as f64 * 0.01, 0.01), Status::Ok);
+    }
+    assert!((get(&mut i, "v[3]") - 0.5).abs() < 1e-4, "{}", get(&mut i, "v[3]"));
+    assert!(get(&mut i, "v[1]").abs() < 1e-4);
+    assert!(get(&mut i, "v[2]").abs() < 1e-4);
+    assert!(get(&mut i, "det_J_inx").abs() > 1.0);
+    assert!((get(&mut i, "v_ref_eff[3]") - 0.5).abs() < 1e-15);
+}
+
+/// dT/dt = τ·θ̇x (spec §5): kinetic energy change equals the integrated wheel power.
+#[test]
+fn energy_balance_mode0() {
+    let mut i = new_instance();
+    set(&mut i, &[("theta_s_0[1]", 0.3), ("theta_s_0[2]", -1.0), ("theta_s_0[3]", 2.0), ("v_0[1]", 0.1)]);
+    init(&mut i);
+    set(&mut i, &[("tau[1]", 0.2), ("tau[2]", -0.1), ("tau[3]", 0.15)]);
+    let t0 = get(&mut i, "kinetic_energy");
+    let dt = 1e-3;
+    let mut work = 0.0;
+    let mut p_prev = get(&mut i, "power");
+    for k in 0..2000 {
+        assert_eq!(i.do_step(k as f64 * dt, dt), Status::Ok);
+        let p = get(&mut i, "power");
+        work += 0.5 * (p + p_prev) * dt;
+        p_prev = p;
+    }
+    let t1 = get(&mut i, "kinetic_energy");
+    assert!(((t1 - t0) - work).abs() < 1e-5 * work.abs().max(1e-3), "dT {} vs W {work}", t1 - t0);
+}
+
+fn run_steps(i: &mut Instance, t0: f64, n: usize) -> Vec<f64> {
+    let mut out = Vec::new();
+    for k in 0..n {
+        let t = t0 + k as f64 * 0.05;
+        // input changes on the way, including a new reference mid-run
+        if k == 3 {
+            set(i, &[("v_ref[1]", 0.2), ("a_ref[1]", 0.1), ("a_ref[3]", -0.05)]);
+        }
+        assert_eq!(i.do_step(t, 0.05), Status::Ok);
+        for n in ["X", "Y", "phi", "theta_s[3]", "tau_applied[2]", "e_int[1]"] {
+            out.push(get(i, n));
+        }
+    }
+    out
+}
+
+#[test]
+fn fmu_state_round_trip_is_bit_exact_also_in_another_instance() {
+    let mut a = new_instance();
+    assert_eq!(a.set_integer(&[vr("mode")], &[1]), Status::Ok);
+    set(&mut a, &[("theta_s_0[1]", 0.7), ("theta_s_0[2]", -0.7), ("theta_s_0[3]", 1.5)]);
+    init(&mut a);
+    set(&mut a, &[("v_ref[2]", 0.1), ("a_ref[2]", 0.17)]);
+    for k in 0..7 {
+        assert_eq!(a.do_step(k as f64 * 0.05, 0.05), Status::Ok);
+    }
+    let t = a.core.t;
+    let saved = a.get_state();
+    let bytes = state_bytes::serialize(&saved);
+    let first = run_steps(&mut a, t, 20);
+    // restore into the same instance
+    assert_eq!(a.set_state(&saved), Status::Ok);
+    let again = run_steps(&mut a, t, 20);
+    assert_eq!(first.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), again.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+    // restore the serialized bytes into a fresh instance that was never initialized
+    let mut b = Instance::new(Logger::new(Sink::Memory(Vec::new()), "other", false));
+    assert_eq!(b.set_state(&state_bytes::deserialize(&bytes).unwrap()), Status::Ok);
+    let third = run_steps(&mut b, t, 20);
+    assert_eq!(first.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), third.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+    assert_eq!(b.get_real_status(StatusKind::LastSuccessfulTime).unwrap(), a.core.t);
+}
+
+#[test]
+fn many_instances_on_several_threads_agree() {
+    let run = |mode: i32| {
+        let mut i = new_instance();
+        assert_eq!(i.set_integer(&[vr("mode")], &[mode]), Status::Ok);
+        set(&mut i, &[("theta_s_0[1]", 0.2), ("v_0[2]", 0.1)]);
+        init(&mut i);
+        set(&mut i, &[("tau[1]", 0.1), ("v_ref[1]", 0.3)]);
+        for k in 0..100 {
+            assert_eq!(i.do_step(k as f64 * 0.02, 0.02), Status::Ok);
+        }
+        (get(&mut i, "X").to_bits(), get(&mut i, "theta_s[1]").to_bits())
+    };
+    let expect = [run(0), run(1)];
+    let handles: Vec<_> = (0..8).map(|k| std::thread::spawn(move || (k % 2, run((k % 2) as i32)))).collect();
+    for h in handles {
+        let (m, r) = h.join().unwrap();
+        assert_eq!(r, expect[m]);
+    }
+}
+
+#[test]
+fn non_physics_defaults_equal_robot_description() {
+    let toml = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../robots/c3p.toml")).unwrap();
+    let mut in_params = false;
+    let mut found = 0;
+    let d = ModelParams::default();
+    for line in toml.lines() {
+        let line = line.split('#').next().unwrap().trim();
+        if line.starts_with('[') {
+            in_params = line == "[parameters]";
+            continue;
+        }
+        let Some((k, v)) = line.split_once('=') else { continue };
+        if !in_params {
+            continue;
+        }
+        let v: f64 = v.trim().parse().unwrap();
+        let ours = match k.trim() {
+            "K_p" => d.k_p,
+            "K_i" => d.k_i,
+            "lambda2" => d.lambda2,
+            "rel_tol" => d.rel_tol,
+            "abs_tol" => d.abs_tol,
+            "max_step" => d.max_step,
+            "h" => d.phys.h,
+            "d" => d.phys.d,
+            "r" => d.phys.r,
+            "M_p" => d.phys.m_p,
+            "I_p" => d.phys.i_p,
+            "m_w" => d.phys.m_w,
+            "I_wx" => d.phys.i_wx,
+            "I_wz" => d.phys.i_wz,
+            "m_l" => d.phys.m_l,
+            "I_l" => d.phys.i_l,
+            "e_l" => d.phys.e_l,
+            other => panic!("unexpected parameter {other} in robots/c3p.toml"),
+        };
+        assert_eq!(ours, v, "{k}");
+        found += 1;
+    }
+    assert_eq!(found, 17);
+}

@@ -1,0 +1,195 @@
+//! Project tasks.
+//!
+//! * `cargo xtask fmu`   — build the cdylib in release, write modelDescription.xml and the
+//!   documentation from the variable table, package `<workspace>/target/fmu/C3P.fmu`, check that
+//!   the binary accepts the XML's GUID, and validate with fmpy when a python with fmpy is found.
+//! * `cargo xtask regen [--check]` — regenerate (or check) `generated/src/c3p.rs`.
+//! * `cargo xtask test`  — cargo test --workspace, regen --check, build the FMU, set up
+//!   `tests/.venv` from `tests/requirements.txt`, run the Python suite.
+
+mod load;
+mod regen;
+mod zip;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+use std::time::Instant;
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("xtask lives in the workspace").to_path_buf()
+}
+
+fn cargo() -> String {
+    std::env::var("CARGO").unwrap_or_else(|_| "cargo".into())
+}
+
+fn stage(msg: &str) {
+    println!("==> {msg}");
+}
+
+fn run(cmd: &mut Command) -> Result<(), String> {
+    let shown = format!("{cmd:?}");
+    let status = cmd.status().map_err(|e| format!("cannot run {shown}: {e}"))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("{shown} failed ({status})"))
+    }
+}
+
+/// Builds the cdylib in release and returns the path of `libc3p_fmu.so` (wherever the target
+/// directory is).
+fn build_cdylib() -> Result<PathBuf, String> {
+    let out = Command::new(cargo())
+        .current_dir(workspace_root())
+        .args(["build", "--release", "-p", "c3p-fmu", "--lib", "--message-format=json-render-diagnostics"])
+        .stderr(std::process::Stdio::inherit())
+        .output()
+        .map_err(|e| format!("cannot run cargo: {e}"))?;
+    if !out.status.success() {
+        return Err("cargo build of c3p-fmu failed".into());
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    // Find the cdylib among the artifact messages: a quoted path ending in libc3p_fmu.so.
+    for line in text.lines().filter(|l| l.contains("\"compiler-artifact\"")) {
+        for piece in line.split('"') {
+            if piece.ends_with("/libc3p_fmu.so") {
+                return Ok(PathBuf::from(piece));
+            }
+        }
+    }
+    Err("cargo did not report a libc3p_fmu.so artifact".into())
+}
+
+fn find_python(root: &Path) -> Option<PathBuf> {
+    let venv = root.join("tests/.venv/bin/python");
+    let candidates = [venv, PathBuf::from("python3")];
+    candidates.into_iter().find(|p| {
+        Command::new(p)
+            .args(["-c", "import fmpy"])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .status()
+            .map(|s| s.success())
+            .unwrap_or(false)
+    })
+}
+
+const VALIDATE_PY: &str = "import sys\nfrom fmpy.validation import validate_fmu\nproblems = validate_fmu(sys.argv[1])\nfor p in problems:\n    print('   ', p)\nsys.exit(1 if problems else 0)\n";
+
+/// Builds and packages the FMU; returns its path.
+fn task_fmu() -> Result<PathBuf, String> {
+    let t0 = Instant::now();
+    let root = workspace_root();
+    stage("building the FMU library (cargo build --release -p c3p-fmu)");
+    let so = build_cdylib()?;
+    let binary = std::fs::read(&so).map_err(|e| format!("cannot read {}: {e}", so.display()))?;
+
+    stage("writing modelDescription.xml and documentation/index.html from the variable table");
+    let xml = c3p_fmu::model_description_xml();
+    let html = c3p_fmu::documentation_html();
+    let guid = c3p_fmu::guid();
+
+    stage("checking that the built binary accepts the description's GUID");
+    load::check_binary(&so, guid)?;
+
+    let out_dir = root.join("target/fmu");
+    std::fs::create_dir_all(&out_dir).map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
+    let fmu = out_dir.join("C3P.fmu");
+    stage(&format!("packaging {}", fmu.display()));
+    let bytes = zip::write_zip(&[
+        ("modelDescription.xml", xml.as_bytes()),
+        ("binaries/linux64/C3P.so", &binary),
+        ("documentation/index.html", html.as_bytes()),
+    ])?;
+    let tmp = out_dir.join("C3P.fmu.tmp");
+    std::fs::write(&tmp, &bytes).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, &fmu).map_err(|e| format!("cannot move {} into place: {e}", tmp.display()))?;
+    // Unpacked copies next to it, for reading.
+    let _ = std::fs::write(out_dir.join("modelDescription.xml"), &xml);
+    let _ = std::fs::write(out_dir.join("index.html"), &html);
+
+    let validation = match find_python(&root) {
+        None => "skipped (no python with fmpy found: tests/.venv/bin/python, python3)".to_string(),
+        Some(py) => {
+            stage(&format!("validating with fmpy ({})", py.display()));
+            let ok = Command::new(&py)
+                .args(["-c", VALIDATE_PY])
+                .arg(&fmu)
+                .status()
+                .map_err(|e| format!("cannot run {}: {e}", py.display()))?
+                .success();
+            if !ok {
+                return Err(format!("fmpy.validate_fmu reported problems in {}", fmu.display()));
+            }
+            "fmpy validate_fmu: no problems".to_string()
+        }
+    };
+    let nvars = c3p_fmu::variables::table().len();
+    println!();
+    println!("C3P.fmu    {}", fmu.display());
+    println!("size       {} bytes ({} KiB)", bytes.len(), bytes.len() / 1024);
+    println!("variables  {nvars}");
+    println!("guid       {guid}");
+    println!("validation {validation}");
+    println!("time       {:.1} s", t0.elapsed().as_secs_f64());
+    Ok(fmu)
+}
+
+fn sha256_file(p: &Path) -> Option<String> {
+    std::fs::read(p).ok().map(|b| c3p_fmu::hash::hex(&c3p_fmu::hash::sha256(&b)))
+}
+
+fn task_test() -> Result<(), String> {
+    let root = workspace_root();
+    stage("cargo test --workspace");
+    run(Command::new(cargo()).current_dir(&root).args(["test", "--workspace"]))?;
+
+    stage("regen --check: generated/src/c3p.rs is what modelgen emits from robots/c3p.toml");
+    regen::run(&["--check".to_string()])?;
+
+    let fmu = task_fmu()?;
+
+    let venv = root.join("tests/.venv");
+    let py = venv.join("bin/python");
+    if !py.exists() {
+        stage("creating tests/.venv (python3 -m venv)");
+        run(Command::new("python3").args(["-m", "venv"]).arg(&venv))?;
+    }
+    let req = root.join("tests/requirements.txt");
+    let stamp = venv.join(".requirements.sha256");
+    let want = sha256_file(&req).ok_or_else(|| format!("cannot read {}", req.display()))?;
+    if std::fs::read_to_string(&stamp).ok().as_deref() != Some(want.as_str()) {
+        stage("pip install -r tests/requirements.txt");
+        run(Command::new(&py).args(["-m", "pip", "install", "--disable-pip-version-check", "-q", "-r"]).arg(&req))?;
+        let _ = std::fs::write(&stamp, &want);
+    } else {
+        stage("tests/.venv is up to date with tests/requirements.txt");
+    }
+
+    stage("python -m pytest tests -q");
+    run(Command::new(&py).current_dir(&root).args(["-m", "pytest", "tests", "-q"]).env("C3P_FMU", &fmu))?;
+    stage("all tests passed");
+    Ok(())
+}
+
+fn usage() -> String {
+    "usage: cargo xtask <fmu | regen [--check] | test>".into()
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let result = match args.first().map(String::as_str) {
+        Some("fmu") => task_fmu().map(|_| ()),
+        Some("regen") => regen::run(&args[1..]),
+        Some("test") => task_test(),
+        _ => Err(usage()),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("xtask: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
