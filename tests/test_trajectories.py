@@ -113,3 +113,30 @@ def test_reference_extrapolation_equals_resetting(fmu):
     for k in ("X", "Y", "v", "theta_s", "tau_applied"):
         err = np.max(np.abs(a[k] - b[k]))
         assert err <= 1e-8 * max(1.0, np.max(np.abs(b[k]))), (k, err)
+
+
+def test_fmpy_simulate_fmu_fig9p(fmu_file):
+    """The same scenario through fmpy's high-level simulate_fmu (structured input array)."""
+    from fmpy import simulate_fmu
+    from traj_common import ref_run
+
+    sc = SCENARIOS["fig9p"]
+    names = ["v_ref[1]", "v_ref[2]", "v_ref[3]", "a_ref[1]", "a_ref[2]", "a_ref[3]",
+             "tau[1]", "tau[2]", "tau[3]"]
+    row = (0.5, 0.5) + (0.0,) * 7
+    inp = np.array([(0.0,) + row, (sc.T_end,) + row],
+                   dtype=[("time", float)] + [(n, float) for n in names])
+    start = {"mode": 1, "rel_tol": 1e-10, "abs_tol": 1e-12}
+    for i, x in enumerate(sc.ts0):
+        start[f"theta_s_0[{i + 1}]"] = x
+    res = simulate_fmu(fmu_file, start_values=start, input=inp, stop_time=sc.T_end,
+                       output_interval=sc.dt, output=["X", "Y", "phi", "v[1]", "v[2]", "v[3]",
+                                                      "theta_s[1]", "theta_s[2]", "theta_s[3]"])
+    ref = ref_run("fig9p")
+    assert len(res) == len(ref["t"]) and np.allclose(res["time"], ref["t"], rtol=0, atol=1e-9)
+    cols = ["X", "Y", "phi", "theta_s[1]", "theta_s[2]", "theta_s[3]", "v[1]", "v[2]", "v[3]"]
+    got = np.column_stack([res[c] for c in cols])
+    exp = np.column_stack([ref["y"][:, 0:3], ref["y"][:, 3:6], ref["y"][:, 9:12]])
+    dev = np.max(np.abs(got - exp))
+    print(f"\nfig9p via simulate_fmu: worst deviation {dev:.2e}")
+    assert dev <= sc.tol
