@@ -8,7 +8,7 @@
 use crate::fmi2_types::Status;
 use crate::logger::{Category, Logger};
 use crate::model::{derivative, outputs, Inputs, ModelParams, Outputs, NS};
-use crate::solver::{integrate, Settings, Stats};
+use crate::solver::{integrate_fsal, Settings, Stats};
 use crate::variables::{self, Causality, Field, Type, Variable};
 
 /// Where the instance is in the FMI 2.0 co-simulation state machine. A refused call leaves it
@@ -94,6 +94,10 @@ pub struct Instance {
     pub logger: Logger,
     pub core: Core,
     cache: Option<Outputs>,
+    /// f(t, y) at the current state with the current inputs, from the last step (cleared by
+    /// anything that changes inputs, parameters or state). Recomputing it gives the same bits,
+    /// so it is not part of the FMU state.
+    fsal: Option<[f64; NS]>,
     pub stats: Stats,
 }
 
@@ -103,7 +107,7 @@ fn fmt_vr(v: &Variable) -> String {
 
 impl Instance {
     pub fn new(logger: Logger) -> Self {
-        Self { logger, core: Core::new(), cache: None, stats: Stats::default() }
+        Self { logger, core: Core::new(), cache: None, fsal: None, stats: Stats::default() }
     }
 
     fn error(&mut self, msg: String) -> Status {
@@ -144,6 +148,7 @@ impl Instance {
         c.h = 0.0;
         c.last_successful_time = c.start_time;
         self.cache = None;
+        self.fsal = None;
     }
 
     pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Status {
@@ -214,6 +219,7 @@ impl Instance {
     pub fn reset(&mut self) -> Status {
         self.core = Core::new();
         self.cache = None;
+        self.fsal = None;
         self.stats = Stats::default();
         self.event("reset to the instantiated state");
         Status::Ok
@@ -390,6 +396,7 @@ impl Instance {
             self.restart_from_params();
         }
         self.cache = None;
+        self.fsal = None;
         Status::Ok
     }
 
@@ -459,17 +466,20 @@ impl Instance {
         };
         let (params, inputs) = (c.params, c.inputs);
         let before = self.stats;
-        let result = integrate(
+        let mut fsal = self.fsal.take();
+        let result = integrate_fsal(
             |tt, yy| derivative(&params, &inputs, tt, yy),
             &settings,
             &mut c.t,
             &mut c.y,
             t_end,
             &mut c.h,
+            &mut fsal,
             &mut self.stats,
         );
         c.last_successful_time = c.t;
         self.cache = None;
+        self.fsal = fsal;
         if self.logger.wants(Status::Ok, Category::Solver) {
             let s = self.stats;
             let msg = format!(
@@ -536,6 +546,7 @@ impl Instance {
     pub fn set_state(&mut self, core: &Core) -> Status {
         self.core = *core;
         self.cache = None;
+        self.fsal = None;
         self.event("FMU state restored");
         Status::Ok
     }

@@ -156,7 +156,7 @@ where
 /// between calls (≤ 0 or non-finite: choose one). The last accepted step lands exactly on
 /// `t_end`, which is then stored in `*t` bit for bit.
 pub fn integrate<const D: usize, F>(
-    mut f: F,
+    f: F,
     s: &Settings,
     t: &mut f64,
     y: &mut [f64; D],
@@ -167,11 +167,36 @@ pub fn integrate<const D: usize, F>(
 where
     F: FnMut(f64, &[f64; D]) -> [f64; D],
 {
+    integrate_fsal(f, s, t, y, t_end, h, &mut None, stats)
+}
+
+/// As [`integrate`], with the first-same-as-last derivative carried between calls: `fsal` holds
+/// f(*t, *y) if known (it must be exactly that value, e.g. the last stage of the previous call
+/// with the same right-hand side) and receives the derivative at the end on success.
+#[allow(clippy::too_many_arguments)]
+pub fn integrate_fsal<const D: usize, F>(
+    mut f: F,
+    s: &Settings,
+    t: &mut f64,
+    y: &mut [f64; D],
+    t_end: f64,
+    h: &mut f64,
+    fsal: &mut Option<[f64; D]>,
+    stats: &mut Stats,
+) -> Result<(), SolverError>
+where
+    F: FnMut(f64, &[f64; D]) -> [f64; D],
+{
     if *t >= t_end {
         return Ok(());
     }
-    let mut k1 = f(*t, y);
-    stats.evaluations += 1;
+    let mut k1 = match fsal.take() {
+        Some(k) => k,
+        None => {
+            stats.evaluations += 1;
+            f(*t, y)
+        }
+    };
     if !(*h > 0.0 && h.is_finite()) {
         *h = initial_step(&mut f, s, *t, y, &k1, t_end - *t, stats);
     }
@@ -193,18 +218,32 @@ where
         attempts += 1;
 
         let t0 = *t;
-        let y2 = lin(y, hs, &[(A21, &k1)]);
-        let k2 = f(t0 + C2 * hs, &y2);
-        let y3 = lin(y, hs, &[(A31, &k1), (A32, &k2)]);
-        let k3 = f(t0 + C3 * hs, &y3);
-        let y4 = lin(y, hs, &[(A41, &k1), (A42, &k2), (A43, &k3)]);
-        let k4 = f(t0 + C4 * hs, &y4);
-        let y5 = lin(y, hs, &[(A51, &k1), (A52, &k2), (A53, &k3), (A54, &k4)]);
-        let k5 = f(t0 + C5 * hs, &y5);
-        let y6 = lin(y, hs, &[(A61, &k1), (A62, &k2), (A63, &k3), (A64, &k4), (A65, &k5)]);
+        let mut ys = [0.0; D];
+        for i in 0..D {
+            ys[i] = y[i] + hs * (A21 * k1[i]);
+        }
+        let k2 = f(t0 + C2 * hs, &ys);
+        for i in 0..D {
+            ys[i] = y[i] + hs * (A31 * k1[i] + A32 * k2[i]);
+        }
+        let k3 = f(t0 + C3 * hs, &ys);
+        for i in 0..D {
+            ys[i] = y[i] + hs * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+        }
+        let k4 = f(t0 + C4 * hs, &ys);
+        for i in 0..D {
+            ys[i] = y[i] + hs * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+        }
+        let k5 = f(t0 + C5 * hs, &ys);
+        for i in 0..D {
+            ys[i] = y[i] + hs * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+        }
         let t_new = if lands { t_end } else { t0 + hs };
-        let k6 = f(t_new, &y6);
-        let y_new = lin(y, hs, &[(A71, &k1), (A73, &k3), (A74, &k4), (A75, &k5), (A76, &k6)]);
+        let k6 = f(t_new, &ys);
+        let mut y_new = [0.0; D];
+        for i in 0..D {
+            y_new[i] = y[i] + hs * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+        }
         let k7 = f(t_new, &y_new);
         stats.evaluations += 6;
 
@@ -238,6 +277,7 @@ where
                 *h = h.min(proposal.max(*h * fac.min(1.0)));
             }
             if lands {
+                *fsal = Some(k1);
                 return Ok(());
             }
         } else {
