@@ -8,6 +8,7 @@ by a hash of the reference sources and the scenario.
 from __future__ import annotations
 
 import hashlib
+import os
 import pathlib
 
 import numpy as np
@@ -70,8 +71,11 @@ def simulate(sc: Scenario, P: Params = DEFAULT, use_cache: bool = True):
     CACHE_DIR.mkdir(parents=True, exist_ok=True)
     path = CACHE_DIR / f"traj_{sc.id}_{_source_hash(sc, P)}.npz"
     if use_cache and path.exists():
-        d = np.load(path)
-        return {k: d[k] for k in d.files}
+        try:
+            with np.load(path) as d:
+                return {k: d[k] for k in d.files}
+        except Exception:        # truncated / concurrent write: recompute
+            pass
     n = sc.n_steps
     per = int(round(1.0 / sc.dt))
     grid = np.array([k / per for k in range(n + 1)])
@@ -99,5 +103,7 @@ def simulate(sc: Scenario, P: Params = DEFAULT, use_cache: bool = True):
         dY[j], tau[j] = rhs_and_outputs(grid[j], Y[j], sc, int(seg_of[j]), P)
     det = np.array([K.det_J_inx(Y[j, 2], Y[j, 3:6], P) for j in range(n + 1)])
     out = dict(t=grid, y=Y, dy=dY, tau=tau, det=det, nfev=np.array(nfev))
-    np.savez(path, **out)
+    tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")
+    np.savez(tmp, **out)
+    os.replace(tmp, path)
     return out
