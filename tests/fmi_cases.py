@@ -200,6 +200,8 @@ def case_step_not_at_current_time(fmu):
         expect_error(inst, "fmi2DoStep", lambda: s.fmi2DoStep(s.component, t, 0.1, 1), t)
     # within 1e-9 max(1,|t|) is accepted, and the FMU continues from its own time
     assert call_status(lambda: s.fmi2DoStep(s.component, 0.1 + 1e-12, 0.1, 1)) == OK
+    # ... from its own time (0.1), and the step lands exactly on t + h
+    assert inst.last_successful_time() == 0.1 + 0.1, inst.last_successful_time()
     ref = fresh(fmu)
     ref.step(0.1, 0.0)
     ref.step(0.1, 0.1)
