@@ -96,8 +96,10 @@ def plot(path: pathlib.Path, sc, res: dict, summ: dict):
     ax.plot(t, res["det_J_inx"], color="k")
     ax.axhline(0.0, color="0.6", lw=0.8)
     ax.set_yscale("symlog", linthresh=1.0)
-    ax.set_ylabel(r"det $J_{in_x}$ [1/m²]")
-    ax.set_title(rf"(g) det $J_{{in_x}}$ (symlog; 0 = singular; final {summ['det_final']:.2g})")
+    # For N != 3 casters the FMU reports sqrt(det(J_inx^T J_inx)), also 0 exactly when singular.
+    what = r"det $J_{in_x}$" if n == 3 else r"$\sqrt{\det J_{in_x}^T J_{in_x}}$"
+    ax.set_ylabel(what + " [1/m²]")
+    ax.set_title(f"(g) {what} (symlog; 0 = singular; final {summ['det_final']:.2g})")
 
     for ax in axs[:7]:
         ax.set_xlabel("t [s]")

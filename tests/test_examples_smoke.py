@@ -1,0 +1,109 @@
+"""Smoke runs of everything in examples/ and fmu/examples/, so none of them can rot.
+
+* examples/paper_scenarios.py --smoke (fig6b and fig9p, 1.5 s each) through the FMU under test,
+* examples/parameter_sweep.py --smoke (2 x 2 grid, 3 s, Dask LocalCluster with 1 threaded worker),
+* the Rust example native_scenario (fig9p, 1 s) through `cargo run --release`.
+
+They need examples/requirements.txt (matplotlib, dask, distributed, tqdm) on top of
+tests/requirements.txt.  The checks are on the outputs: files exist, numbers are finite and
+qualitatively what spec §7 says (casters aligned / flipped), not on exact values — exact values
+are the business of test_trajectories.py.
+"""
+from __future__ import annotations
+
+import csv
+import math
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+REPO = pathlib.Path(__file__).resolve().parent.parent
+EXAMPLES = REPO / "examples"
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def _need_modules(*mods):
+    import importlib.util
+    missing = [m for m in mods if importlib.util.find_spec(m) is None]
+    if missing:
+        pytest.fail(f"python modules {missing} missing: pip install -r examples/requirements.txt",
+                    pytrace=False)
+
+
+def _run(cmd, timeout=600, **kw):
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, **kw)
+    assert p.returncode == 0, f"{cmd} failed ({p.returncode})\nstdout:\n{p.stdout}\nstderr:\n{p.stderr}"
+    return p
+
+
+def _read_csv(path):
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert rows, f"{path} is empty"
+    return rows
+
+
+def _check_png(path):
+    assert path.is_file(), f"{path} missing"
+    data = path.read_bytes()
+    assert data[:8] == PNG_MAGIC and len(data) > 20_000, f"{path} is not a plausible plot"
+
+
+def test_paper_scenarios_smoke(fmu_file, tmp_path):
+    _need_modules("fmpy", "numpy", "matplotlib")
+    p = _run([sys.executable, str(EXAMPLES / "paper_scenarios.py"), "--smoke",
+              "--fmu", fmu_file, "--out", str(tmp_path)])
+    assert "fig6b" in p.stdout and "fig9p" in p.stdout
+    for sid in ("fig6b", "fig9p"):
+        _check_png(tmp_path / f"{sid}.png")
+        rows = _read_csv(tmp_path / f"{sid}.csv")
+        assert len(rows) == 301                       # 1.5 s on the 5 ms grid
+        last = {k: float(v) for k, v in rows[-1].items()}
+        assert abs(last["time"] - 1.5) < 1e-12
+        assert all(math.isfinite(v) for v in last.values())
+        ts = [math.degrees(last[f"theta_s[{i}]"]) for i in (1, 2, 3)]
+        if sid == "fig6b":     # open loop Ydot ramp: all casters turn to ~0 deg (spec §7)
+            assert all(abs(x) < 3.0 for x in ts), ts
+            assert abs(last["v[2]"] - 0.17 * 1.5) < 1e-3
+        else:                  # fig9p: 2 and 3 flip in opposite directions, 1 follows
+            assert abs(ts[0] + 45) < 2 and abs(ts[1] - 315) < 2 and abs(ts[2] + 45) < 2, ts
+    summ = _read_csv(tmp_path / "summary.csv")
+    assert [r["id"] for r in summ] == ["fig6b", "fig9p"]
+    for r in summ:
+        assert 0.0 < float(r["tau_peak"]) < 10.0
+        assert all(0.0 < float(r[f"align_t[{i}]"]) < 1.5 for i in (1, 2, 3))
+
+
+def test_parameter_sweep_smoke(fmu_file, tmp_path):
+    _need_modules("fmpy", "numpy", "matplotlib", "dask", "distributed", "tqdm")
+    _run([sys.executable, str(EXAMPLES / "parameter_sweep.py"), "--smoke",
+          "--fmu", fmu_file, "--out", str(tmp_path)])
+    _check_png(tmp_path / "sweep_K_p.png")
+    rows = _read_csv(tmp_path / "sweep_K_p.csv")
+    assert len(rows) == 4
+    assert {(float(r["value"]), float(r["delta_deg"])) for r in rows} == {(1, 0.5), (1, 10), (8, 0.5), (8, 10)}
+    for r in rows:
+        assert r["error"] == ""
+        assert 0.3 < float(r["align_t_max"]) < 3.0      # all flipped within the 3 s
+        assert 0.0 < float(r["tau_peak"]) < 20.0
+        assert abs(float(r["theta_s_final_deg[2]"]) - 315) < 2
+    # larger perturbation -> earlier flip, for each gain
+    by = {(float(r["value"]), float(r["delta_deg"])): float(r["align_t_max"]) for r in rows}
+    assert by[(1, 10)] < by[(1, 0.5)] and by[(8, 10)] < by[(8, 0.5)]
+
+
+def test_native_scenario_smoke():
+    cargo = os.environ.get("CARGO") or shutil.which("cargo")
+    if not cargo:
+        pytest.skip("cargo not found: the Rust example is still compiled by `cargo test --workspace`")
+    p = _run([cargo, "run", "--quiet", "--release", "-p", "c3p-fmu", "--example", "native_scenario",
+              "--", "fig9p", "--smoke"], cwd=REPO, timeout=900)
+    out = p.stdout
+    assert "fig9p" in out and "real-time factor" in out, out
+    line = next(l for l in out.splitlines() if "final steering angles" in l)
+    ts = [float(x) for x in line.split("(")[1].split(")")[0].split(",")]
+    assert abs(ts[0] + 45) < 2 and abs(ts[1] - 315) < 2 and abs(ts[2] + 45) < 2, line
