@@ -4,8 +4,8 @@
 //!   documentation from the variable table, package `<workspace>/target/fmu/C3P.fmu`, check that
 //!   the binary accepts the XML's GUID, and validate with fmpy when a python with fmpy is found.
 //! * `cargo xtask regen [--check]` — regenerate (or check) `generated/src/c3p.rs`.
-//! * `cargo xtask test`  — cargo test --workspace, regen --check, build the FMU, set up
-//!   `tests/.venv` from `tests/requirements.txt`, run the Python suite.
+//! * `cargo xtask test`  — cargo test --workspace, regen --check, set up `tests/.venv` from
+//!   `tests/requirements.txt`, build and validate the FMU, run the Python suite.
 
 mod load;
 mod regen;
@@ -148,8 +148,6 @@ fn task_test() -> Result<(), String> {
     stage("regen --check: generated/src/c3p.rs is what modelgen emits from robots/c3p.toml");
     regen::run(&["--check".to_string()])?;
 
-    let fmu = task_fmu()?;
-
     let venv = root.join("tests/.venv");
     let py = venv.join("bin/python");
     if !py.exists() {
@@ -166,6 +164,9 @@ fn task_test() -> Result<(), String> {
     } else {
         stage("tests/.venv is up to date with tests/requirements.txt");
     }
+
+    // After the venv, so that the FMU is validated with its fmpy.
+    let fmu = task_fmu()?;
 
     stage("python -m pytest tests -q");
     run(Command::new(&py).current_dir(&root).args(["-m", "pytest", "tests", "-q"]).env("C3P_FMU", &fmu))?;
