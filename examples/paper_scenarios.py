@@ -102,6 +102,13 @@ def plot(path: pathlib.Path, sc, res: dict, summ: dict):
     ax.set_title(f"(g) {what} (symlog; 0 = singular; final {summ['det_final']:.2g})")
 
     for ax in axs[:7]:
+        # A curve that is zero up to round-off (fig9: no steering motion) would otherwise be
+        # auto-scaled to 1e-14: show it on a unit range and say so.
+        ys = [np.max(np.abs(l.get_ydata())) for l in ax.get_lines() if len(l.get_ydata()) > 2]
+        if ys and max(ys) < 1e-9:
+            ax.set_ylim(-1.0, 1.0)
+            ax.text(0.5, 0.85, f"zero up to round-off (max |y| = {max(ys):.1e})", ha="center",
+                    transform=ax.transAxes, fontsize=9)
         ax.set_xlabel("t [s]")
         ax.grid(True, alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
