@@ -427,6 +427,8 @@ impl Instance {
             }
             return Status::Error;
         }
+        // Nothing set (nvr = 0, e.g. in StepComplete): the state must stay as it is.
+        let changed = !vars.is_empty();
         for (v, val) in vars {
             match v.field {
                 Field::Mode => self.core.params.mode = val,
@@ -434,7 +436,9 @@ impl Instance {
                 _ => {}
             }
         }
-        self.restart_from_params();
+        if changed {
+            self.restart_from_params();
+        }
         Status::Ok
     }
 
