@@ -220,16 +220,9 @@ fn rhs(model: &mut Model) -> Func {
         b[k] = acc;
     }
     let pdd = solve_spd3(&mut lw, &mr, &b);
-    let ctx = &model.ctx;
-    let tsd: Vec<Node> = tsd_syms.iter().map(|&s| {
-        let e = model.dependent_rates.iter().find(|d| d.0 == s).unwrap().1;
-        let _ = ctx;
-        lw.poly(e)
-    }).collect();
-    let txd: Vec<Node> = txd_syms.iter().map(|&s| {
-        let e = model.dependent_rates.iter().find(|d| d.0 == s).unwrap().1;
-        lw.poly(e)
-    }).collect();
+    let definition = |s| model.dependent_rates.iter().find(|d| d.0 == s).expect("dependent rate").1;
+    let tsd: Vec<Node> = tsd_syms.iter().map(|&s| lw.poly(definition(s))).collect();
+    let txd: Vec<Node> = txd_syms.iter().map(|&s| lw.poly(definition(s))).collect();
     let mut outs = pdd.to_vec();
     outs.extend(&tsd);
     outs.extend(&txd);

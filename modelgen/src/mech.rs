@@ -361,7 +361,7 @@ pub fn project(ctx: &mut Ctx, sys: &System, s: &[Vec<ExprId>]) -> Projection {
 
     // Bias of each row: d/dt of its speed at u̇ = 0, plus the frame-rotation term.
     let mut out = Vec::new();
-    for (gi, g) in groups.iter().enumerate() {
+    for g in &groups {
         let mut inertia_parts = Vec::new();
         let mut bias_parts = Vec::new();
         for &(ti, k, lambda) in &g.members {
@@ -389,7 +389,6 @@ pub fn project(ctx: &mut Ctx, sys: &System, s: &[Vec<ExprId>]) -> Projection {
             bias_parts.push(ctx.mul(ml, acc));
             inertia_parts.push(ctx.mul(ml, lambda));
         }
-        let _ = gi;
         let inertia = ctx.sum(inertia_parts);
         let bias = ctx.sum(bias_parts);
         out.push(Group { inertia, base: g.base.clone(), bias });
