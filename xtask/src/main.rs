@@ -5,7 +5,8 @@
 //!   the binary accepts the XML's GUID, and validate with fmpy when a python with fmpy is found.
 //! * `cargo xtask regen [--check]` — regenerate (or check) `generated/src/c3p.rs`.
 //! * `cargo xtask test`  — cargo test --workspace, regen --check, set up `tests/.venv` from
-//!   `tests/requirements.txt`, build and validate the FMU, run the Python suite.
+//!   `tests/requirements.txt` (and `examples/requirements.txt`), build and validate the FMU, run
+//!   the Python suite.
 
 mod load;
 mod regen;
@@ -154,15 +155,30 @@ fn task_test() -> Result<(), String> {
         stage("creating tests/.venv (python3 -m venv)");
         run(Command::new("python3").args(["-m", "venv"]).arg(&venv))?;
     }
-    let req = root.join("tests/requirements.txt");
+    // tests/requirements.txt, and examples/requirements.txt (the suite smoke-tests the examples).
+    let reqs: Vec<PathBuf> = ["tests/requirements.txt", "examples/requirements.txt"]
+        .iter()
+        .map(|r| root.join(r))
+        .filter(|p| p.exists() || p.ends_with("tests/requirements.txt"))
+        .collect();
     let stamp = venv.join(".requirements.sha256");
-    let want = sha256_file(&req).ok_or_else(|| format!("cannot read {}", req.display()))?;
+    let mut want = String::new();
+    for r in &reqs {
+        want.push_str(&sha256_file(r).ok_or_else(|| format!("cannot read {}", r.display()))?);
+        want.push('\n');
+    }
     if std::fs::read_to_string(&stamp).ok().as_deref() != Some(want.as_str()) {
-        stage("pip install -r tests/requirements.txt");
-        run(Command::new(&py).args(["-m", "pip", "install", "--disable-pip-version-check", "-q", "-r"]).arg(&req))?;
+        let names: Vec<String> = reqs.iter().map(|r| r.strip_prefix(&root).unwrap_or(r).display().to_string()).collect();
+        stage(&format!("pip install -r {}", names.join(" -r ")));
+        let mut cmd = Command::new(&py);
+        cmd.args(["-m", "pip", "install", "--disable-pip-version-check", "-q"]);
+        for r in &reqs {
+            cmd.arg("-r").arg(r);
+        }
+        run(&mut cmd)?;
         let _ = std::fs::write(&stamp, &want);
     } else {
-        stage("tests/.venv is up to date with tests/requirements.txt");
+        stage("tests/.venv is up to date with the requirements");
     }
 
     // After the venv, so that the FMU is validated with its fmpy.
