@@ -1,0 +1,191 @@
+//! The 34 fmi2 functions of FMI 2.0 Co-Simulation as a table of C function pointers, taken
+//! either from the linked `c3p_fmu` rlib ([`Api::linked`]) or from a built shared library
+//! opened with `dlopen` ([`Api::load`], e.g. `target/release/libc3p_fmu.so` or the
+//! `binaries/linux64/C3P.so` of an unpacked `C3P.fmu`). Every driver in this crate goes through
+//! this table, so the same code exercises the Rust functions and the real exported symbols.
+#![allow(non_camel_case_types)]
+
+use c3p_fmu::fmi2_types::*;
+use std::ffi::{CStr, CString};
+use std::os::raw::{c_char, c_int, c_void};
+
+pub type fmi2GetTypesPlatformTYPE = unsafe extern "C" fn() -> *const c_char;
+pub type fmi2GetVersionTYPE = unsafe extern "C" fn() -> *const c_char;
+pub type fmi2SetDebugLoggingTYPE = unsafe extern "C" fn(fmi2Component, fmi2Boolean, usize, *const fmi2String) -> fmi2Status;
+pub type fmi2InstantiateTYPE = unsafe extern "C" fn(
+    fmi2String,
+    fmi2Type,
+    fmi2String,
+    fmi2String,
+    *const fmi2CallbackFunctions,
+    fmi2Boolean,
+    fmi2Boolean,
+) -> fmi2Component;
+pub type fmi2FreeInstanceTYPE = unsafe extern "C" fn(fmi2Component);
+pub type fmi2SetupExperimentTYPE =
+    unsafe extern "C" fn(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real) -> fmi2Status;
+pub type fmi2ComponentFnTYPE = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
+pub type fmi2GetRealTYPE = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Real) -> fmi2Status;
+pub type fmi2GetIntegerTYPE =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Integer) -> fmi2Status;
+pub type fmi2GetBooleanTYPE =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Boolean) -> fmi2Status;
+pub type fmi2GetStringTYPE = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2String) -> fmi2Status;
+pub type fmi2SetRealTYPE = unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Real) -> fmi2Status;
+pub type fmi2SetIntegerTYPE =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2Status;
+pub type fmi2SetBooleanTYPE =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Boolean) -> fmi2Status;
+pub type fmi2SetStringTYPE =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2String) -> fmi2Status;
+pub type fmi2GetFMUstateTYPE = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
+pub type fmi2SetFMUstateTYPE = unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status;
+pub type fmi2FreeFMUstateTYPE = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
+pub type fmi2SerializedFMUstateSizeTYPE = unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> fmi2Status;
+pub type fmi2SerializeFMUstateTYPE = unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status;
+pub type fmi2DeSerializeFMUstateTYPE =
+    unsafe extern "C" fn(fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate) -> fmi2Status;
+pub type fmi2GetDirectionalDerivativeTYPE = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *const fmi2ValueReference,
+    usize,
+    *const fmi2Real,
+    *mut fmi2Real,
+) -> fmi2Status;
+pub type fmi2SetRealInputDerivativesTYPE =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer, *const fmi2Real) -> fmi2Status;
+pub type fmi2GetRealOutputDerivativesTYPE =
+    unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer, *mut fmi2Real) -> fmi2Status;
+pub type fmi2DoStepTYPE = unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> fmi2Status;
+pub type fmi2GetStatusTYPE = unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Status) -> fmi2Status;
+pub type fmi2GetRealStatusTYPE = unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Real) -> fmi2Status;
+pub type fmi2GetIntegerStatusTYPE = unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Integer) -> fmi2Status;
+pub type fmi2GetBooleanStatusTYPE = unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Boolean) -> fmi2Status;
+pub type fmi2GetStringStatusTYPE = unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2String) -> fmi2Status;
+
+macro_rules! api_struct {
+    ($($field:ident : $ty:ty = $sym:ident),* $(,)?) => {
+        /// The 34 functions. `Copy`: a table of plain function pointers.
+        #[derive(Clone, Copy)]
+        pub struct Api {
+            $(pub $field: $ty,)*
+            /// Where the functions come from (for reports).
+            pub origin: &'static str,
+        }
+
+        /// The C names, in the order of the table.
+        pub const FUNCTION_NAMES: &[&str] = &[$(stringify!($sym)),*];
+
+        impl Api {
+            /// The functions of the linked `c3p_fmu` rlib.
+            pub fn linked() -> Api {
+                Api { $($field: c3p_fmu::ffi::$sym,)* origin: "linked rlib" }
+            }
+
+            /// The functions exported by a shared library (kept loaded for the life of the
+            /// process).
+            pub fn load(path: &str) -> Result<Api, String> {
+                let cpath = CString::new(path).map_err(|e| e.to_string())?;
+                // SAFETY: dlopen/dlsym with valid C strings; the handle is never closed, so the
+                // function pointers stay valid; each symbol is cast to its fmi2 prototype.
+                unsafe {
+                    let h = dlopen(cpath.as_ptr(), RTLD_NOW | RTLD_LOCAL);
+                    if h.is_null() {
+                        return Err(format!("dlopen({path}): {}", dl_error()));
+                    }
+                    $(
+                        let p = dlsym(h, concat!(stringify!($sym), "\0").as_ptr() as *const c_char);
+                        if p.is_null() {
+                            return Err(format!("{path}: symbol {} not exported", stringify!($sym)));
+                        }
+                        let $field: $ty = std::mem::transmute::<*mut c_void, $ty>(p);
+                    )*
+                    let origin: &'static str = Box::leak(path.to_string().into_boxed_str());
+                    Ok(Api { $($field,)* origin })
+                }
+            }
+        }
+    };
+}
+
+api_struct! {
+    get_types_platform: fmi2GetTypesPlatformTYPE = fmi2GetTypesPlatform,
+    get_version: fmi2GetVersionTYPE = fmi2GetVersion,
+    set_debug_logging: fmi2SetDebugLoggingTYPE = fmi2SetDebugLogging,
+    instantiate: fmi2InstantiateTYPE = fmi2Instantiate,
+    free_instance: fmi2FreeInstanceTYPE = fmi2FreeInstance,
+    setup_experiment: fmi2SetupExperimentTYPE = fmi2SetupExperiment,
+    enter_initialization_mode: fmi2ComponentFnTYPE = fmi2EnterInitializationMode,
+    exit_initialization_mode: fmi2ComponentFnTYPE = fmi2ExitInitializationMode,
+    terminate: fmi2ComponentFnTYPE = fmi2Terminate,
+    reset: fmi2ComponentFnTYPE = fmi2Reset,
+    get_real: fmi2GetRealTYPE = fmi2GetReal,
+    get_integer: fmi2GetIntegerTYPE = fmi2GetInteger,
+    get_boolean: fmi2GetBooleanTYPE = fmi2GetBoolean,
+    get_string: fmi2GetStringTYPE = fmi2GetString,
+    set_real: fmi2SetRealTYPE = fmi2SetReal,
+    set_integer: fmi2SetIntegerTYPE = fmi2SetInteger,
+    set_boolean: fmi2SetBooleanTYPE = fmi2SetBoolean,
+    set_string: fmi2SetStringTYPE = fmi2SetString,
+    get_fmu_state: fmi2GetFMUstateTYPE = fmi2GetFMUstate,
+    set_fmu_state: fmi2SetFMUstateTYPE = fmi2SetFMUstate,
+    free_fmu_state: fmi2FreeFMUstateTYPE = fmi2FreeFMUstate,
+    serialized_fmu_state_size: fmi2SerializedFMUstateSizeTYPE = fmi2SerializedFMUstateSize,
+    serialize_fmu_state: fmi2SerializeFMUstateTYPE = fmi2SerializeFMUstate,
+    de_serialize_fmu_state: fmi2DeSerializeFMUstateTYPE = fmi2DeSerializeFMUstate,
+    get_directional_derivative: fmi2GetDirectionalDerivativeTYPE = fmi2GetDirectionalDerivative,
+    set_real_input_derivatives: fmi2SetRealInputDerivativesTYPE = fmi2SetRealInputDerivatives,
+    get_real_output_derivatives: fmi2GetRealOutputDerivativesTYPE = fmi2GetRealOutputDerivatives,
+    do_step: fmi2DoStepTYPE = fmi2DoStep,
+    cancel_step: fmi2ComponentFnTYPE = fmi2CancelStep,
+    get_status: fmi2GetStatusTYPE = fmi2GetStatus,
+    get_real_status: fmi2GetRealStatusTYPE = fmi2GetRealStatus,
+    get_integer_status: fmi2GetIntegerStatusTYPE = fmi2GetIntegerStatus,
+    get_boolean_status: fmi2GetBooleanStatusTYPE = fmi2GetBooleanStatus,
+    get_string_status: fmi2GetStringStatusTYPE = fmi2GetStringStatus,
+}
+
+const RTLD_NOW: c_int = 2;
+const RTLD_LOCAL: c_int = 0;
+
+extern "C" {
+    fn dlopen(filename: *const c_char, flag: c_int) -> *mut c_void;
+    fn dlsym(handle: *mut c_void, symbol: *const c_char) -> *mut c_void;
+    fn dlerror() -> *const c_char;
+}
+
+unsafe fn dl_error() -> String {
+    let e = dlerror();
+    if e.is_null() {
+        "unknown error".into()
+    } else {
+        CStr::from_ptr(e).to_string_lossy().into_owned()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn all_34_functions() {
+        assert_eq!(FUNCTION_NAMES.len(), 34);
+        let mut n = FUNCTION_NAMES.to_vec();
+        n.sort();
+        n.dedup();
+        assert_eq!(n.len(), 34);
+    }
+}
+
+/// The cdylib cargo built next to the running executable (`target/<profile>/deps/libc3p_fmu.so`
+/// for test binaries, `target/<profile>/libc3p_fmu.so` or `deps/` for bins), if there is one.
+pub fn built_cdylib() -> Option<String> {
+    let exe = std::env::current_exe().ok()?;
+    let dir = exe.parent()?;
+    [dir.join("libc3p_fmu.so"), dir.join("deps").join("libc3p_fmu.so")]
+        .into_iter()
+        .find(|p| p.exists())
+        .map(|p| p.to_string_lossy().into_owned())
+}

@@ -1,0 +1,189 @@
+//! Consistency of the outputs of one instant, recomputed independently from the outputs
+//! themselves with the generated kinematics (`c3p_generated::j_ins`, `j_inx`,
+//! `kinetic_energy`): the steering and rolling constraints, power, body-frame velocity.
+
+use crate::harness::{vr, Fmu};
+use crate::api::Api;
+use c3p_fmu::fmi2_types::{fmi2Component, FMI2_OK};
+use c3p_fmu::variables::{table, Causality, Type};
+use c3p_generated::{self as gen, Params, N_CASTERS as N, N_Q};
+use std::sync::OnceLock;
+
+/// Everything readable at one instant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Snapshot {
+    pub q: [f64; N_Q],
+    pub v: [f64; 3],
+    pub v_body: [f64; 3],
+    pub a: [f64; 3],
+    pub theta_s_dot: [f64; N],
+    pub theta_x_dot: [f64; N],
+    pub tau_applied: [f64; N],
+    pub det_j_inx: f64,
+    pub kinetic_energy: f64,
+    pub power: f64,
+    /// All Real outputs and locals, in table order (for finiteness and bitwise comparisons).
+    pub all: Vec<f64>,
+}
+
+struct Layout {
+    vrs: Vec<u32>,
+    names: Vec<String>,
+}
+
+fn layout() -> &'static Layout {
+    static L: OnceLock<Layout> = OnceLock::new();
+    L.get_or_init(|| {
+        let vars: Vec<_> = table()
+            .iter()
+            .filter(|v| v.ty == Type::Real && matches!(v.causality, Causality::Output | Causality::Local))
+            .collect();
+        Layout { vrs: vars.iter().map(|v| v.vr).collect(), names: vars.iter().map(|v| v.name.clone()).collect() }
+    })
+}
+
+/// Names of the values in [`Snapshot::all`].
+pub fn output_names() -> &'static [String] {
+    &layout().names
+}
+
+fn pick<const K: usize>(all: &[f64], base: &str) -> [f64; K] {
+    let mut out = [0.0; K];
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = one(all, &format!("{base}[{}]", i + 1));
+    }
+    out
+}
+
+fn one(all: &[f64], name: &str) -> f64 {
+    let l = layout();
+    let i = l.names.iter().position(|n| n == name).unwrap_or_else(|| panic!("output {name}"));
+    all[i]
+}
+
+/// Reads every output; Err if fmi2GetReal does not return OK.
+pub fn snapshot(f: &mut Fmu) -> Result<Snapshot, String> {
+    snapshot_of(&f.api, f.c)
+}
+
+/// [`snapshot`] of a raw component.
+pub fn snapshot_of(api: &Api, c: fmi2Component) -> Result<Snapshot, String> {
+    let l = layout();
+    let mut all = vec![f64::NAN; l.vrs.len()];
+    // SAFETY: a live component and buffers of the right length.
+    let s = unsafe { (api.get_real)(c, l.vrs.as_ptr(), l.vrs.len(), all.as_mut_ptr()) };
+    if s != FMI2_OK {
+        return Err(format!("fmi2GetReal of all outputs returned {s}"));
+    }
+    Ok(from_values(all))
+}
+
+pub fn from_values(all: Vec<f64>) -> Snapshot {
+    let ts: [f64; N] = pick(&all, "theta_s");
+    let tx: [f64; N] = pick(&all, "theta_x");
+    let mut q = [0.0; N_Q];
+    q[0] = one(&all, "X");
+    q[1] = one(&all, "Y");
+    q[2] = one(&all, "phi");
+    q[3..3 + N].copy_from_slice(&ts);
+    q[3 + N..3 + 2 * N].copy_from_slice(&tx);
+    Snapshot {
+        q,
+        v: pick(&all, "v"),
+        v_body: pick(&all, "v_body"),
+        a: pick(&all, "a"),
+        theta_s_dot: pick(&all, "theta_s_dot"),
+        theta_x_dot: pick(&all, "theta_x_dot"),
+        tau_applied: pick(&all, "tau_applied"),
+        det_j_inx: one(&all, "det_J_inx"),
+        kinetic_energy: one(&all, "kinetic_energy"),
+        power: one(&all, "power"),
+        all,
+    }
+}
+
+/// Residuals, each relative to the size of the terms it compares (so 1e-12 means "equal up to
+/// rounding" whatever the speed).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Residuals {
+    /// max_i |θ̇s_i − (J_ins ṗ)_i| / (1 + Σ|J_ins,ij ṗ_j|)
+    pub steer: f64,
+    /// the same for θ̇x and J_inx (rolling without slip)
+    pub roll: f64,
+    /// |power − τ·θ̇x| / (1 + Σ|τ_i θ̇x_i|)
+    pub power: f64,
+    /// |T − T(q, ṗ)| / (1 + T)
+    pub energy: f64,
+    /// |v_body − R(φ)ᵀ v| / (1 + |v|)
+    pub body: f64,
+    /// |det_J_inx − det J_inx(q)| / (1 + |det|)
+    pub det: f64,
+    /// The absolute steering residual max_i |θ̇s_i − (J_ins ṗ)_i| [rad/s].
+    pub steer_abs: f64,
+}
+
+impl Residuals {
+    pub fn max_rel(&self) -> f64 {
+        [self.steer, self.roll, self.power, self.energy, self.body, self.det].into_iter().fold(0.0, f64::max)
+    }
+}
+
+fn row_res(j: &[[f64; 3]; N], v: &[f64; 3], out: &[f64; N]) -> (f64, f64) {
+    let (mut rel, mut abs) = (0.0f64, 0.0f64);
+    for i in 0..N {
+        let jv: f64 = (0..3).map(|k| j[i][k] * v[k]).sum();
+        let scale: f64 = 1.0 + (0..3).map(|k| (j[i][k] * v[k]).abs()).sum::<f64>();
+        let r = (out[i] - jv).abs();
+        abs = abs.max(r);
+        rel = rel.max(r / scale);
+    }
+    (rel, abs)
+}
+
+fn det3(m: &[[f64; 3]; 3]) -> f64 {
+    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+}
+
+pub fn residuals(p: &Params, s: &Snapshot) -> Residuals {
+    let js = gen::j_ins(p, &s.q);
+    let jx = gen::j_inx(p, &s.q);
+    let (steer, steer_abs) = row_res(&js, &s.v, &s.theta_s_dot);
+    let (roll, _) = row_res(&jx, &s.v, &s.theta_x_dot);
+    let pw: f64 = (0..N).map(|i| s.tau_applied[i] * s.theta_x_dot[i]).sum();
+    let pw_scale: f64 = 1.0 + (0..N).map(|i| (s.tau_applied[i] * s.theta_x_dot[i]).abs()).sum::<f64>();
+    let t = gen::kinetic_energy(p, &s.q, &s.v);
+    let (sn, cs) = s.q[2].sin_cos();
+    let vb = [cs * s.v[0] + sn * s.v[1], -sn * s.v[0] + cs * s.v[1], s.v[2]];
+    let vn = 1.0 + s.v.iter().map(|x| x.abs()).sum::<f64>();
+    let body = (0..3).map(|k| (s.v_body[k] - vb[k]).abs()).fold(0.0, f64::max) / vn;
+    let det = if N == 3 {
+        let mut m = [[0.0; 3]; 3];
+        for i in 0..3 {
+            m[i] = jx[i];
+        }
+        (s.det_j_inx - det3(&m)).abs() / (1.0 + s.det_j_inx.abs())
+    } else {
+        0.0
+    };
+    Residuals {
+        steer,
+        roll,
+        power: (s.power - pw).abs() / pw_scale,
+        energy: (s.kinetic_energy - t).abs() / (1.0 + t.abs()),
+        body,
+        det,
+        steer_abs,
+    }
+}
+
+/// Physical parameters as the FMU reports them (fmi2GetReal of the parameters).
+pub fn params_of(f: &mut Fmu) -> Result<Params, String> {
+    let names = ["h", "d", "r", "M_p", "I_p", "m_w", "I_wx", "I_wz", "m_l", "I_l", "e_l"];
+    let vrs: Vec<u32> = names.iter().map(|n| vr(n)).collect();
+    let (s, v) = f.get_reals(&vrs);
+    if s != FMI2_OK {
+        return Err(format!("fmi2GetReal of the parameters returned {s}"));
+    }
+    Ok(Params { h: v[0], d: v[1], r: v[2], m_p: v[3], i_p: v[4], m_w: v[5], i_wx: v[6], i_wz: v[7], m_l: v[8], i_l: v[9], e_l: v[10] })
+}

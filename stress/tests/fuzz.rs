@@ -1,0 +1,94 @@
+//! The CI budget of the fuzzer: 20 000 random calls through the linked functions and 5 000
+//! through the built cdylib (dlopen), each with a fixed seed; `STRESS_SEED` adds a run with
+//! another seed. Long runs: `cargo run --release -p c3p-stress --bin fuzz -- --calls 1000000`.
+
+use c3p_stress::api::{built_cdylib, Api, FUNCTION_NAMES};
+use c3p_fmu::fmi2_types::*;
+use c3p_stress::fuzz::{fuzz, Report};
+
+fn assert_clean(r: &Report, min_calls: u64) {
+    println!("{}", r.summary());
+    assert!(r.findings.is_empty(), "findings:\n{}", r.summary());
+    assert_eq!(r.status_count("Fatal"), 0);
+    assert!(r.calls >= min_calls);
+    // the run reached everything it is meant to exercise
+    for f in FUNCTION_NAMES {
+        assert!(r.per_function.get(f).copied().unwrap_or(0) > 0, "{f} never called");
+    }
+    assert!(r.steps_ok > 50 && r.status_count("Error") > 1000, "{}", r.summary());
+    assert_eq!(r.states_created, r.states_freed);
+}
+
+#[test]
+fn fuzz_linked_20000_calls() {
+    let r = fuzz(Api::linked(), 20_260_407, 20_000, |_| {});
+    assert_clean(&r, 20_000);
+}
+
+#[test]
+fn fuzz_cdylib_5000_calls() {
+    let Some(lib) = built_cdylib() else {
+        eprintln!("no libc3p_fmu.so next to the test binary: skipped");
+        return;
+    };
+    let api = Api::load(&lib).expect("dlopen the built cdylib");
+    let r = fuzz(api, 77, 5_000, |_| {});
+    assert_clean(&r, 5_000);
+}
+
+#[test]
+fn fuzz_extra_seed_from_env() {
+    if let Some(seed) = std::env::var("STRESS_SEED").ok().and_then(|s| s.parse().ok()) {
+        let r = fuzz(Api::linked(), seed, 20_000, |_| {});
+        assert_clean(&r, 20_000);
+    }
+}
+
+#[test]
+fn fuzz_runs_are_reproducible() {
+    let a = fuzz(Api::linked(), 5, 3_000, |_| {});
+    let b = fuzz(Api::linked(), 5, 3_000, |_| {});
+    assert_eq!(a.calls, b.calls);
+    assert_eq!(a.statuses, b.statuses);
+    assert_eq!(a.simulated_time.to_bits(), b.simulated_time.to_bits());
+}
+
+// The oracle is not vacuous: an FMU that accepts bad steps, or reports non-finite outputs, or
+// forgets to log its refusals, is caught.
+
+unsafe extern "C" fn lenient_do_step(c: fmi2Component, t: f64, h: f64, b: fmi2Boolean) -> fmi2Status {
+    match c3p_fmu::ffi::fmi2DoStep(c, t, h, b) {
+        FMI2_ERROR => FMI2_OK,
+        s => s,
+    }
+}
+
+unsafe extern "C" fn nan_get_real(c: fmi2Component, vr: *const u32, n: usize, v: *mut f64) -> fmi2Status {
+    let s = c3p_fmu::ffi::fmi2GetReal(c, vr, n, v);
+    if s == FMI2_OK && n > 20 {
+        *v.add(n - 1) = f64::NAN;
+    }
+    s
+}
+
+unsafe extern "C" fn silent_terminate(_c: fmi2Component) -> fmi2Status {
+    FMI2_ERROR
+}
+
+#[test]
+fn fuzz_catches_faulty_fmus() {
+    let mut api = Api::linked();
+    api.do_step = lenient_do_step;
+    let r = fuzz(api, 3, 3_000, |_| {});
+    assert!(r.findings.keys().any(|k| k.contains("fmi2DoStep: status OK where")), "{}", r.summary());
+
+    let mut api = Api::linked();
+    api.get_real = nan_get_real;
+    let r = fuzz(api, 3, 3_000, |_| {});
+    assert!(r.findings.keys().any(|k| k.contains("non-finite output")), "{}", r.summary());
+
+    let mut api = Api::linked();
+    api.terminate = silent_terminate;
+    let r = fuzz(api, 3, 3_000, |_| {});
+    assert!(r.findings.keys().any(|k| k.contains("fmi2Terminate: fmi2Error without an Error log line")), "{}", r.summary());
+}

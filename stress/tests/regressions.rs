@@ -1,0 +1,34 @@
+//! One regression test per finding of the stress drivers (issue 7).
+
+use c3p_fmu::fmi2_types::*;
+use c3p_stress::api::Api;
+use c3p_stress::harness::{vr, vrs};
+use c3p_stress::scenarios::initialized;
+
+/// Finding 1 (fuzzer, seed 1, call 302): fmi2SetInteger with nvr = 0 in StepComplete returned
+/// OK and silently restarted the simulation (time and state back to the start values), so the
+/// next fmi2DoStep at the master's time was refused. Fixed in fmu/src/instance.rs.
+#[test]
+fn set_integer_with_no_values_keeps_time_and_state() {
+    let mut f = initialized(Api::linked(), "stress-reg1", 0, &[("v_0[1]", 0.5)]).unwrap();
+    assert_eq!(f.do_step(0.0, 0.1), FMI2_OK);
+    let before = c3p_stress::check::snapshot(&mut f).unwrap();
+    assert_eq!(f.set_integer(&[], &[]), FMI2_OK);
+    let after = c3p_stress::check::snapshot(&mut f).unwrap();
+    assert_eq!(before, after, "outputs changed by an empty fmi2SetInteger");
+    assert_eq!(f.last_successful_time(), (FMI2_OK, 0.1));
+    assert_eq!(f.do_step(0.1, 0.1), FMI2_OK);
+    assert_eq!(f.last_successful_time(), (FMI2_OK, 0.1 + 0.1));
+    // the same for the other setters with nvr = 0
+    let mut x = [0.0; 2];
+    assert_eq!(f.get_real(&vrs(&["X", "theta_s[1]"]), &mut x), FMI2_OK);
+    assert_eq!(f.set_real(&[], &[]), FMI2_OK);
+    let mut y = [0.0; 2];
+    assert_eq!(f.get_real(&vrs(&["X", "theta_s[1]"]), &mut y), FMI2_OK);
+    assert_eq!(x, y);
+    assert_eq!(f.get_real(&[vr("v_0[1]")], &mut y[..1]), FMI2_OK);
+    assert_eq!(y[0], 0.5);
+    // and a refused integer set in StepComplete changes nothing either
+    assert_eq!(f.set_integer(&vrs(&["mode"]), &[1]), FMI2_ERROR);
+    assert_eq!(f.last_successful_time(), (FMI2_OK, 0.2));
+}
