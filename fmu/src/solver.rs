@@ -149,7 +149,10 @@ where
     } else {
         (0.01 / dm).powf(0.2)
     };
-    (100.0 * h0).min(h1).min(span).min(s.max_step)
+    // Not below what the time resolution at t allows (the underflow limit in `integrate` is
+    // 16·eps·|t|; at t = 1e9 s the heuristic's 1e-6 s would fail before the first attempt).
+    let floor = 64.0 * f64::EPSILON * t.abs();
+    (100.0 * h0).min(h1).max(floor).min(span).min(s.max_step)
 }
 
 /// Integrates `y' = f(t, y)` from `*t` to `t_end` (> `*t`). `h` carries the step-size proposal
