@@ -1,0 +1,282 @@
+//! A second FMI 2.0 Co-Simulation master for C3P.fmu that we did not write the importer of:
+//! the FMU is unzipped, its `modelDescription.xml` parsed and `C3P.so` loaded by the crates.io
+//! `fmi` crate (rust-fmi).  This program only chooses the values, steps the FMU with a fixed
+//! communication step and prints CSV.
+//!
+//! ```text
+//! c3p-rust-fmi-client FMU [--scenario torque|fig9p] [--param NAME=VALUE]... [--input NAME=VALUE]...
+//!                         [--t-end T] [--step H] [--outputs NAME,NAME,...]
+//! ```
+//!
+//! * `--scenario` presets (applied first, the other options override them):
+//!   `torque`: mode 0, theta_s_0 = (45, -45, 90) deg, tau = (0.5, -0.3, 0.2) N m;
+//!   `fig9p`: mode 1, theta_s_0 = (135, 135.5, 134.5) deg, v_ref = (0.5, 0.5, 0).
+//!   Both run 2 s with 10 ms steps.
+//! * `--param`: set after `fmi2SetupExperiment`, before `fmi2EnterInitializationMode`
+//!   (Integer variables such as `mode` through `fmi2SetInteger`, the rest through `fmi2SetReal`).
+//! * `--input`: set in initialization mode and then held (never re-set).
+//! * Steps: `fmi2DoStep(k*h, h)` for k = 0..n-1 with n = round(t_end / h).
+//! * Output: a header `time,<outputs>` and one row after initialization and after every step,
+//!   `time = k*h`, values printed with Rust's shortest round-trip formatting (exact as f64).
+//!
+//! FMU log messages (through the `fmi` crate's logger, which forwards to the `log` crate) go to
+//! stderr.  Exit code 0 on success, 1 on any FMI error (message on stderr).
+
+use std::process::ExitCode;
+
+use fmi::fmi2::import::Fmi2Import;
+use fmi::fmi2::instance::{CoSimulation, Common};
+use fmi::fmi2::schema::ScalarVariableElement;
+use fmi::traits::FmiImport;
+
+const DEFAULT_OUTPUTS: &[&str] = &[
+    "X",
+    "Y",
+    "phi",
+    "v[1]",
+    "v[2]",
+    "v[3]",
+    "theta_s[1]",
+    "theta_s[2]",
+    "theta_s[3]",
+    "tau_applied[1]",
+    "tau_applied[2]",
+    "tau_applied[3]",
+];
+
+/// Writes the FMU's log messages (forwarded by `fmi` through the `log` crate) to stderr.
+struct StderrLogger;
+
+impl log::Log for StderrLogger {
+    fn enabled(&self, _: &log::Metadata) -> bool {
+        true
+    }
+    fn log(&self, record: &log::Record) {
+        eprintln!("[{} {}] {}", record.level(), record.target(), record.args());
+    }
+    fn flush(&self) {}
+}
+
+static LOGGER: StderrLogger = StderrLogger;
+
+#[derive(Debug, Default)]
+struct Config {
+    fmu: String,
+    params: Vec<(String, f64)>,
+    inputs: Vec<(String, f64)>,
+    t_end: f64,
+    step: f64,
+    outputs: Vec<String>,
+}
+
+fn set_kv(list: &mut Vec<(String, f64)>, name: &str, value: f64) {
+    list.retain(|(n, _)| n != name);
+    list.push((name.to_owned(), value));
+}
+
+fn preset(cfg: &mut Config, name: &str) -> Result<(), String> {
+    let deg = |x: f64| x.to_radians();
+    let (mode, th, inputs): (f64, [f64; 3], Vec<(&str, f64)>) = match name {
+        "torque" => (
+            0.0,
+            [deg(45.0), deg(-45.0), deg(90.0)],
+            vec![("tau[1]", 0.5), ("tau[2]", -0.3), ("tau[3]", 0.2)],
+        ),
+        "fig9p" => (
+            1.0,
+            [deg(135.0), deg(135.5), deg(134.5)],
+            vec![("v_ref[1]", 0.5), ("v_ref[2]", 0.5), ("v_ref[3]", 0.0)],
+        ),
+        other => return Err(format!("unknown scenario {other:?} (torque, fig9p)")),
+    };
+    set_kv(&mut cfg.params, "mode", mode);
+    for (i, v) in th.iter().enumerate() {
+        set_kv(&mut cfg.params, &format!("theta_s_0[{}]", i + 1), *v);
+    }
+    for (n, v) in inputs {
+        set_kv(&mut cfg.inputs, n, v);
+    }
+    cfg.t_end = 2.0;
+    cfg.step = 0.01;
+    Ok(())
+}
+
+fn parse_kv(s: &str) -> Result<(String, f64), String> {
+    let (n, v) = s
+        .split_once('=')
+        .ok_or_else(|| format!("expected NAME=VALUE, got {s:?}"))?;
+    let v: f64 = v
+        .trim()
+        .parse()
+        .map_err(|e| format!("bad value in {s:?}: {e}"))?;
+    Ok((n.trim().to_owned(), v))
+}
+
+fn parse_args() -> Result<Config, String> {
+    let mut cfg = Config {
+        t_end: 2.0,
+        step: 0.01,
+        outputs: DEFAULT_OUTPUTS.iter().map(|s| s.to_string()).collect(),
+        ..Default::default()
+    };
+    let mut args = std::env::args().skip(1);
+    let mut fmu = None;
+    while let Some(a) = args.next() {
+        let mut val = || args.next().ok_or_else(|| format!("{a} needs a value"));
+        match a.as_str() {
+            "--scenario" => preset(&mut cfg, &val()?)?,
+            "--param" => {
+                let (n, v) = parse_kv(&val()?)?;
+                set_kv(&mut cfg.params, &n, v);
+            }
+            "--input" => {
+                let (n, v) = parse_kv(&val()?)?;
+                set_kv(&mut cfg.inputs, &n, v);
+            }
+            "--t-end" => cfg.t_end = val()?.parse().map_err(|e| format!("--t-end: {e}"))?,
+            "--step" => cfg.step = val()?.parse().map_err(|e| format!("--step: {e}"))?,
+            "--outputs" => {
+                cfg.outputs = val()?.split(',').map(|s| s.trim().to_owned()).collect();
+            }
+            "-h" | "--help" => {
+                return Err("usage: c3p-rust-fmi-client FMU [--scenario torque|fig9p] \
+                            [--param NAME=VALUE]... [--input NAME=VALUE]... [--t-end T] \
+                            [--step H] [--outputs A,B,...]"
+                    .into());
+            }
+            s if s.starts_with("--") => return Err(format!("unknown option {s}")),
+            s => {
+                if fmu.replace(s.to_owned()).is_some() {
+                    return Err("more than one FMU given".into());
+                }
+            }
+        }
+    }
+    cfg.fmu = fmu.ok_or("no FMU given")?;
+    if !(cfg.step > 0.0 && cfg.step.is_finite() && cfg.t_end >= 0.0 && cfg.t_end.is_finite()) {
+        return Err("need --step > 0 and --t-end >= 0".into());
+    }
+    Ok(cfg)
+}
+
+enum Kind {
+    Real,
+    Integer,
+}
+
+fn lookup(import: &Fmi2Import, name: &str) -> Result<(u32, Kind), String> {
+    let var = import
+        .model_description()
+        .model_variable_by_name(name)
+        .map_err(|e| format!("{name}: {e}"))?;
+    let kind = match var.elem {
+        ScalarVariableElement::Real(_) => Kind::Real,
+        ScalarVariableElement::Integer(_) => Kind::Integer,
+        _ => return Err(format!("{name}: only Real and Integer variables are supported")),
+    };
+    Ok((var.value_reference, kind))
+}
+
+fn set_values(
+    inst: &mut fmi::fmi2::instance::InstanceCS,
+    import: &Fmi2Import,
+    values: &[(String, f64)],
+    what: &str,
+) -> Result<(), String> {
+    for (name, v) in values {
+        let (vr, kind) = lookup(import, name)?;
+        match kind {
+            Kind::Real => inst.set_real(&[vr], &[*v]),
+            Kind::Integer => {
+                if v.fract() != 0.0 {
+                    return Err(format!("{name} is an Integer, got {v}"));
+                }
+                inst.set_integer(&[vr], &[*v as i32])
+            }
+        }
+        .map_err(|e| format!("fmi2Set {what} {name} = {v}: {e}"))?;
+    }
+    Ok(())
+}
+
+fn run(cfg: &Config) -> Result<(), String> {
+    let import: Fmi2Import =
+        fmi::import::from_path(&cfg.fmu).map_err(|e| format!("import {}: {e}", cfg.fmu))?;
+    let out_vrs = cfg
+        .outputs
+        .iter()
+        .map(|n| lookup(&import, n).map(|(vr, _)| vr))
+        .collect::<Result<Vec<_>, _>>()?;
+
+    let mut inst = import
+        .instantiate_cs("c3p-rust-fmi", false, true)
+        .map_err(|e| format!("fmi2Instantiate: {e}"))?;
+    eprintln!(
+        "fmi {} loaded {} (FMI {}, guid {}), platform {}",
+        fmi::built_info::PKG_VERSION,
+        import.model_description().model_name,
+        Common::get_version(&inst),
+        import.model_description().guid,
+        inst.get_types_platform()
+    );
+
+    inst.setup_experiment(None, 0.0, None)
+        .map_err(|e| format!("fmi2SetupExperiment: {e}"))?;
+    set_values(&mut inst, &import, &cfg.params, "parameter")?;
+    Common::enter_initialization_mode(&mut inst)
+        .map_err(|e| format!("fmi2EnterInitializationMode: {e}"))?;
+    set_values(&mut inst, &import, &cfg.inputs, "input")?;
+    Common::exit_initialization_mode(&mut inst)
+        .map_err(|e| format!("fmi2ExitInitializationMode: {e}"))?;
+
+    let n = (cfg.t_end / cfg.step).round() as u64;
+    let mut out = String::with_capacity((n as usize + 2) * 16 * (cfg.outputs.len() + 1));
+    out.push_str("time");
+    for name in &cfg.outputs {
+        out.push(',');
+        out.push_str(name);
+    }
+    out.push('\n');
+    let mut vals = vec![0.0; out_vrs.len()];
+    let mut row = |inst: &mut fmi::fmi2::instance::InstanceCS,
+                   t: f64,
+                   out: &mut String|
+     -> Result<(), String> {
+        inst.get_real(&out_vrs, &mut vals)
+            .map_err(|e| format!("fmi2GetReal at t = {t}: {e}"))?;
+        out.push_str(&format!("{t:?}"));
+        for v in &vals {
+            out.push_str(&format!(",{v:?}"));
+        }
+        out.push('\n');
+        Ok(())
+    };
+    row(&mut inst, 0.0, &mut out)?;
+    for k in 0..n {
+        let t = k as f64 * cfg.step;
+        inst.do_step(t, cfg.step, true)
+            .map_err(|e| format!("fmi2DoStep({t}, {}): {e}", cfg.step))?;
+        row(&mut inst, (k + 1) as f64 * cfg.step, &mut out)?;
+    }
+    Common::terminate(&mut inst).map_err(|e| format!("fmi2Terminate: {e}"))?;
+    print!("{out}");
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let _ = log::set_logger(&LOGGER).map(|()| log::set_max_level(log::LevelFilter::Info));
+    let cfg = match parse_args() {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("{e}");
+            return ExitCode::from(2);
+        }
+    };
+    match run(&cfg) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
