@@ -102,7 +102,7 @@ macro_rules! api_struct {
                         }
                         let $field: $ty = std::mem::transmute::<*mut c_void, $ty>(p);
                     )*
-                    let origin: &'static str = Box::leak(path.to_string().into_boxed_str());
+                    let origin = remember(path);
                     Ok(Api { $($field,)* origin })
                 }
             }
@@ -145,6 +145,19 @@ api_struct! {
     get_integer_status: fmi2GetIntegerStatusTYPE = fmi2GetIntegerStatus,
     get_boolean_status: fmi2GetBooleanStatusTYPE = fmi2GetBooleanStatus,
     get_string_status: fmi2GetStringStatusTYPE = fmi2GetStringStatus,
+}
+
+/// A `'static` copy of a library path, kept in a static list (so a leak checker sees it as
+/// reachable, like the library itself).
+fn remember(path: &str) -> &'static str {
+    static PATHS: std::sync::Mutex<Vec<&'static str>> = std::sync::Mutex::new(Vec::new());
+    let mut g = PATHS.lock().unwrap();
+    if let Some(p) = g.iter().find(|p| **p == path) {
+        return p;
+    }
+    let p: &'static str = Box::leak(path.to_string().into_boxed_str());
+    g.push(p);
+    p
 }
 
 const RTLD_NOW: c_int = 2;

@@ -41,8 +41,10 @@ pub struct LeakReport {
 
 /// `cycles` × (instantiate, initialize, step, get / serialize / deserialize / set / reuse /
 /// free FMU states, refused calls that log, reset on some cycles, terminate, free), plus a
-/// refused instantiation per cycle. Err on the first unexpected status.
-pub fn leak_cycles(api: Api, cycles: u64) -> Result<LeakReport, String> {
+/// refused instantiation per cycle. Err on the first unexpected status. With
+/// `keep_last_state` the last cycle does not free one FMU state before fmi2FreeInstance (a
+/// leak a checker must report: fmi2FreeInstance does not free states the master still holds).
+pub fn leak_cycles(api: Api, cycles: u64, keep_last_state: bool) -> Result<LeakReport, String> {
     let mut rep = LeakReport::default();
     let ck = |s: fmi2Status, want: fmi2Status, what: &str, k: u64| {
         if s == want {
@@ -80,6 +82,12 @@ pub fn leak_cycles(api: Api, cycles: u64) -> Result<LeakReport, String> {
         ck(f.do_step(t, 1e-3), FMI2_OK, "fmi2DoStep after restore", k)?;
         ck(f.set_state(s1), FMI2_OK, "fmi2SetFMUstate", k)?;
         ck(f.free_state(&mut s1), FMI2_OK, "fmi2FreeFMUstate", k)?;
+        if keep_last_state && k + 1 == cycles {
+            rep.states += 1;
+            drop(f);
+            rep.cycles += 1;
+            break;
+        }
         ck(f.free_state(&mut s2), FMI2_OK, "fmi2FreeFMUstate", k)?;
         if !(s1.is_null() && s2.is_null()) {
             return Err(format!("cycle {k}: fmi2FreeFMUstate did not set the states to NULL"));
@@ -100,13 +108,18 @@ pub fn leak_cycles(api: Api, cycles: u64) -> Result<LeakReport, String> {
         ck(f.terminate(), FMI2_OK, "fmi2Terminate", k)?;
         drop(f); // fmi2FreeInstance
         // a refused instantiation (wrong GUID): must not leak its logger or name
-        let cb = crate::harness::callbacks(&crate::harness::LogSink::default());
+        let sink = crate::harness::LogSink::new();
+        let cb = crate::harness::callbacks(&sink);
         let c = unsafe {
             (api.instantiate)(c"stress-bad".as_ptr(), FMI2_CO_SIMULATION, c"{nope}".as_ptr(), std::ptr::null(), &cb, 0, 0)
         };
         if !c.is_null() {
             return Err(format!("cycle {k}: fmi2Instantiate accepted a wrong GUID"));
         }
+        if sink.by_status()[FMI2_ERROR as usize] != 1 {
+            return Err(format!("cycle {k}: the refused fmi2Instantiate did not log one Error"));
+        }
+        drop(sink);
         rep.cycles += 1;
     }
     Ok(rep)

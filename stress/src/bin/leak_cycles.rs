@@ -1,6 +1,7 @@
 //! Instantiate / step / FMU-state / free cycles for a leak checker:
 //! `valgrind --leak-check=full --error-exitcode=1 target/release/leak_cycles --cycles 10000`
-//! (`--lib path/to/C3P.so` drives a built shared library instead of the linked rlib).
+//! (`--lib path/to/C3P.so` drives a built shared library instead of the linked rlib;
+//! `--keep-last-state` leaks one FMU state on purpose, to show the checker catches it).
 
 use c3p_stress::api::Api;
 use c3p_stress::scenarios::leak_cycles;
@@ -8,12 +9,15 @@ use c3p_stress::scenarios::leak_cycles;
 fn main() {
     let mut cycles: u64 = 10_000;
     let mut lib: Option<String> = None;
+    let mut keep_last_state = false;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut val = || args.next().unwrap_or_else(|| panic!("{a} needs a value"));
         match a.as_str() {
             "--cycles" => cycles = val().replace('_', "").parse().expect("--cycles N"),
             "--lib" => lib = Some(val()),
+            // leave one FMU state unfreed in the last cycle (the leak checker must see it)
+            "--keep-last-state" => keep_last_state = true,
             other => panic!("unknown argument {other} (use --cycles N [--lib path])"),
         }
     }
@@ -21,7 +25,7 @@ fn main() {
         Some(p) => Api::load(p).unwrap_or_else(|e| panic!("{e}")),
         None => Api::linked(),
     };
-    match leak_cycles(api, cycles) {
+    match leak_cycles(api, cycles, keep_last_state) {
         Ok(r) => println!(
             "leak_cycles: {} cycles, {} steps, {} FMU states created and freed, {} refused calls ({})",
             r.cycles, r.steps, r.states, r.refusals, api.origin

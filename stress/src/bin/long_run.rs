@@ -1,12 +1,12 @@
 //! The long run: `cargo run --release -p c3p-stress --bin long_run -- [--duration 1000]
-//! [--h 0.001] [--window 10] [--omega 0.1] [--motion both|fig9p|torque]`.
+//! [--h 0.001] [--window 10] [--omega 0.02] [--motion both|fig9p|torque]`.
 //! Prints the energy balance, constraint residuals and time per step at the start and the end.
 
 use c3p_stress::api::Api;
 use c3p_stress::scenarios::{long_run, LongMotion};
 
 fn main() {
-    let (mut duration, mut h, mut window, mut omega) = (1000.0, 1e-3, 10.0, 0.1);
+    let (mut duration, mut h, mut window, mut omega) = (1000.0, 1e-3, 10.0, 0.02);
     let mut motion = "both".to_string();
     let mut lib: Option<String> = None;
     let mut args = std::env::args().skip(1);
