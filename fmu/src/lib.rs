@@ -14,6 +14,9 @@
 //!
 //! `cargo xtask fmu` builds the cdylib and packages `target/fmu/C3P.fmu`.
 
+// Index loops read like the maths in the small dense linear algebra.
+#![allow(clippy::needless_range_loop)]
+
 pub mod control;
 pub mod description;
 pub mod ffi;

@@ -409,7 +409,8 @@ fn build() -> Vec<Variable> {
             format!("platform acceleration d2{}/dt2, world frame", AXIS[k]),
         );
     }
-    let per_caster: [(&str, &'static str, fn(usize) -> Field, &str); 7] = [
+    type PerCaster = (&'static str, &'static str, fn(usize) -> Field, &'static str);
+    let per_caster: [PerCaster; 7] = [
         ("theta_s", "rad", Field::ThetaS, "steering angle (continuous, not wrapped) of caster"),
         ("theta_s_dot", "rad/s", Field::ThetaSDot, "steering rate of caster"),
         ("theta_s_ddot", "rad/s2", Field::ThetaSDdot, "steering acceleration (eq. 7) of caster"),
