@@ -2,8 +2,8 @@
 //! themselves with the generated kinematics (`c3p_generated::j_ins`, `j_inx`,
 //! `kinetic_energy`): the steering and rolling constraints, power, body-frame velocity.
 
-use crate::harness::{vr, Fmu};
 use crate::api::Api;
+use crate::harness::{vr, Fmu};
 use c3p_fmu::fmi2_types::{fmi2Component, FMI2_OK};
 use c3p_fmu::variables::{table, Causality, Type};
 use c3p_generated::{self as gen, Params, N_CASTERS as N, N_Q};
@@ -159,9 +159,7 @@ pub fn residuals(p: &Params, s: &Snapshot) -> Residuals {
     let body = (0..3).map(|k| (s.v_body[k] - vb[k]).abs()).fold(0.0, f64::max) / vn;
     let det = if N == 3 {
         let mut m = [[0.0; 3]; 3];
-        for i in 0..3 {
-            m[i] = jx[i];
-        }
+        m.copy_from_slice(&jx[..3]);
         (s.det_j_inx - det3(&m)).abs() / (1.0 + s.det_j_inx.abs())
     } else {
         0.0
@@ -185,5 +183,17 @@ pub fn params_of(f: &mut Fmu) -> Result<Params, String> {
     if s != FMI2_OK {
         return Err(format!("fmi2GetReal of the parameters returned {s}"));
     }
-    Ok(Params { h: v[0], d: v[1], r: v[2], m_p: v[3], i_p: v[4], m_w: v[5], i_wx: v[6], i_wz: v[7], m_l: v[8], i_l: v[9], e_l: v[10] })
+    Ok(Params {
+        h: v[0],
+        d: v[1],
+        r: v[2],
+        m_p: v[3],
+        i_p: v[4],
+        m_w: v[5],
+        i_wx: v[6],
+        i_wz: v[7],
+        m_l: v[8],
+        i_l: v[9],
+        e_l: v[10],
+    })
 }

@@ -30,6 +30,7 @@ use c3p_fmu::hash::crc32;
 use c3p_fmu::variables::{table, Causality, Type};
 use c3p_generated::Params;
 use std::collections::BTreeMap;
+use std::f64::consts::PI;
 use std::ffi::{CStr, CString};
 use std::os::raw::c_char;
 use std::ptr::{null, null_mut};
@@ -200,12 +201,8 @@ impl Report {
         let _ = writeln!(o, "  calls per function (status counts):");
         for f in FUNCTION_NAMES {
             let n = self.per_function.get(f).copied().unwrap_or(0);
-            let st: Vec<String> = self
-                .statuses
-                .iter()
-                .filter(|((g, _), _)| g == f)
-                .map(|((_, s), k)| format!("{s} {k}"))
-                .collect();
+            let st: Vec<String> =
+                self.statuses.iter().filter(|((g, _), _)| g == f).map(|((_, s), k)| format!("{s} {k}")).collect();
             let _ = writeln!(o, "    {f:<30} {n:>9}  {}", st.join(", "));
         }
         if self.findings.is_empty() {
@@ -339,7 +336,10 @@ impl Fuzzer {
         while let Some(s) = self.slots.pop() {
             self.report.log_messages += s.log.total();
             if s.log.bad_format() > 0 {
-                self.finding("logger format", format!("{} messages passed with a format other than \"%s\"", s.log.bad_format()));
+                self.finding(
+                    "logger format",
+                    format!("{} messages passed with a format other than \"%s\"", s.log.bad_format()),
+                );
             }
             unsafe { (self.api.free_instance)(s.c) };
             self.count("fmi2FreeInstance", None);
@@ -352,7 +352,15 @@ impl Fuzzer {
         let name = CString::new(format!("stress%s%n{}", self.report.instances)).unwrap();
         let logging = self.rng.chance(0.2) as i32;
         let c = unsafe {
-            (self.api.instantiate)(name.as_ptr(), FMI2_CO_SIMULATION, self.guid.as_ptr(), null(), &*cb, FMI2_FALSE, logging)
+            (self.api.instantiate)(
+                name.as_ptr(),
+                FMI2_CO_SIMULATION,
+                self.guid.as_ptr(),
+                null(),
+                &*cb,
+                FMI2_FALSE,
+                logging,
+            )
         };
         self.count("fmi2Instantiate", None);
         if c.is_null() {
@@ -441,13 +449,15 @@ impl Fuzzer {
                     start * *r.pick(&[1.0, 0.5, 2.0, 0.8, 1.25])
                 }
             }
-            "e_l" => *r.pick(&[0.5, 0.0, 1.0, 0.25, if hostile { 1.5 } else { 0.75 }, if hostile { -0.1 } else { 0.1 }]),
+            "e_l" => {
+                *r.pick(&[0.5, 0.0, 1.0, 0.25, if hostile { 1.5 } else { 0.75 }, if hostile { -0.1 } else { 0.1 }])
+            }
             "rel_tol" => *r.pick(&[1e-8, 1e-6, 1e-4, 1e-10, if hostile { 0.0 } else { 1e-7 }]),
             "abs_tol" => *r.pick(&[1e-10, 1e-8, 1e-6, if hostile { -1e-10 } else { 1e-9 }]),
             "max_step" => *r.pick(&[0.05, 0.01, 1e-3, 0.2, if hostile { 0.0 } else { 0.02 }]),
             "K_p" | "K_i" => *r.pick(&[4.0, 0.0, 1.0, 10.0, if hostile { -1.0 } else { 2.0 }]),
             "lambda2" => *r.pick(&[1e-2, 0.0, 1e-4, 0.1, if hostile { -1e-2 } else { 1e-3 }]),
-            n if n.starts_with("theta") => *r.pick(&[0.0, 2.356194490192345, -1.0471975511965976, 3.141592653589793, 1e3, u1]),
+            n if n.starts_with("theta") => *r.pick(&[0.0, 0.75 * PI, -PI / 3.0, PI, 1e3, u1]),
             n if n.starts_with("v_0") => u2 * *r.pick(&[0.0, 0.5, 2.0]),
             "X_0" | "Y_0" | "phi_0" => *r.pick(&[0.0, u3, 1e6]),
             n if n.starts_with("tau") => *r.pick(&[0.0, u2, u3, if hostile { 1e6 } else { 0.1 }]),
@@ -488,7 +498,10 @@ impl Fuzzer {
             let named = msgs.iter().any(|m| m.status == FMI2_ERROR && m.text.contains(f));
             if !named {
                 let texts: Vec<&str> = msgs.iter().map(|m| m.text.as_str()).collect();
-                self.finding(&format!("{f}: fmi2Error without an Error log line naming the function"), format!("{texts:?}"));
+                self.finding(
+                    &format!("{f}: fmi2Error without an Error log line naming the function"),
+                    format!("{texts:?}"),
+                );
             }
         }
         if status == FMI2_OK {
@@ -606,7 +619,10 @@ impl Fuzzer {
                     let s = self.slots.swap_remove(i);
                     self.report.log_messages += s.log.total();
                     if s.log.bad_format() > 0 {
-                        self.finding("logger format", format!("{} messages with a format other than \"%s\"", s.log.bad_format()));
+                        self.finding(
+                            "logger format",
+                            format!("{} messages with a format other than \"%s\"", s.log.bad_format()),
+                        );
                     }
                     unsafe { (self.api.free_instance)(s.c) };
                     self.count(f, None);
@@ -726,7 +742,7 @@ impl Fuzzer {
                 let ptrs: Vec<*const c_char> = names.iter().map(|s| s.as_ptr()).collect();
                 let null_arr = n > 0 && self.rng.chance(0.05);
                 let s = unsafe {
-                    (api.set_debug_logging)(c, on as i32, n, if null_arr { null() } else if n == 0 { null() } else { ptrs.as_ptr() })
+                    (api.set_debug_logging)(c, on as i32, n, if null_arr || n == 0 { null() } else { ptrs.as_ptr() })
                 };
                 let bad = null_arr || unknown;
                 if s == FMI2_OK && !bad {
@@ -750,7 +766,8 @@ impl Fuzzer {
                 let tol_def = self.rng.chance(0.3);
                 let tol = *self.rng.pick(&[1e-6, -1.0, f64::NAN]);
                 let s = unsafe { (api.setup_experiment)(c, tol_def as i32, tol, start, stop_def as i32, stop) };
-                let bad = ph != Ph::Instantiated || !start.is_finite() || (stop_def && !(stop.is_finite() && stop >= start));
+                let bad =
+                    ph != Ph::Instantiated || !start.is_finite() || (stop_def && !(stop.is_finite() && stop >= start));
                 if s == FMI2_OK && !bad {
                     let sc = &mut self.slots[i].core;
                     sc.start = start;
@@ -913,7 +930,9 @@ impl Fuzzer {
                 let vr = [0u32; 2];
                 let dv = [1.0f64; 2];
                 let mut out = [0.0f64; 2];
-                let s = unsafe { (api.get_directional_derivative)(c, vr.as_ptr(), 2, vr.as_ptr(), 2, dv.as_ptr(), out.as_mut_ptr()) };
+                let s = unsafe {
+                    (api.get_directional_derivative)(c, vr.as_ptr(), 2, vr.as_ptr(), 2, dv.as_ptr(), out.as_mut_ptr())
+                };
                 (s, Expect::Is(FMI2_ERROR), String::new())
             }
             25 => {
@@ -936,7 +955,14 @@ impl Fuzzer {
                 (s, Expect::Is(FMI2_ERROR), String::new())
             }
             29..=33 => {
-                let kind = *self.rng.pick(&[FMI2_DO_STEP_STATUS, FMI2_PENDING_STATUS, FMI2_LAST_SUCCESSFUL_TIME, FMI2_TERMINATED, 9, -1]);
+                let kind = *self.rng.pick(&[
+                    FMI2_DO_STEP_STATUS,
+                    FMI2_PENDING_STATUS,
+                    FMI2_LAST_SUCCESSFUL_TIME,
+                    FMI2_TERMINATED,
+                    9,
+                    -1,
+                ]);
                 let null_v = self.rng.chance(0.05);
                 let mut sv = 0i32;
                 let mut rv = f64::NAN;
@@ -958,7 +984,10 @@ impl Fuzzer {
                 };
                 if s == FMI2_OK && !tainted {
                     if which == 30 && rv.to_bits() != core.t.to_bits() {
-                        self.finding("fmi2GetRealStatus(fmi2LastSuccessfulTime) is not the FMU time", format!("{rv} vs {}", core.t));
+                        self.finding(
+                            "fmi2GetRealStatus(fmi2LastSuccessfulTime) is not the FMU time",
+                            format!("{rv} vs {}", core.t),
+                        );
                     }
                     if which == 32 && sv != FMI2_FALSE {
                         self.finding("fmi2GetBooleanStatus(fmi2Terminated) is true", String::new());
@@ -1031,11 +1060,17 @@ impl Fuzzer {
                     {
                         self.finding(
                             "fmi2GetReal: value read back differs from the value set",
-                            format!("{} = {} (set {}), phase {:?}", var.name, dv[k], core.reals[v as usize], core.phase),
+                            format!(
+                                "{} = {} (set {}), phase {:?}",
+                                var.name, dv[k], core.reals[v as usize], core.phase
+                            ),
                         );
                     }
                     if matches!(core.phase, Ph::StepComplete | Ph::Terminated) && !dv[k].is_finite() {
-                        self.finding("fmi2GetReal: non-finite value with status OK", format!("{} = {}", var.name, dv[k]));
+                        self.finding(
+                            "fmi2GetReal: non-finite value with status OK",
+                            format!("{} = {}", var.name, dv[k]),
+                        );
                     }
                 } else if iv[k] != core.ints[v as usize] {
                     self.finding(
@@ -1055,7 +1090,11 @@ impl Fuzzer {
         // mostly inputs once stepping, parameters before
         for _ in 0..n {
             let v = if self.rng.chance(0.6) {
-                let want = if core.phase == Ph::StepComplete && self.rng.chance(0.8) { Causality::Input } else { Causality::Parameter };
+                let want = if core.phase == Ph::StepComplete && self.rng.chance(0.8) {
+                    Causality::Input
+                } else {
+                    Causality::Parameter
+                };
                 let cands: Vec<u32> =
                     table().iter().filter(|v| v.ty == Type::Real && v.causality == want).map(|v| v.vr).collect();
                 *self.rng.pick(&cands)
@@ -1064,11 +1103,17 @@ impl Fuzzer {
             };
             vrs.push(v);
         }
-        let vals: Vec<f64> = vrs.iter().map(|&v| if v < self.n_vars { self.value_for(v, hostile) } else { 1.0 }).collect();
+        let vals: Vec<f64> =
+            vrs.iter().map(|&v| if v < self.n_vars { self.value_for(v, hostile) } else { 1.0 }).collect();
         let null_vr = n > 0 && self.rng.chance(0.03);
         let null_val = n > 0 && self.rng.chance(0.03);
         let s = unsafe {
-            (self.api.set_real)(c, if null_vr { null() } else { vrs.as_ptr() }, n, if null_val { null() } else { vals.as_ptr() })
+            (self.api.set_real)(
+                c,
+                if null_vr { null() } else { vrs.as_ptr() },
+                n,
+                if null_val { null() } else { vals.as_ptr() },
+            )
         };
         let ph = core.phase;
         let mut bad = null_vr || null_val || ph == Ph::Terminated;
@@ -1125,7 +1170,8 @@ impl Fuzzer {
         let ph = core.phase;
         let mut bad = null_vr || ph == Ph::Terminated;
         for (&v, &x) in vrs.iter().zip(&vals) {
-            if v >= self.n_vars || table()[v as usize].ty != Type::Integer || !matches!(ph, Ph::Instantiated | Ph::Init) {
+            if v >= self.n_vars || table()[v as usize].ty != Type::Integer || !matches!(ph, Ph::Instantiated | Ph::Init)
+            {
                 bad = true;
                 continue;
             }
@@ -1147,7 +1193,8 @@ impl Fuzzer {
     fn fuzz_serialize(&mut self, c: fmi2Component) -> (fmi2Status, Expect, String) {
         if self.states.is_empty() || self.rng.chance(0.05) {
             let mut buf = vec![0u8; 4096];
-            let s = unsafe { (self.api.serialize_fmu_state)(c, null_mut(), buf.as_mut_ptr() as *mut fmi2Byte, buf.len()) };
+            let s =
+                unsafe { (self.api.serialize_fmu_state)(c, null_mut(), buf.as_mut_ptr() as *mut fmi2Byte, buf.len()) };
             return (s, Expect::Is(FMI2_ERROR), "NULL state".into());
         }
         let k = self.rng.below(self.states.len());
@@ -1169,7 +1216,12 @@ impl Fuzzer {
         };
         let mut buf = vec![0xAAu8; n + 100];
         let s = unsafe {
-            (self.api.serialize_fmu_state)(c, st, if null_buf { null_mut() } else { buf.as_mut_ptr() as *mut fmi2Byte }, size)
+            (self.api.serialize_fmu_state)(
+                c,
+                st,
+                if null_buf { null_mut() } else { buf.as_mut_ptr() as *mut fmi2Byte },
+                size,
+            )
         };
         let bad = size < n || null_buf;
         if s == FMI2_OK && !bad {
@@ -1234,7 +1286,12 @@ impl Fuzzer {
         };
         let null_bytes = !bytes.is_empty() && self.rng.chance(0.03);
         let s = unsafe {
-            (self.api.de_serialize_fmu_state)(c, if null_bytes { null() } else { bytes.as_ptr() as *const fmi2Byte }, bytes.len(), slot)
+            (self.api.de_serialize_fmu_state)(
+                c,
+                if null_bytes { null() } else { bytes.as_ptr() as *const fmi2Byte },
+                bytes.len(),
+                slot,
+            )
         };
         if s == FMI2_OK {
             let tainted_core = Core { tainted: true, ..default_core() };
@@ -1273,7 +1330,18 @@ impl Fuzzer {
         } else if u < 0.87 {
             (t + *self.rng.pick(&[0.3, -0.3, 0.5, -0.5]) * tol, true)
         } else {
-            (*self.rng.pick(&[t + 10.0 * tol, t - 10.0 * tol, t - 1.0 - 100.0 * tol, t + 0.5 + 100.0 * tol, f64::NAN, f64::INFINITY, -f64::INFINITY]), false)
+            (
+                *self.rng.pick(&[
+                    t + 10.0 * tol,
+                    t - 10.0 * tol,
+                    t - 1.0 - 100.0 * tol,
+                    t + 0.5 + 100.0 * tol,
+                    f64::NAN,
+                    f64::INFINITY,
+                    -f64::INFINITY,
+                ]),
+                false,
+            )
         };
         let h = if self.rng.chance(0.85) {
             *self.rng.pick(&[1e-3, 1e-3, 1e-2, 1e-2, 0.02, 0.05, 0.1, 0.3])
@@ -1308,7 +1376,10 @@ impl Fuzzer {
             let new_t = if s == FMI2_OK {
                 self.report.steps_ok += 1;
                 if lst.to_bits() != (t + h).to_bits() {
-                    self.finding("fmi2DoStep OK: time did not advance exactly to t + h", format!("{what}: lastSuccessfulTime {lst}"));
+                    self.finding(
+                        "fmi2DoStep OK: time did not advance exactly to t + h",
+                        format!("{what}: lastSuccessfulTime {lst}"),
+                    );
                 }
                 t + h
             } else {

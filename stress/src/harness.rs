@@ -112,7 +112,14 @@ pub fn callbacks(sink: &LogSink) -> fmi2CallbackFunctions {
     // the registers this non-variadic definition reads).
     let logger: fmi2CallbackLogger = Some(unsafe {
         std::mem::transmute::<
-            unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, *const c_char),
+            unsafe extern "C" fn(
+                fmi2ComponentEnvironment,
+                fmi2String,
+                fmi2Status,
+                fmi2String,
+                fmi2String,
+                *const c_char,
+            ),
             unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
         >(log_callback)
     });
@@ -177,7 +184,15 @@ impl Fmu {
         let g = guid();
         // SAFETY: valid strings and callback table that outlive the instance.
         let c = unsafe {
-            (api.instantiate)(n.as_ptr(), FMI2_CO_SIMULATION, g.as_ptr(), c"file:///tmp".as_ptr(), &*cb, FMI2_FALSE, logging_on as i32)
+            (api.instantiate)(
+                n.as_ptr(),
+                FMI2_CO_SIMULATION,
+                g.as_ptr(),
+                c"file:///tmp".as_ptr(),
+                &*cb,
+                FMI2_FALSE,
+                logging_on as i32,
+            )
         };
         if c.is_null() {
             return None;
@@ -186,7 +201,9 @@ impl Fmu {
     }
 
     pub fn setup(&mut self, start: f64, stop: Option<f64>) -> fmi2Status {
-        unsafe { (self.api.setup_experiment)(self.c, FMI2_FALSE, 0.0, start, stop.is_some() as i32, stop.unwrap_or(0.0)) }
+        unsafe {
+            (self.api.setup_experiment)(self.c, FMI2_FALSE, 0.0, start, stop.is_some() as i32, stop.unwrap_or(0.0))
+        }
     }
     pub fn enter_init(&mut self) -> fmi2Status {
         unsafe { (self.api.enter_initialization_mode)(self.c) }

@@ -57,7 +57,8 @@ pub fn leak_cycles(api: Api, cycles: u64, keep_last_state: bool) -> Result<LeakR
     let vref = vrs(&["v_ref[1]", "v_ref[2]", "v_ref[3]"]);
     for k in 0..cycles {
         let mode = (k % 2) as i32;
-        let mut f = initialized(api, &format!("stress-leak-{k}"), mode, &fig9p_params()).map_err(|e| format!("cycle {k}: {e}"))?;
+        let mut f = initialized(api, &format!("stress-leak-{k}"), mode, &fig9p_params())
+            .map_err(|e| format!("cycle {k}: {e}"))?;
         if mode == 0 {
             ck(f.set_real(&tau, &[0.1, -0.05, 0.02]), FMI2_OK, "fmi2SetReal(tau)", k)?;
         } else {
@@ -107,11 +108,19 @@ pub fn leak_cycles(api: Api, cycles: u64, keep_last_state: bool) -> Result<LeakR
         }
         ck(f.terminate(), FMI2_OK, "fmi2Terminate", k)?;
         drop(f); // fmi2FreeInstance
-        // a refused instantiation (wrong GUID): must not leak its logger or name
+                 // a refused instantiation (wrong GUID): must not leak its logger or name
         let sink = crate::harness::LogSink::new();
         let cb = crate::harness::callbacks(&sink);
         let c = unsafe {
-            (api.instantiate)(c"stress-bad".as_ptr(), FMI2_CO_SIMULATION, c"{nope}".as_ptr(), std::ptr::null(), &cb, 0, 0)
+            (api.instantiate)(
+                c"stress-bad".as_ptr(),
+                FMI2_CO_SIMULATION,
+                c"{nope}".as_ptr(),
+                std::ptr::null(),
+                &cb,
+                0,
+                0,
+            )
         };
         if !c.is_null() {
             return Err(format!("cycle {k}: fmi2Instantiate accepted a wrong GUID"));
@@ -141,7 +150,8 @@ pub fn run_recorded(api: Api, k: usize, steps: usize) -> Result<Vec<u64>, String
         ("v_0[3]", -0.02 * a),
     ];
     let mut f = initialized(api, &format!("stress-thread-{k}"), mode, &params)?;
-    let inputs = if mode == 0 { vrs(&["tau[1]", "tau[2]", "tau[3]"]) } else { vrs(&["v_ref[1]", "v_ref[2]", "v_ref[3]"]) };
+    let inputs =
+        if mode == 0 { vrs(&["tau[1]", "tau[2]", "tau[3]"]) } else { vrs(&["v_ref[1]", "v_ref[2]", "v_ref[3]"]) };
     let mut out = Vec::with_capacity(steps * 64);
     let mut t = 0.0;
     for n in 0..steps {

@@ -57,7 +57,8 @@ fn exactly_singular_configurations() {
     ];
     for (name, ts) in configs {
         for mode in [0, 1] {
-            let mut params = vec![("theta_s_0[1]", deg(ts[0])), ("theta_s_0[2]", deg(ts[1])), ("theta_s_0[3]", deg(ts[2]))];
+            let mut params =
+                vec![("theta_s_0[1]", deg(ts[0])), ("theta_s_0[2]", deg(ts[1])), ("theta_s_0[3]", deg(ts[2]))];
             if mode == 0 {
                 params.extend([("v_0[1]", 0.3), ("v_0[2]", 0.2), ("v_0[3]", 0.1)]);
             }
@@ -96,7 +97,12 @@ fn huge_torques() {
     for h in [1e-3, 1e-3, 1e-2, 0.1, 1.0] {
         statuses.push(status_name(step(&mut f, &mut t, h)));
     }
-    println!("tau = 1e6 N m: statuses {statuses:?}, t = {t}, speed {:.3e} m/s, yaw rate {:.3e} rad/s, T = {:.3e} J", speed(&mut f), get(&mut f, "v[3]"), get(&mut f, "kinetic_energy"));
+    println!(
+        "tau = 1e6 N m: statuses {statuses:?}, t = {t}, speed {:.3e} m/s, yaw rate {:.3e} rad/s, T = {:.3e} J",
+        speed(&mut f),
+        get(&mut f, "v[3]"),
+        get(&mut f, "kinetic_energy")
+    );
     // and in mode 1: an absurd reference velocity step is a valid (large) motion too
     let mut f = initialized(Api::linked(), "stress-vref", 1, &[]).unwrap();
     assert_eq!(f.set_real(&vrs(&["v_ref[1]", "v_ref[2]", "v_ref[3]"]), &[1e4, -1e4, 1e3]), FMI2_OK);
@@ -105,7 +111,10 @@ fn huge_torques() {
     for _ in 0..5 {
         statuses.push(status_name(step(&mut f, &mut t, 1e-2)));
     }
-    println!("v_ref = (1e4, -1e4, 1e3): statuses {statuses:?}, t = {t}, max |tau_applied| {:.3e} N m", (1..=3).map(|i| get(&mut f, &format!("tau_applied[{i}]")).abs()).fold(0.0, f64::max));
+    println!(
+        "v_ref = (1e4, -1e4, 1e3): statuses {statuses:?}, t = {t}, max |tau_applied| {:.3e} N m",
+        (1..=3).map(|i| get(&mut f, &format!("tau_applied[{i}]")).abs()).fold(0.0, f64::max)
+    );
 }
 
 #[test]
@@ -146,7 +155,12 @@ fn huge_communication_steps() {
     let t0 = get(&mut f, "kinetic_energy");
     let mut t = 0.0;
     let s = step(&mut f, &mut t, 1e3);
-    println!("mode 0 coasting, one 1e3 s step: {} at t = {t}, X = {:.6} m, T = {:.6} J", status_name(s), get(&mut f, "X"), get(&mut f, "kinetic_energy"));
+    println!(
+        "mode 0 coasting, one 1e3 s step: {} at t = {t}, X = {:.6} m, T = {:.6} J",
+        status_name(s),
+        get(&mut f, "X"),
+        get(&mut f, "kinetic_energy")
+    );
     assert_eq!(s, FMI2_OK);
     let t1 = get(&mut f, "kinetic_energy");
     assert!((t1 - t0).abs() < 1e-6 * t0, "energy must be conserved without torque: {t0} -> {t1}");
@@ -158,7 +172,11 @@ fn huge_communication_steps() {
     println!("mode 1 fig9p, one 1e3 s step: {} at t = {t}, speed {:.6} m/s", status_name(s), speed(&mut f));
     // a limit on internal steps turns a huge step into a Discard with a usable state
     let mut f = initialized(Api::linked(), "stress-huge-2", 0, &[("v_0[1]", 0.5)]).unwrap();
-    assert_eq!(f.set_integer(&[vr("max_internal_steps")], &[100]), FMI2_ERROR, "parameters are fixed after initialization");
+    assert_eq!(
+        f.set_integer(&[vr("max_internal_steps")], &[100]),
+        FMI2_ERROR,
+        "parameters are fixed after initialization"
+    );
     let mut f2 = Fmu::new(Api::linked(), "stress-huge-3", false).unwrap();
     assert_eq!(f2.set_integer(&[vr("max_internal_steps")], &[100]), FMI2_OK);
     assert_eq!(f2.set_real(&[vr("v_0[1]")], &[0.5]), FMI2_OK);

@@ -2,8 +2,8 @@
 //! through the built cdylib (dlopen), each with a fixed seed; `STRESS_SEED` adds a run with
 //! another seed. Long runs: `cargo run --release -p c3p-stress --bin fuzz -- --calls 1000000`.
 
-use c3p_stress::api::{built_cdylib, Api, FUNCTION_NAMES};
 use c3p_fmu::fmi2_types::*;
+use c3p_stress::api::{built_cdylib, Api, FUNCTION_NAMES};
 use c3p_stress::fuzz::{fuzz, Report};
 
 fn assert_clean(r: &Report, min_calls: u64) {
@@ -90,5 +90,9 @@ fn fuzz_catches_faulty_fmus() {
     let mut api = Api::linked();
     api.terminate = silent_terminate;
     let r = fuzz(api, 3, 3_000, |_| {});
-    assert!(r.findings.keys().any(|k| k.contains("fmi2Terminate: fmi2Error without an Error log line")), "{}", r.summary());
+    assert!(
+        r.findings.keys().any(|k| k.contains("fmi2Terminate: fmi2Error without an Error log line")),
+        "{}",
+        r.summary()
+    );
 }

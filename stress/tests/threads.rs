@@ -32,10 +32,10 @@ fn eight_threads_match_serial_runs_bitwise() {
                 .collect();
             hs.into_iter().map(|h| h.join().unwrap()).collect()
         });
-        for k in 0..THREADS {
+        for (k, par) in parallel.iter().enumerate() {
             let sc = (k + round) % THREADS;
-            assert_eq!(parallel[k].len(), serial[sc].len());
-            if let Some(i) = parallel[k].iter().zip(&serial[sc]).position(|(a, b)| a != b) {
+            assert_eq!(par.len(), serial[sc].len());
+            if let Some(i) = par.iter().zip(&serial[sc]).position(|(a, b)| a != b) {
                 panic!("round {round}, thread {k} (scenario {sc}): first difference at value {i}");
             }
         }
@@ -51,7 +51,9 @@ fn threads_through_the_cdylib_match_the_linked_functions() {
     let so = Api::load(&lib).unwrap();
     let linked = Api::linked();
     let results: Vec<(Vec<u64>, Vec<u64>)> = std::thread::scope(|s| {
-        let hs: Vec<_> = (0..4).map(|k| s.spawn(move || (run_recorded(so, k, 300).unwrap(), run_recorded(linked, k, 300).unwrap()))).collect();
+        let hs: Vec<_> = (0..4)
+            .map(|k| s.spawn(move || (run_recorded(so, k, 300).unwrap(), run_recorded(linked, k, 300).unwrap())))
+            .collect();
         hs.into_iter().map(|h| h.join().unwrap()).collect()
     });
     for (k, (a, b)) in results.iter().enumerate() {

@@ -32,7 +32,11 @@ fn main() {
         ("mode 0, sinusoidal wheel torques", LongMotion::TorqueSine { amplitude: 0.05 }),
     ]
     .into_iter()
-    .filter(|(n, _)| motion == "both" || (motion == "fig9p" && n.starts_with("mode 1")) || (motion == "torque" && n.starts_with("mode 0")))
+    .filter(|(n, _)| {
+        motion == "both"
+            || (motion == "fig9p" && n.starts_with("mode 1"))
+            || (motion == "torque" && n.starts_with("mode 0"))
+    })
     .collect();
     for (title, m) in runs {
         match long_run(api, m, duration, h, window) {
