@@ -493,6 +493,9 @@ impl Fuzzer {
     /// Takes the slot's log messages and checks them against the status of the call.
     fn check_log(&mut self, i: usize, f: &'static str, status: fmi2Status) {
         let msgs: Vec<Message> = self.slots[i].log.take();
+        if !crate::harness::LOGGER_INSTALLED {
+            return;
+        }
         let on = self.slots[i].status_log_on[2];
         if status == FMI2_ERROR && on {
             let named = msgs.iter().any(|m| m.status == FMI2_ERROR && m.text.contains(f));
@@ -666,7 +669,7 @@ impl Fuzzer {
             self.finding("fmi2Instantiate accepted bad arguments", format!("variant {variant}"));
             unsafe { (self.api.free_instance)(c) };
             self.count("fmi2FreeInstance", None);
-        } else if variant != 3 && log.by_status()[FMI2_ERROR as usize] == 0 {
+        } else if variant != 3 && crate::harness::LOGGER_INSTALLED && log.by_status()[FMI2_ERROR as usize] == 0 {
             self.finding("fmi2Instantiate refused without an Error log line", format!("variant {variant}"));
         }
     }

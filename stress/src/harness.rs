@@ -105,6 +105,10 @@ unsafe extern "C" fn log_callback(
     sink.push(Message { status, category: opt_str(category), text }, bad);
 }
 
+/// Whether [`callbacks`] installs a logger on this platform (only where the variadic call can
+/// be received by the non-variadic definition above).
+pub const LOGGER_INSTALLED: bool = cfg!(all(target_arch = "x86_64", unix));
+
 /// The callback table handed to fmi2Instantiate, logging into `sink`.
 pub fn callbacks(sink: &LogSink) -> fmi2CallbackFunctions {
     #[cfg(all(target_arch = "x86_64", unix))]

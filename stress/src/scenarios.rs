@@ -125,7 +125,7 @@ pub fn leak_cycles(api: Api, cycles: u64, keep_last_state: bool) -> Result<LeakR
         if !c.is_null() {
             return Err(format!("cycle {k}: fmi2Instantiate accepted a wrong GUID"));
         }
-        if sink.by_status()[FMI2_ERROR as usize] != 1 {
+        if crate::harness::LOGGER_INSTALLED && sink.by_status()[FMI2_ERROR as usize] != 1 {
             return Err(format!("cycle {k}: the refused fmi2Instantiate did not log one Error"));
         }
         drop(sink);
