@@ -183,9 +183,7 @@ pub fn evaluate(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> Eval {
         let r = gen::rhs(p, &q, &pdot, &inp.tau);
         return Eval { pdd: r.pdd, theta_s_dot: r.theta_s_dot, theta_x_dot: r.theta_x_dot, tau: inp.tau, e: [0.0; 3] };
     }
-    let jx = gen::j_inx(p, &q);
-    let js = gen::j_ins(p, &q);
-    let (m, h) = gen::mr_hr(p, &q, &pdot);
+    let gen::Terms { j_inx: jx, j_ins: js, m_r: m, h_r: h } = gen::dynamics_terms(p, &q, &pdot);
     let tsd = mat_vec(&js, &pdot);
     let txd = mat_vec(&jx, &pdot);
     let nan3 = [f64::NAN; 3];

@@ -6,6 +6,7 @@
 // ops: j_ins = 55
 // ops: mr_hr = 300
 // ops: rhs = 368
+// ops: dynamics_terms = 339
 // ops: g_cs = 118
 // ops: kinetic_energy = 182
 // ops: mass_matrix = 87
@@ -27,7 +28,7 @@ pub const ROBOT_NAME: &str = "C3P";
 /// SHA-256 of the robot description this file was generated from.
 pub const DESCRIPTION_HASH: &str = "e251126f744ae6e4e7faca887b2073b961a470dbd234c65d7c111778ed7e534b";
 /// SHA-256 of the emitted equations (changes when the model changes).
-pub const MODEL_HASH: &str = "bf3e0ff1399ce9adcc66529033dc52dd1db44421de5d0bb08501ed08268ce95f";
+pub const MODEL_HASH: &str = "646b7578d45f612ac71bd9f46f22a2f96845abb431e903c30fd74e61481f6f16";
 /// Floating-point operations of `mr_hr` after CSE.
 pub const MR_HR_OPS: usize = 300;
 /// Floating-point operations of `rhs` after CSE.
@@ -88,6 +89,18 @@ pub struct Rhs {
     pub theta_s_dot: [f64; N_CASTERS],
     /// Wheel rates `θ̇x`.
     pub theta_x_dot: [f64; N_CASTERS],
+}
+/// Output of [`dynamics_terms`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Terms {
+    /// Wheel Jacobian `J_inx` (eq. 2), world frame.
+    pub j_inx: [[f64; 3]; N_CASTERS],
+    /// Steering Jacobian `J_ins` (eq. 3), world frame.
+    pub j_ins: [[f64; 3]; N_CASTERS],
+    /// Reduced mass matrix `M_r`.
+    pub m_r: [[f64; 3]; 3],
+    /// Reduced bias `h_r`.
+    pub h_r: [f64; 3],
 }
 ///Wheel Jacobian `J_inx(q)` of eq. (2), world frame: `θ̇x = J_inx ṗ`.
 pub fn j_inx(p: &Params, q: &[f64; N_Q]) -> [[f64; 3]; N_CASTERS] {
@@ -860,6 +873,350 @@ pub fn rhs(p: &Params, q: &[f64; N_Q], pdot: &[f64; 3], tau: &[f64; N_CASTERS]) 
         pdd: [t359, t354, t352],
         theta_s_dot: [t360, t361, t362],
         theta_x_dot: [t363, t365, t367],
+    }
+}
+/// `J_inx`, `J_ins`, `M_r` and `h_r` in one pass (shared trigonometry and subexpressions).
+pub fn dynamics_terms(p: &Params, q: &[f64; N_Q], pdot: &[f64; 3]) -> Terms {
+    let t0: f64 = q[2] + q[3];
+    let (t1, t2) = (t0).sin_cos();
+    let t3: f64 = 1.0 / p.r;
+    let t4: f64 = t3 * t3;
+    let t5: f64 = t4 * p.i_wx;
+    let t6: f64 = t5 + p.m_w;
+    let t7: f64 = t6 + p.m_l;
+    let t8: f64 = t1 * t7;
+    let t9: f64 = t1 * t8;
+    let t10: f64 = p.m_p + t9;
+    let t11: f64 = p.e_l - 2.0;
+    let t12: f64 = p.e_l * t11;
+    let t13: f64 = 1.0 + t12;
+    let t14: f64 = p.m_l * t13;
+    let t15: f64 = 1.0 / p.d;
+    let t16: f64 = p.i_wz + p.i_l;
+    let t17: f64 = t15 * t16;
+    let t18: f64 = t15 * t17;
+    let t19: f64 = t14 + t18;
+    let t20: f64 = t2 * t19;
+    let t21: f64 = t2 * t20;
+    let t22: f64 = t10 + t21;
+    let t23: f64 = q[2] + q[4];
+    let (t24, t25) = (t23).sin_cos();
+    let t26: f64 = t24 * t7;
+    let t27: f64 = t24 * t26;
+    let t28: f64 = t22 + t27;
+    let t29: f64 = t25 * t19;
+    let t30: f64 = t25 * t29;
+    let t31: f64 = t28 + t30;
+    let t32: f64 = q[2] + q[5];
+    let (t33, t34) = (t32).sin_cos();
+    let t35: f64 = t33 * t7;
+    let t36: f64 = t33 * t35;
+    let t37: f64 = t31 + t36;
+    let t38: f64 = t34 * t19;
+    let t39: f64 = t34 * t38;
+    let t40: f64 = t37 + t39;
+    let t41: f64 = t1 * t19;
+    let t42: f64 = t2 * t41;
+    let t43: f64 = t2 * t7;
+    let t44: f64 = t1 * t43;
+    let t45: f64 = t42 - t44;
+    let t46: f64 = t25 * t7;
+    let t47: f64 = t24 * t46;
+    let t48: f64 = t45 - t47;
+    let t49: f64 = t24 * t19;
+    let t50: f64 = t25 * t49;
+    let t51: f64 = t48 + t50;
+    let t52: f64 = t34 * t7;
+    let t53: f64 = t33 * t52;
+    let t54: f64 = t51 - t53;
+    let t55: f64 = t33 * t19;
+    let t56: f64 = t34 * t55;
+    let t57: f64 = t54 + t56;
+    let (t58, t59) = (q[2]).sin_cos();
+    let t60: f64 = t59 * 0.8660254037844386;
+    let t61: f64 = t58 * 0.5;
+    let t62: f64 = t60 - t61;
+    let t63: f64 = t62 * t1;
+    let t64: f64 = t58 * 0.8660254037844386;
+    let t65: f64 = t59 * 0.5;
+    let t66: f64 = t64 + t65;
+    let t67: f64 = t66 * t2;
+    let t68: f64 = t63 - t67;
+    let t69: f64 = p.h * t68;
+    let t70: f64 = t19 * t69;
+    let t71: f64 = t2 * t70;
+    let t72: f64 = t62 * t2;
+    let t73: f64 = t66 * t1;
+    let t74: f64 = t72 + t73;
+    let t75: f64 = p.h * t74;
+    let t76: f64 = t7 * t75;
+    let t77: f64 = t1 * t76;
+    let t78: f64 = t71 - t77;
+    let t79: f64 = t59 * (-0.8660254037844386);
+    let t80: f64 = t79 - t61;
+    let t81: f64 = t80 * t25;
+    let t82: f64 = t58 * (-0.8660254037844386);
+    let t83: f64 = t65 + t82;
+    let t84: f64 = t83 * t24;
+    let t85: f64 = t81 + t84;
+    let t86: f64 = p.h * t85;
+    let t87: f64 = t7 * t86;
+    let t88: f64 = t24 * t87;
+    let t89: f64 = t78 - t88;
+    let t90: f64 = t80 * t24;
+    let t91: f64 = t83 * t25;
+    let t92: f64 = t90 - t91;
+    let t93: f64 = p.h * t92;
+    let t94: f64 = t19 * t93;
+    let t95: f64 = t25 * t94;
+    let t96: f64 = t89 + t95;
+    let t97: f64 = t58 * t34;
+    let t98: f64 = t59 * t33;
+    let t99: f64 = t97 - t98;
+    let t100: f64 = p.h * t99;
+    let t101: f64 = t7 * t100;
+    let t102: f64 = t33 * t101;
+    let t103: f64 = t96 - t102;
+    let t104: f64 = t58 * t33;
+    let t105: f64 = t59 * t34;
+    let t106: f64 = t104 + t105;
+    let t107: f64 = p.h * t106;
+    let t108: f64 = t19 * t107;
+    let t109: f64 = t34 * t108;
+    let t110: f64 = t103 + t109;
+    let t111: f64 = t2 * t43;
+    let t112: f64 = p.m_p + t111;
+    let t113: f64 = t1 * t41;
+    let t114: f64 = t112 + t113;
+    let t115: f64 = t25 * t46;
+    let t116: f64 = t114 + t115;
+    let t117: f64 = t24 * t49;
+    let t118: f64 = t116 + t117;
+    let t119: f64 = t34 * t52;
+    let t120: f64 = t118 + t119;
+    let t121: f64 = t33 * t55;
+    let t122: f64 = t120 + t121;
+    let t123: f64 = t2 * t76;
+    let t124: f64 = t1 * t70;
+    let t125: f64 = t123 + t124;
+    let t126: f64 = t25 * t87;
+    let t127: f64 = t125 + t126;
+    let t128: f64 = t24 * t94;
+    let t129: f64 = t127 + t128;
+    let t130: f64 = t34 * t101;
+    let t131: f64 = t129 + t130;
+    let t132: f64 = t33 * t108;
+    let t133: f64 = t131 + t132;
+    let t134: f64 = t75 * t76;
+    let t135: f64 = p.i_p + t134;
+    let t136: f64 = t69 * t70;
+    let t137: f64 = t135 + t136;
+    let t138: f64 = t86 * t87;
+    let t139: f64 = t137 + t138;
+    let t140: f64 = t93 * t94;
+    let t141: f64 = t139 + t140;
+    let t142: f64 = t100 * t101;
+    let t143: f64 = t141 + t142;
+    let t144: f64 = t107 * t108;
+    let t145: f64 = t143 + t144;
+    let t146: f64 = p.h * t7;
+    let t147: f64 = pdot[2] * t68;
+    let t148: f64 = p.h * t147;
+    let t149: f64 = t2 * pdot[0];
+    let t150: f64 = t1 * pdot[1];
+    let t151: f64 = t149 + t150;
+    let t152: f64 = t148 + t151;
+    let t153: f64 = t15 * t152;
+    let t154: f64 = pdot[2] + t153;
+    let t155: f64 = t66 * t154;
+    let t156: f64 = t146 * t155;
+    let t157: f64 = pdot[0] * t7;
+    let t158: f64 = t156 + t157;
+    let t159: f64 = t2 * t158;
+    let t160: f64 = pdot[1] * t7;
+    let t161: f64 = t62 * t154;
+    let t162: f64 = t146 * t161;
+    let t163: f64 = t160 - t162;
+    let t164: f64 = t1 * t163;
+    let t165: f64 = (-1.0) + p.e_l;
+    let t166: f64 = p.m_l * t165;
+    let t167: f64 = t152 * t166;
+    let t168: f64 = t164 + t167;
+    let t169: f64 = t159 + t168;
+    let t170: f64 = pdot[2] * t169;
+    let t171: f64 = t151 * t7;
+    let t172: f64 = t167 + t171;
+    let t173: f64 = t154 * t172;
+    let t174: f64 = t170 - t173;
+    let t175: f64 = t1 * t174;
+    let t176: f64 = 2.0 - p.e_l;
+    let t177: f64 = p.e_l * t176;
+    let t178: f64 = (-1.0) + t177;
+    let t179: f64 = p.m_l * t178;
+    let t180: f64 = t18 - t179;
+    let t181: f64 = pdot[1] * t180;
+    let t182: f64 = p.h * t180;
+    let t183: f64 = t161 * t182;
+    let t184: f64 = t181 - t183;
+    let t185: f64 = t2 * t184;
+    let t186: f64 = pdot[2] * t74;
+    let t187: f64 = p.h * t186;
+    let t188: f64 = t2 * pdot[1];
+    let t189: f64 = t1 * pdot[0];
+    let t190: f64 = t188 - t189;
+    let t191: f64 = t187 + t190;
+    let t192: f64 = t191 * t166;
+    let t193: f64 = t155 * t182;
+    let t194: f64 = pdot[0] * t180;
+    let t195: f64 = t193 + t194;
+    let t196: f64 = t1 * t195;
+    let t197: f64 = t192 - t196;
+    let t198: f64 = t185 + t197;
+    let t199: f64 = pdot[2] * t198;
+    let t200: f64 = t190 * t180;
+    let t201: f64 = t192 + t200;
+    let t202: f64 = t154 * t201;
+    let t203: f64 = t199 - t202;
+    let t204: f64 = t2 * t203;
+    let t205: f64 = t175 + t204;
+    let t206: f64 = pdot[0] * t25;
+    let t207: f64 = pdot[1] * t24;
+    let t208: f64 = t206 + t207;
+    let t209: f64 = t208 * t7;
+    let t210: f64 = pdot[2] * t92;
+    let t211: f64 = p.h * t210;
+    let t212: f64 = t211 + t208;
+    let t213: f64 = t212 * t166;
+    let t214: f64 = t209 + t213;
+    let t215: f64 = t15 * t212;
+    let t216: f64 = pdot[2] + t215;
+    let t217: f64 = t92 * t146;
+    let t218: f64 = t216 * t217;
+    let t219: f64 = t214 - t218;
+    let t220: f64 = pdot[2] * t219;
+    let t221: f64 = t216 * t214;
+    let t222: f64 = t220 - t221;
+    let t223: f64 = t24 * t222;
+    let t224: f64 = t205 + t223;
+    let t225: f64 = pdot[0] * t24;
+    let t226: f64 = pdot[1] * t25;
+    let t227: f64 = t225 - t226;
+    let t228: f64 = t227 * t180;
+    let t229: f64 = pdot[2] * t85;
+    let t230: f64 = p.h * t229;
+    let t231: f64 = t227 - t230;
+    let t232: f64 = t231 * t166;
+    let t233: f64 = t228 + t232;
+    let t234: f64 = t216 * t233;
+    let t235: f64 = t85 * t182;
+    let t236: f64 = t216 * t235;
+    let t237: f64 = t236 + t233;
+    let t238: f64 = pdot[2] * t237;
+    let t239: f64 = t234 - t238;
+    let t240: f64 = t25 * t239;
+    let t241: f64 = t224 + t240;
+    let t242: f64 = pdot[0] * t34;
+    let t243: f64 = pdot[1] * t33;
+    let t244: f64 = t242 + t243;
+    let t245: f64 = t244 * t7;
+    let t246: f64 = pdot[2] * t106;
+    let t247: f64 = p.h * t246;
+    let t248: f64 = t247 + t244;
+    let t249: f64 = t248 * t166;
+    let t250: f64 = t245 + t249;
+    let t251: f64 = t15 * t248;
+    let t252: f64 = pdot[2] + t251;
+    let t253: f64 = t106 * t146;
+    let t254: f64 = t252 * t253;
+    let t255: f64 = t250 - t254;
+    let t256: f64 = pdot[2] * t255;
+    let t257: f64 = t252 * t250;
+    let t258: f64 = t256 - t257;
+    let t259: f64 = t33 * t258;
+    let t260: f64 = t241 + t259;
+    let t261: f64 = pdot[0] * t33;
+    let t262: f64 = pdot[1] * t34;
+    let t263: f64 = t261 - t262;
+    let t264: f64 = t263 * t180;
+    let t265: f64 = pdot[2] * t99;
+    let t266: f64 = p.h * t265;
+    let t267: f64 = t263 - t266;
+    let t268: f64 = t267 * t166;
+    let t269: f64 = t264 + t268;
+    let t270: f64 = t252 * t269;
+    let t271: f64 = t99 * t182;
+    let t272: f64 = t252 * t271;
+    let t273: f64 = t272 + t269;
+    let t274: f64 = pdot[2] * t273;
+    let t275: f64 = t270 - t274;
+    let t276: f64 = t34 * t275;
+    let t277: f64 = t260 + t276;
+    let t278: f64 = t1 * t203;
+    let t279: f64 = t2 * t174;
+    let t280: f64 = t278 - t279;
+    let t281: f64 = t25 * t222;
+    let t282: f64 = t280 - t281;
+    let t283: f64 = t24 * t239;
+    let t284: f64 = t282 + t283;
+    let t285: f64 = t34 * t258;
+    let t286: f64 = t284 - t285;
+    let t287: f64 = t33 * t275;
+    let t288: f64 = t286 + t287;
+    let t289: f64 = t69 * t203;
+    let t290: f64 = t75 * t174;
+    let t291: f64 = t289 - t290;
+    let t292: f64 = t86 * t222;
+    let t293: f64 = t291 - t292;
+    let t294: f64 = t93 * t239;
+    let t295: f64 = t293 + t294;
+    let t296: f64 = t100 * t258;
+    let t297: f64 = t295 - t296;
+    let t298: f64 = t107 * t275;
+    let t299: f64 = t297 + t298;
+    let t300: f64 = t1 * t3;
+    let t301: f64 = -t300;
+    let t302: f64 = t2 * t3;
+    let t303: f64 = t3 * t74;
+    let t304: f64 = p.h * t303;
+    let t305: f64 = t24 * t3;
+    let t306: f64 = -t305;
+    let t307: f64 = t25 * t3;
+    let t308: f64 = t3 * t85;
+    let t309: f64 = p.h * t308;
+    let t310: f64 = t33 * t3;
+    let t311: f64 = -t310;
+    let t312: f64 = t34 * t3;
+    let t313: f64 = t3 * t99;
+    let t314: f64 = p.h * t313;
+    let t315: f64 = t15 * t2;
+    let t316: f64 = -t315;
+    let t317: f64 = t15 * t1;
+    let t318: f64 = -t317;
+    let t319: f64 = t15 * t68;
+    let t320: f64 = p.h * t319;
+    let t321: f64 = 1.0 + t320;
+    let t322: f64 = -t321;
+    let t323: f64 = t15 * t25;
+    let t324: f64 = -t323;
+    let t325: f64 = t15 * t24;
+    let t326: f64 = -t325;
+    let t327: f64 = t15 * t92;
+    let t328: f64 = p.h * t327;
+    let t329: f64 = 1.0 + t328;
+    let t330: f64 = -t329;
+    let t331: f64 = t15 * t34;
+    let t332: f64 = -t331;
+    let t333: f64 = t15 * t33;
+    let t334: f64 = -t333;
+    let t335: f64 = t15 * t106;
+    let t336: f64 = p.h * t335;
+    let t337: f64 = 1.0 + t336;
+    let t338: f64 = -t337;
+    Terms {
+        j_inx: [[t301, t302, t304], [t306, t307, t309], [t311, t312, t314]],
+        j_ins: [[t316, t318, t322], [t324, t326, t330], [t332, t334, t338]],
+        m_r: [[t40, t57, t110], [t57, t122, t133], [t110, t133, t145]],
+        h_r: [t277, t288, t299],
     }
 }
 /// `g_cs(q, ṗ)` of eq. (7): `[q̈x; q̈s] = [J_inx; J_ins] p̈ − g_cs`, rows `[wheel; steer]`.

@@ -179,3 +179,17 @@ fn ts2_unconstrained_mass_matrix_and_coriolis_match_the_spec() {
     ];
     check("TS2 G", &g, &want_g);
 }
+
+#[test]
+fn dynamics_terms_agree_with_the_separate_functions() {
+    let p = Params::DEFAULT;
+    for c in cases() {
+        let t = dynamics_terms(&p, &c.q, &c.pdot);
+        let (mr, hr) = mr_hr(&p, &c.q, &c.pdot);
+        check("terms M_r", &flat(&t.m_r), &flat(&mr));
+        check("terms h_r", &t.h_r, &hr);
+        check("terms J_inx", &flat(&t.j_inx), &flat(&j_inx(&p, &c.q)));
+        check("terms J_ins", &flat(&t.j_ins), &flat(&j_ins(&p, &c.q)));
+        check("spec M_r", &flat(&t.m_r), &c.m_r);
+    }
+}

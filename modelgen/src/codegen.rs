@@ -241,6 +241,36 @@ fn rhs(model: &mut Model) -> Func {
     }
 }
 
+/// J_inx, J_ins, M_r and h_r from one emission graph, so the trigonometry and the shared
+/// subexpressions are computed once (what the closed loop needs at every stage).
+fn dynamics_terms(model: &Model) -> Func {
+    let tx = model.robot.theta_x.clone();
+    let ts = model.robot.theta_s.clone();
+    let mut lw = setup(model, Rates::Reduced);
+    let (mr, hr) = assemble(&mut lw, model);
+    let jx: Vec<Vec<Node>> = tx.iter().map(|&j| (0..3).map(|k| lw.poly(model.s[j][k])).collect()).collect();
+    let js: Vec<Vec<Node>> = ts.iter().map(|&j| (0..3).map(|k| lw.poly(model.s[j][k])).collect()).collect();
+    let mut outs: Vec<Node> = mr.iter().flatten().copied().collect();
+    outs.extend(hr);
+    outs.extend(jx.iter().flatten());
+    outs.extend(js.iter().flatten());
+    let mrv: Vec<Vec<Node>> = mr.iter().map(|r| r.to_vec()).collect();
+    let (stmts, ret, ops) = finish(&lw, &outs, |r| {
+        let m = matrix_tokens(r, &mrv);
+        let h = vector_tokens(r, &hr);
+        let x = matrix_tokens(r, &jx);
+        let s = matrix_tokens(r, &js);
+        quote!(Terms { j_inx: #x, j_ins: #s, m_r: #m, h_r: #h })
+    });
+    Func {
+        tokens: quote! {
+            /// `J_inx`, `J_ins`, `M_r` and `h_r` in one pass (shared trigonometry and subexpressions).
+            pub fn dynamics_terms(p: &Params, q: &[f64; N_Q], pdot: &[f64; 3]) -> Terms { #(#stmts)* #ret }
+        },
+        ops,
+    }
+}
+
 fn g_cs(model: &mut Model) -> Func {
     let rows: Vec<usize> = model.robot.theta_x.iter().chain(&model.robot.theta_s).copied().collect();
     let exprs: Vec<_> = rows.iter().map(|&j| {
@@ -310,6 +340,7 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
         ("j_ins", jacobian_rows(&model, &ts, "Steering Jacobian `J_ins(q)` of eq. (3), world frame: `θ̇s = J_ins ṗ`.", "j_ins")),
         ("mr_hr", mr_hr(&model)),
         ("rhs", rhs(&mut model)),
+        ("dynamics_terms", dynamics_terms(&model)),
         ("g_cs", g_cs(&mut model)),
         ("kinetic_energy", kinetic_energy(&model)),
         ("mass_matrix", mass_matrix(&model)),
@@ -378,6 +409,19 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
             pub theta_s_dot: [f64; N_CASTERS],
             /// Wheel rates `θ̇x`.
             pub theta_x_dot: [f64; N_CASTERS],
+        }
+
+        /// Output of [`dynamics_terms`].
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct Terms {
+            /// Wheel Jacobian `J_inx` (eq. 2), world frame.
+            pub j_inx: [[f64; 3]; N_CASTERS],
+            /// Steering Jacobian `J_ins` (eq. 3), world frame.
+            pub j_ins: [[f64; 3]; N_CASTERS],
+            /// Reduced mass matrix `M_r`.
+            pub m_r: [[f64; 3]; 3],
+            /// Reduced bias `h_r`.
+            pub h_r: [f64; 3],
         }
 
         #functions

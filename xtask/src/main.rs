@@ -186,12 +186,23 @@ fn task_test() -> Result<(), String> {
 
     stage("python -m pytest tests -q");
     run(Command::new(&py).current_dir(&root).args(["-m", "pytest", "tests", "-q"]).env("C3P_FMU", &fmu))?;
+
+    // The benchmarks decide nothing here; the smoke run only keeps them from rotting.
+    stage("benchmark smoke run (cargo xtask bench --smoke); figures are not pass/fail");
+    task_bench(&["--smoke".to_string()])?;
     stage("all tests passed");
     Ok(())
 }
 
+/// `cargo xtask bench [--smoke]`: the c3p-bench binary (table + target/bench/summary.json).
+fn task_bench(args: &[String]) -> Result<(), String> {
+    let root = workspace_root();
+    stage(&format!("cargo run --release -p c3p-bench -- {}", args.join(" ")));
+    run(Command::new(cargo()).current_dir(&root).args(["run", "--release", "-p", "c3p-bench", "--"]).args(args))
+}
+
 fn usage() -> String {
-    "usage: cargo xtask <fmu | regen [--check] | test>".into()
+    "usage: cargo xtask <fmu | regen [--check] [--robot FILE] | test | bench [--smoke]>".into()
 }
 
 fn main() -> ExitCode {
@@ -200,6 +211,7 @@ fn main() -> ExitCode {
         Some("fmu") => task_fmu().map(|_| ()),
         Some("regen") => regen::run(&args[1..]),
         Some("test") => task_test(),
+        Some("bench") => task_bench(&args[1..]),
         _ => Err(usage()),
     };
     match result {
