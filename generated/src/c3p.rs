@@ -11,6 +11,8 @@
 // ops: kinetic_energy = 182
 // ops: mass_matrix = 87
 // ops: coriolis = 114
+// generator wall time: printed by modelgen and written to target/modelgen-report.txt by
+// `cargo xtask regen` (kept out of this file so that regeneration is byte-for-byte identical)
 
 #![allow(unused_variables, clippy::all)]
 /// Number of casters.

@@ -437,6 +437,8 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
     for (f, k) in &ops.rows {
         header.push_str(&format!("// ops: {f} = {k}\n"));
     }
+    header.push_str("// generator wall time: printed by modelgen and written to target/modelgen-report.txt by\n");
+    header.push_str("// `cargo xtask regen` (kept out of this file so that regeneration is byte-for-byte identical)\n");
     header.push('\n');
     Ok(Generated { source: header + &body, ops, description_hash, model_hash })
 }
