@@ -22,6 +22,9 @@
 //! assert_eq!(c.to_string(one), "1"); // sin² + cos² = 1 at construction
 //! ```
 
+// Index loops read like the matrix algebra they implement; float guards read like the folding rules.
+#![allow(clippy::needless_range_loop, clippy::redundant_guards, clippy::suspicious_arithmetic_impl)]
+
 pub mod codegen;
 pub mod description;
 pub mod diff;
