@@ -177,71 +177,98 @@ providesDirectionalDerivative=\"false\"/>"
     o
 }
 
-const EQUATIONS_HTML: &str = r#"
-<h2>Model</h2>
-<p>Generalized coordinates <code>q = (X, Y, &phi;, &theta;s<sub>1..N</sub>, &theta;x<sub>1..N</sub>)</code>,
-independent speeds <code>ṗ = (Ẋ, Ẏ, &phi;̇)</code> in the world frame. Hip i at
-<code>H<sub>i</sub> = h (cos &alpha;<sub>i</sub>, sin &alpha;<sub>i</sub>)</code> in the platform frame,
-leg heading <code>&beta;<sub>i</sub> = &phi; + &theta;s<sub>i</sub></code>, rolling direction
-<code>w<sub>i</sub> = (&minus;sin &beta;<sub>i</sub>, cos &beta;<sub>i</sub>)</code>, axle
-<code>a<sub>i</sub> = (cos &beta;<sub>i</sub>, sin &beta;<sub>i</sub>)</code>; the wheel trails its hip by d.</p>
-<h3>Kinematics (eqs. 2, 3)</h3>
-<pre>
-J_inx,i = (1/r) [ -sin &beta;i,  cos &beta;i,  h cos(&alpha;i - &theta;si) ]
-J_ins,i = -(1/d)[  cos &beta;i,  sin &beta;i, -h sin(&alpha;i - &theta;si) + d ]
-&theta;̇x = J_inx ṗ,   &theta;̇s = J_ins ṗ
-</pre>
-<h3>Dynamics (constrained Lagrangian, projected on ṗ)</h3>
-<pre>
-J_inx<sup>T</sup> &tau; = M_r(q) p̈ + h_r(q, ṗ)       p̈ = M_r<sup>-1</sup> (J_inx<sup>T</sup> &tau; - h_r)
-M_r = diag(M_p, M_p, I_p) + &Sigma;i [ k_w n_w,i n_w,i<sup>T</sup> + k_a n_a,i n_a,i<sup>T</sup> ]
-k_w = m_w + m_l + I_wx/r&sup2;,  k_a = m_l (1-e_l)&sup2; + (I_l + I_wz)/d&sup2;,  k_c = m_l (1-e_l)/d
-</pre>
-<p>The equations are derived symbolically by <code>modelgen</code> from <code>robots/c3p.toml</code>
-and emitted as straight-line Rust (crate <code>c3p-generated</code>).</p>
-<h3>Outputs</h3>
-<pre>
-[&theta;̈x; &theta;̈s] = A p̈ - g_cs(q, ṗ),   A = [J_inx; J_ins]           (eq. 7)
-det_J_inx = det J_inx,   kinetic_energy = T = &frac12; ṗ<sup>T</sup> M_r ṗ,   power = &tau; &middot; &theta;̇x
-v_body = R(&phi;)<sup>T</sup> v
-</pre>
-<h3>Mode 0: torque input</h3>
-<p>The inputs <code>tau</code> act on the wheels, held over each communication step.</p>
-<h3>Mode 1: velocity loop of [P] Fig. 4</h3>
-<pre>
-v_ref_eff(t) = v_ref + a_ref (t - t_set)          (t_set: when v_ref was last set)
-ṗ_meas     = A<sup>+</sup> [&theta;̇x; &theta;̇s]                   (sensed forward kinematics, eq. 5)
-e          = v_ref_eff - ṗ_meas,   d/dt e_int = e
-p̈_d        = a_ref + K_p e + K_i e_int
-&tau;          = (J_inx M_r<sup>-1</sup> J_inx<sup>T</sup> + &lambda;&sup2; I)<sup>-1</sup> J_inx (p̈_d + M_r<sup>-1</sup> h_r)   (damped inverse dynamics)
-</pre>
-<h3>Solver</h3>
-<p>Adaptive Dormand&ndash;Prince 5(4) with tolerances <code>rel_tol</code>, <code>abs_tol</code>,
-largest step <code>max_step</code>, landing exactly on every communication point. If the tolerance
-cannot be met (step size underflow, <code>max_internal_steps</code> exceeded) fmi2DoStep returns
-fmi2Discard; the state is that at <code>fmi2LastSuccessfulTime</code>.</p>
-"#;
+// The prose of `documentation/index.html`: HTML fragments in `src/doc/`, part of this crate.
+// `{{name}}` is replaced by the start value of the variable `name` in the table (so the text
+// cannot disagree with the defaults), `{{N}}` by the number of casters and `{{alpha_deg}}` by
+// the hip angles.
+const MODEL_HTML: &str = include_str!("doc/model.html");
+const CONVENTIONS_HTML: &str = include_str!("doc/conventions.html");
+const ERRATA_HTML: &str = include_str!("doc/errata.html");
+const FMI_HTML: &str = include_str!("doc/fmi.html");
 
-/// `documentation/index.html`: the variable table and the model equations.
+const CSS: &str = "\
+body{font-family:'DejaVu Sans',Helvetica,Arial,sans-serif;line-height:1.45;max-width:72em;margin:1em auto;padding:0 1em;color:#222}
+h1{font-size:1.6em;margin-bottom:.2em}
+h2{border-bottom:2px solid #4a6fa5;padding-bottom:.15em;margin-top:1.8em;color:#223a5e}
+h3{margin-bottom:.3em;color:#223a5e}
+code,pre{font-family:'DejaVu Sans Mono',Menlo,Consolas,monospace;font-size:.92em}
+code{background:#f2f4f7;padding:0 .2em;border-radius:3px}
+pre{background:#f6f8fa;border:1px solid #dde3ea;padding:.6em .8em;overflow-x:auto;line-height:1.35}
+table{border-collapse:collapse;margin:.5em 0;font-size:.92em}
+td,th{border:1px solid #ccd3db;padding:3px 7px;text-align:left;vertical-align:top}
+th{background:#e8eef5}
+tr:nth-child(even) td{background:#fafbfc}
+table.errata td:first-child,table.errata td:last-child{white-space:nowrap}
+table.errata td:nth-child(2){width:26%}
+nav{background:#f6f8fa;border:1px solid #dde3ea;padding:.4em 1em;display:inline-block}
+nav ol{margin:.2em 0;padding-left:1.4em}
+.meta{color:#555;font-size:.9em}
+";
+
+/// `{{...}}` placeholders of the fragments, filled from the variable table.
+fn fill(fragment: &str) -> String {
+    let mut o = String::with_capacity(fragment.len());
+    let mut rest = fragment;
+    while let Some(i) = rest.find("{{") {
+        o.push_str(&rest[..i]);
+        let after = &rest[i + 2..];
+        let Some(j) = after.find("}}") else {
+            o.push_str(&rest[i..]);
+            return o;
+        };
+        let key = &after[..j];
+        let value = match key {
+            "N" => N_CASTERS.to_string(),
+            "alpha_deg" => c3p_generated::ALPHA
+                .iter()
+                .map(|a| format!("{}°", (a.to_degrees() * 1e6).round() / 1e6))
+                .collect::<Vec<_>>()
+                .join(", "),
+            name => match table().iter().find(|v| v.name == name).and_then(|v| v.start) {
+                Some(s) => format!("{s}"),
+                None => panic!("documentation placeholder {{{{{name}}}}} names no variable with a start value"),
+            },
+        };
+        o.push_str(&value);
+        rest = &after[j + 2..];
+    }
+    o.push_str(rest);
+    o
+}
+
+/// `documentation/index.html`: the model, the conventions, the variable table, the errata of
+/// [P] and the FMI behaviour, one self-contained file (inline CSS, no scripts).
 pub fn documentation_html() -> String {
     let mut o = String::new();
     o.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>C3P FMU</title>\n");
-    o.push_str(
-        "<style>body{font-family:sans-serif;max-width:70em;margin:auto}table{border-collapse:collapse}\
-td,th{border:1px solid #ccc;padding:2px 6px;text-align:left}pre{background:#f6f6f6;padding:6px}</style>\n",
-    );
+    let _ = writeln!(o, "<style>\n{CSS}</style>");
     o.push_str("</head>\n<body>\n<h1>C3P &mdash; FMI 2.0 Co-Simulation FMU</h1>\n");
     let _ = writeln!(
         o,
-        "<p>Holonomic platform with {N_CASTERS} actively driven off-centred caster wheels. \
-modelIdentifier <code>{MODEL_IDENTIFIER}</code>, version {VERSION}, guid <code>{}</code>, \
+        "<p>Holonomic platform with {N_CASTERS} actively driven off-centred caster wheels, after El-Shenawy, \
+Wagner, Badreddin, <i>Kinematics and dynamics analysis for a holonomic wheeled mobile robot</i>, ICINCO 2007 \
+(<b>[P]</b>). Mode 0: wheel torques in; mode 1: the PI velocity loop with damped inverse dynamics inside the FMU.</p>\n\
+<p class=\"meta\">modelIdentifier <code>{MODEL_IDENTIFIER}</code>, version {VERSION}, guid <code>{}</code>, \
 generated equations <code>{}</code>, robot description <code>{}</code>.</p>",
         guid(),
         esc(MODEL_HASH),
         esc(DESCRIPTION_HASH)
     );
-    o.push_str(EQUATIONS_HTML);
-    o.push_str("<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>vr</th><th>causality</th><th>variability</th><th>type</th><th>unit</th><th>start</th><th>description</th></tr>\n");
+    o.push_str(
+        "<nav><b>Contents</b><ol>\
+<li><a href=\"#model\">The model</a></li>\
+<li><a href=\"#conventions\">Conventions</a></li>\
+<li><a href=\"#variables\">Variables</a></li>\
+<li><a href=\"#errata\">Errata and gaps of [P]</a></li>\
+<li><a href=\"#fmi\">FMI behaviour</a></li>\
+<li><a href=\"#log\">Log categories</a></li>\
+</ol></nav>\n",
+    );
+    o.push_str(&fill(MODEL_HTML));
+    o.push_str(&fill(CONVENTIONS_HTML));
+    o.push_str("<h2 id=\"variables\">3. Variables</h2>\n");
+    o.push_str("<p>Generated from the same table as <code>modelDescription.xml</code>. vr = value reference.</p>\n");
+    o.push_str("<table>\n<tr><th>name</th><th>vr</th><th>causality</th><th>variability</th><th>type</th><th>unit</th><th>start</th><th>description</th></tr>\n");
     for v in table() {
         let start = match (v.start, v.ty) {
             (None, _) => String::new(),
@@ -261,7 +288,10 @@ generated equations <code>{}</code>, robot description <code>{}</code>.</p>",
             esc(&v.description)
         );
     }
-    o.push_str("</table>\n<h2>Log categories</h2>\n<ul>\n");
+    o.push_str("</table>\n");
+    o.push_str(&fill(ERRATA_HTML));
+    o.push_str(&fill(FMI_HTML));
+    o.push_str("<h2 id=\"log\">6. Log categories</h2>\n<ul>\n");
     for (n, d) in LOG_CATEGORIES {
         let _ = writeln!(o, "<li><code>{}</code>: {}</li>", esc(n), esc(d));
     }
@@ -279,6 +309,34 @@ mod tests {
         assert_eq!(g.len(), 38);
         assert!(model_description_xml().contains(g));
         assert!(documentation_html().contains(g));
+    }
+
+    #[test]
+    fn documentation_has_the_sections_and_is_self_contained() {
+        let html = documentation_html();
+        for id in ["model", "conventions", "variables", "errata", "fmi", "log"] {
+            assert!(html.contains(&format!("<h2 id=\"{id}\">")), "{id}");
+            assert!(html.contains(&format!("href=\"#{id}\"")), "{id}");
+        }
+        for must in ["M_r(q) p̈ + h_r(q, ṗ) = J_inxᵀ τ", "(eq. 2)", "(eq. 3)", "(eq. 5)", "(eq. 7)", "λ² I", "θs = 0", "θ̇x &gt; 0", "v_body", "E12"] {
+            assert!(html.contains(must), "{must}");
+        }
+        for v in table() {
+            assert!(html.contains(&format!("<tr><td><code>{}</code></td><td>{}</td>", esc(&v.name), v.vr)), "{}", v.name);
+        }
+        // placeholders all filled, from the table
+        assert!(!html.contains("{{") && !html.contains("}}"));
+        assert!(html.contains("h = 0.343 m") && html.contains("m_w = 0.5 kg") && html.contains("30°, 150°, 270°"));
+        // self-contained: no scripts, no external resources
+        for bad in ["<script", "src=", "http://", "https://", "<link", "@import"] {
+            assert!(!html.contains(bad), "{bad}");
+        }
+        // tags balanced (the fragments are hand-written)
+        for tag in ["h2", "h3", "p", "ul", "ol", "li", "table", "tr", "td", "th", "pre", "code", "b", "nav", "sub", "sup", "a"] {
+            let open = html.matches(&format!("<{tag}>")).count() + html.matches(&format!("<{tag} ")).count();
+            let close = html.matches(&format!("</{tag}>")).count();
+            assert_eq!(open, close, "<{tag}>");
+        }
     }
 
     #[test]
