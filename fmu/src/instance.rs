@@ -101,6 +101,12 @@ pub struct Instance {
     pub stats: Stats,
 }
 
+/// Does a step ending at `t_end` go past `stop` (beyond the rounding tolerance
+/// 1e-9·max(1, |stop|))?
+pub fn past_stop_time(t_end: f64, stop: f64) -> bool {
+    t_end > stop + 1e-9 * stop.abs().max(1.0)
+}
+
 fn fmt_vr(v: &Variable) -> String {
     format!("\"{}\" (vr {})", v.name, v.vr)
 }
@@ -461,6 +467,17 @@ impl Instance {
         if t_end <= t {
             return self.error(format!("{F}: communicationStepSize = {step} is too small to advance time from t = {t}"));
         }
+        // FMI 2.0, fmi2SetupExperiment: with stopTimeDefined = fmi2True the FMU must return
+        // fmi2Error if the environment tries to compute past stopTime. A rounding tolerance
+        // lets masters that add up step sizes land "on" stopTime.
+        if let Some(stop) = self.core.stop_time {
+            if past_stop_time(t_end, stop) {
+                return self.error(format!(
+                    "{F}: the step from t = {t} by communicationStepSize = {step} would end at {t_end}, past \
+stopTime = {stop} set by fmi2SetupExperiment (tolerance 1e-9*max(1,|stopTime|)); the state stays at t = {t}"
+                ));
+            }
+        }
         let c = &mut self.core;
         let settings = Settings {
             rel_tol: c.params.rel_tol,
@@ -689,6 +706,47 @@ mod tests {
         // the next step starts there
         assert_eq!(i.do_step(t_last, 0.01), Status::Ok);
         assert_eq!(i.core.t, t_last + 0.01);
+    }
+
+    #[test]
+    fn steps_past_stop_time_are_refused() {
+        let mut i = inst();
+        assert_eq!(i.setup_experiment(None, 0.0, Some(0.3)), Status::Ok);
+        i.set_real(&[vr("v_0[2]")], &[0.5]);
+        i.enter_initialization_mode();
+        i.exit_initialization_mode();
+        // ten steps of 0.03 add up to 0.30000000000000004: accepted within the tolerance
+        for _ in 0..10 {
+            let t = i.core.t;
+            assert_eq!(i.do_step(t, 0.03), Status::Ok, "t = {t}");
+        }
+        assert!((i.core.t - 0.3).abs() < 1e-15 && i.core.t != 0.3, "{}", i.core.t);
+        // past stopTime: refused, named in the log, the state kept and the instance usable
+        let before = i.core;
+        assert_eq!(i.do_step(i.core.t, 0.01), Status::Error);
+        let m = last_msg(&i);
+        assert!(m.contains("fmi2DoStep") && m.contains("stopTime = 0.3") && m.contains("0.01"), "{m}");
+        assert_eq!(i.core, before);
+        assert_eq!(i.get_real_status(StatusKind::LastSuccessfulTime), Ok(before.t));
+        assert!((get(&mut i, "Y") - 0.5 * before.t).abs() < 1e-9);
+        // a step that ends just past stopTime by more than the tolerance
+        let mut j = inst();
+        assert_eq!(j.setup_experiment(None, 0.0, Some(1.0)), Status::Ok);
+        j.enter_initialization_mode();
+        j.exit_initialization_mode();
+        assert_eq!(j.do_step(0.0, 1.0 + 2e-9), Status::Error);
+        assert_eq!(j.core.t, 0.0);
+        assert_eq!(j.do_step(0.0, 1.0 + 5e-10), Status::Ok);
+        // the tolerance is relative for large stop times
+        assert!(!past_stop_time(1e6 + 1e-4, 1e6));
+        assert!(past_stop_time(1e6 + 1e-2, 1e6));
+        assert!(!past_stop_time(-5.0, -5.0));
+        // without a stop time, and after fmi2Reset, there is no limit
+        assert_eq!(i.reset(), Status::Ok);
+        assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
+        i.enter_initialization_mode();
+        i.exit_initialization_mode();
+        assert_eq!(i.do_step(0.0, 1.0), Status::Ok);
     }
 
     #[test]

@@ -1353,14 +1353,15 @@ impl Fuzzer {
         };
         let s = unsafe { (self.api.do_step)(c, tc, h, self.rng.chance(0.5) as i32) };
         let bad = core.phase != Ph::StepComplete || !(h > 0.0 && h.is_finite()) || !tc_ok || t + h == t;
-        let past_stop = core.stop.is_some_and(|stop| t + h > stop);
+        // FMI 2.0: past a defined stopTime (beyond the FMU's rounding tolerance) it is fmi2Error
+        let past_stop = core.stop.is_some_and(|stop| t + h > stop + 1e-9 * stop.abs().max(1.0));
         let want = if bad {
             Expect::Is(FMI2_ERROR)
         } else if past_stop {
             if s == FMI2_OK || s == FMI2_DISCARD {
                 self.report.steps_past_stop_time_accepted += 1;
             }
-            Expect::NotFatal
+            Expect::Is(FMI2_ERROR)
         } else {
             Expect::Step
         };
