@@ -704,4 +704,40 @@ mod tests {
             fmi2FreeInstance(c);
         }
     }
+
+    #[test]
+    fn crafted_state_with_valid_checksum_is_refused_and_changes_nothing() {
+        unsafe {
+            let comp = component_with_memory_logger();
+            let c = comp as fmi2Component;
+            assert_eq!(fmi2EnterInitializationMode(c), FMI2_OK);
+            assert_eq!(fmi2ExitInitializationMode(c), FMI2_OK);
+            assert_eq!(fmi2DoStep(c, 0.0, 0.125, 1), FMI2_OK);
+            let mut st: fmi2FMUstate = std::ptr::null_mut();
+            assert_eq!(fmi2GetFMUstate(c, &mut st), FMI2_OK);
+            let good = saved(st).unwrap().core;
+            // the time field is the only f64 equal to 0.125 (t = last successful time: take the first)
+            let mut bytes = state_bytes::serialize(&good);
+            let pat = 0.125f64.to_bits().to_le_bytes();
+            let at = (0..bytes.len() - 8).find(|&k| bytes[k..k + 8] == pat).unwrap();
+            bytes[at..at + 8].copy_from_slice(&f64::NAN.to_bits().to_le_bytes());
+            let n = bytes.len();
+            let crc = crate::hash::crc32(&bytes[..n - 4]);
+            bytes[n - 4..].copy_from_slice(&crc.to_le_bytes());
+            // into an existing state: refused, with a log line, and the state is untouched
+            let buf: Vec<c_char> = bytes.iter().map(|&x| x as c_char).collect();
+            assert_eq!(fmi2DeSerializeFMUstate(c, buf.as_ptr(), n, &mut st), FMI2_ERROR);
+            let msg = (*comp).inst.logger.messages().last().unwrap().2.clone();
+            assert!(msg.starts_with("fmi2DeSerializeFMUstate: invalid contents: time = NaN"), "{msg}");
+            assert_eq!(saved(st).unwrap().core, good);
+            let mut fresh: fmi2FMUstate = std::ptr::null_mut();
+            assert_eq!(fmi2DeSerializeFMUstate(c, buf.as_ptr(), n, &mut fresh), FMI2_ERROR);
+            assert!(fresh.is_null());
+            // the instance goes on
+            assert_eq!(fmi2SetFMUstate(c, st), FMI2_OK);
+            assert_eq!(fmi2DoStep(c, 0.125, 0.125, 1), FMI2_OK);
+            assert_eq!(fmi2FreeFMUstate(c, &mut st), FMI2_OK);
+            fmi2FreeInstance(c);
+        }
+    }
 }

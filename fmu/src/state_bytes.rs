@@ -183,7 +183,7 @@ pub fn deserialize(b: &[u8]) -> Result<Core, String> {
     if r.pos + 4 != b.len() {
         return Err("trailing bytes".into());
     }
-    Ok(Core {
+    let core = Core {
         phase,
         params,
         inputs,
@@ -193,7 +193,83 @@ pub fn deserialize(b: &[u8]) -> Result<Core, String> {
         start_time,
         stop_time: has_stop.then_some(stop),
         last_successful_time,
-    })
+    };
+    check_contents(&core).map_err(|e| format!("invalid contents: {e}"))?;
+    Ok(core)
+}
+
+fn finite(what: &str, v: &[f64]) -> Result<(), String> {
+    match v.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(k) if v.len() == 1 => Err(format!("{what} = {} is not finite", v[k])),
+        Some(k) => Err(format!("{what}[{}] = {} is not finite", k + 1, v[k])),
+    }
+}
+
+/// The decoded values must be ones an instance can reach through the FMI calls: a structurally
+/// sound state with a valid checksum can still have been edited (and re-checksummed).
+/// * time, step-size proposal, start/stop/last successful time, continuous state (including the
+///   PI integrator), inputs and t_set are finite; stopTime ≥ startTime as fmi2SetupExperiment
+///   requires;
+/// * every parameter is finite, `mode` is 0 or 1, `max_internal_steps` ≥ 1 (fmi2SetReal and
+///   fmi2SetInteger refuse anything else);
+/// * once initialized (StepComplete, Terminated) the parameters also pass the checks of
+///   fmi2ExitInitializationMode ([`ModelParams::validate`]). Before that, physically invalid
+///   values can legitimately be in a saved state: they are refused at initialization.
+pub fn check_contents(c: &Core) -> Result<(), String> {
+    finite("time", &[c.t])?;
+    finite("continuous state", &c.y)?;
+    finite("solver step-size proposal", &[c.h])?;
+    finite("startTime", &[c.start_time])?;
+    if let Some(stop) = c.stop_time {
+        if !(stop.is_finite() && stop >= c.start_time) {
+            return Err(format!("stopTime = {stop} must be finite and >= startTime = {}", c.start_time));
+        }
+    }
+    finite("last successful time", &[c.last_successful_time])?;
+    finite("input tau", &c.inputs.tau)?;
+    finite("input v_ref", &c.inputs.v_ref)?;
+    finite("input a_ref", &c.inputs.a_ref)?;
+    finite("t_set", &c.inputs.t_set)?;
+    let p = &c.params;
+    if p.mode != 0 && p.mode != 1 {
+        return Err(format!("parameter mode = {} must be 0 or 1", p.mode));
+    }
+    if p.max_internal_steps < 1 {
+        return Err(format!("parameter max_internal_steps = {} must be >= 1", p.max_internal_steps));
+    }
+    let ph = &p.phys;
+    for (name, v) in [
+        ("h", ph.h),
+        ("d", ph.d),
+        ("r", ph.r),
+        ("M_p", ph.m_p),
+        ("I_p", ph.i_p),
+        ("m_w", ph.m_w),
+        ("I_wx", ph.i_wx),
+        ("I_wz", ph.i_wz),
+        ("m_l", ph.m_l),
+        ("I_l", ph.i_l),
+        ("e_l", ph.e_l),
+        ("K_p", p.k_p),
+        ("K_i", p.k_i),
+        ("lambda2", p.lambda2),
+        ("X_0", p.x_0),
+        ("Y_0", p.y_0),
+        ("phi_0", p.phi_0),
+        ("rel_tol", p.rel_tol),
+        ("abs_tol", p.abs_tol),
+        ("max_step", p.max_step),
+    ] {
+        finite(&format!("parameter {name}"), &[v])?;
+    }
+    finite("parameter theta_s_0", &p.theta_s_0)?;
+    finite("parameter theta_x_0", &p.theta_x_0)?;
+    finite("parameter v_0", &p.v_0)?;
+    if matches!(c.phase, Phase::StepComplete | Phase::Terminated) {
+        p.validate().map_err(|e| format!("{e} (state of an initialized instance)"))?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -224,5 +300,100 @@ mod tests {
         assert!(deserialize(&bad).unwrap_err().contains("checksum"));
         assert!(deserialize(b"nonsense").is_err());
         assert!(deserialize(&[]).is_err());
+    }
+
+    /// An initialized state with distinctive values, so that each field can be found in the bytes.
+    fn distinctive_core() -> Core {
+        let mut c = Core::new();
+        c.phase = Phase::StepComplete;
+        c.t = 1.2345678901234567;
+        c.y[4] = -0.123456789;
+        c.y[NS - 1] = 0.0987654321;
+        c.h = 0.0123456789;
+        c.params.phys.d = 0.0412345;
+        c.params.phys.e_l = 0.4321;
+        c.params.k_p = 4.321;
+        c.inputs.tau[1] = 0.75319;
+        c.inputs.v_ref[2] = 0.31415;
+        c.start_time = 0.625;
+        c.stop_time = Some(10.5);
+        c.last_successful_time = 1.2345;
+        c
+    }
+
+    /// Replaces the f64 `old` (must occur once) by `new` and recomputes the checksum.
+    fn tamper_f64(b: &[u8], old: f64, new: f64) -> Vec<u8> {
+        let pat = old.to_bits().to_le_bytes();
+        let hits: Vec<usize> = (0..b.len() - 8).filter(|&k| b[k..k + 8] == pat).collect();
+        assert_eq!(hits.len(), 1, "{old} found {} times", hits.len());
+        let mut x = b.to_vec();
+        x[hits[0]..hits[0] + 8].copy_from_slice(&new.to_bits().to_le_bytes());
+        rechecksum(&mut x);
+        x
+    }
+
+    fn rechecksum(x: &mut [u8]) {
+        let n = x.len();
+        let crc = crc32(&x[..n - 4]);
+        x[n - 4..].copy_from_slice(&crc.to_le_bytes());
+    }
+
+    #[test]
+    fn tampered_contents_with_valid_checksum_are_refused() {
+        let c = distinctive_core();
+        let b = serialize(&c);
+        assert_eq!(deserialize(&b).unwrap(), c);
+        // a harmless edit with a recomputed checksum is still accepted
+        assert_eq!(deserialize(&tamper_f64(&b, 0.31415, 0.2)).unwrap().inputs.v_ref[2], 0.2);
+        let cases: [(f64, f64, &str); 14] = [
+            (c.t, f64::NAN, "time = NaN"),
+            (c.t, f64::INFINITY, "time = inf"),
+            (-0.123456789, f64::NAN, "continuous state[5] = NaN"),
+            (0.0987654321, f64::NEG_INFINITY, "continuous state["),
+            (0.0123456789, f64::NAN, "step-size proposal = NaN"),
+            (0.0412345, -0.04, "parameter d = -4e-2 must be positive"),
+            (0.0412345, f64::NAN, "parameter d"),
+            (0.4321, 1.5, "parameter e_l = 1.5e0 must lie in [0, 1]"),
+            (4.321, -1.0, "parameter K_p"),
+            (0.75319, f64::NAN, "input tau[2] = NaN"),
+            (0.31415, f64::INFINITY, "input v_ref[3] = inf"),
+            (10.5, 0.25, "stopTime = 0.25 must be finite and >= startTime = 0.625"),
+            (0.625, f64::NAN, "startTime = NaN"),
+            (1.2345, f64::INFINITY, "last successful time = inf"),
+        ];
+        for (old, new, what) in cases {
+            let e = deserialize(&tamper_f64(&b, old, new)).unwrap_err();
+            assert!(e.starts_with("invalid contents: ") && e.contains(what), "{old} -> {new}: {e}");
+        }
+        // mode (i32 right after the phase byte, which follows the GUID)
+        let at = 28 + guid().len();
+        assert_eq!(b[at], Phase::StepComplete as u8);
+        for (mode, what) in [(2i32, "mode = 2"), (-1, "mode = -1")] {
+            let mut x = b.clone();
+            x[at + 1..at + 5].copy_from_slice(&mode.to_le_bytes());
+            rechecksum(&mut x);
+            assert!(deserialize(&x).unwrap_err().contains(what));
+        }
+        let mut x = b.clone();
+        x[at + 5..at + 9].copy_from_slice(&0i32.to_le_bytes());
+        rechecksum(&mut x);
+        assert!(deserialize(&x).unwrap_err().contains("max_internal_steps = 0"));
+    }
+
+    #[test]
+    fn physically_invalid_parameters_are_fine_before_initialization() {
+        // fmi2SetReal takes e_l = 1.5 in the Instantiated state (it is refused at
+        // fmi2ExitInitializationMode): such a saved state round-trips
+        let mut c = distinctive_core();
+        c.phase = Phase::Instantiated;
+        c.params.phys.e_l = 1.5;
+        assert_eq!(deserialize(&serialize(&c)).unwrap(), c);
+        c.phase = Phase::Terminated;
+        assert!(deserialize(&serialize(&c)).unwrap_err().contains("e_l"));
+        // but non-finite values never are
+        let mut c = distinctive_core();
+        c.phase = Phase::InitializationMode;
+        c.params.v_0[1] = f64::NAN;
+        assert!(deserialize(&serialize(&c)).unwrap_err().contains("parameter v_0[2] = NaN"));
     }
 }
