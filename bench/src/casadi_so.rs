@@ -88,13 +88,7 @@ impl Library {
         if sa as usize != n_arg || sr as usize != n_res {
             return Err(format!("{name}: wants {sa} arg / {sr} res slots, harness passes {n_arg}/{n_res}"));
         }
-        Ok(CasadiFn {
-            eval,
-            iw: vec![0; siw.max(1) as usize],
-            w: vec![0.0; sw.max(1) as usize],
-            n_arg,
-            n_res,
-        })
+        Ok(CasadiFn { eval, iw: vec![0; siw.max(1) as usize], w: vec![0.0; sw.max(1) as usize], n_arg, n_res })
     }
 }
 

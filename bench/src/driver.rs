@@ -77,7 +77,14 @@ fn cas_mr_hr(f: &mut CasadiFn, par: &[f64; 11], x: &Input, m: &mut [f64; 9], h: 
 }
 
 #[inline]
-fn cas_rhs(f: &mut CasadiFn, par: &[f64; 11], x: &Input, pdd: &mut [f64; 3], tsd: &mut [f64; N_CASTERS], txd: &mut [f64; N_CASTERS]) {
+fn cas_rhs(
+    f: &mut CasadiFn,
+    par: &[f64; 11],
+    x: &Input,
+    pdd: &mut [f64; 3],
+    tsd: &mut [f64; N_CASTERS],
+    txd: &mut [f64; N_CASTERS],
+) {
     f.call(
         &[x.q.as_ptr(), x.pdot.as_ptr(), x.tau.as_ptr(), par.as_ptr()],
         &[pdd.as_mut_ptr(), tsd.as_mut_ptr(), txd.as_mut_ptr()],
@@ -116,10 +123,7 @@ pub fn run(casadi_so: &Path, plan: Plan) -> Result<Measured, String> {
         let r = generated::rhs(&p, &x.q, &x.pdot, &x.tau);
         let (mut pdd, mut tsd, mut txd) = ([0.0; 3], [0.0; N_CASTERS], [0.0; N_CASTERS]);
         cas_rhs(&mut cas_rhs_fn, &par, x, &mut pdd, &mut tsd, &mut txd);
-        worst = worst
-            .max(rel_err(&r.pdd, &pdd))
-            .max(rel_err(&r.theta_s_dot, &tsd))
-            .max(rel_err(&r.theta_x_dot, &txd));
+        worst = worst.max(rel_err(&r.pdd, &pdd)).max(rel_err(&r.theta_s_dot, &tsd)).max(rel_err(&r.theta_x_dot, &txd));
     }
     let agree = worst <= AGREE_TOL;
 

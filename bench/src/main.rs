@@ -208,7 +208,12 @@ fn print_table(s: &Value, rows: &[growth::Row]) {
     let line = |name: &str, val: String, target: &str, ok: Option<bool>| {
         println!("{:<44} {:>14} {:>14}  {}", name, val, target, if target.is_empty() { "" } else { verdict(ok) });
     };
-    line("mr_hr_ops   generated M_r+h_r, after CSE", fmt_opt(u("mr_hr_ops")), "<= 400", u("mr_hr_ops").map(|v| v <= TARGET_MR_HR_OPS as u64));
+    line(
+        "mr_hr_ops   generated M_r+h_r, after CSE",
+        fmt_opt(u("mr_hr_ops")),
+        "<= 400",
+        u("mr_hr_ops").map(|v| v <= TARGET_MR_HR_OPS as u64),
+    );
     line("rhs_ops     generated RHS, after CSE", fmt_opt(u("rhs_ops")), "", None);
     line("casadi_mr_hr_ops  CasADi SX (cse=True)", fmt_opt(u("casadi_mr_hr_ops")), "", None);
     line("  CasADi SX without cse", fmt_opt(u("casadi_mr_hr_ops_no_cse")), "", None);
@@ -219,17 +224,48 @@ fn print_table(s: &Value, rows: &[growth::Row]) {
     line("  ratio", fmt_opt(mr_ratio.map(|r| format!("{r:.3}"))), "", None);
     line("rhs_ns            generated Rust [ns]", format!("{:.1}", f("rhs_ns").unwrap_or(f64::NAN)), "", None);
     line("casadi_rhs_ns     CasADi C -O3 [ns]", format!("{:.1}", f("casadi_rhs_ns").unwrap_or(f64::NAN)), "", None);
-    line("  rhs_ns / casadi_rhs_ns", fmt_opt(ratio.map(|r| format!("{r:.3}"))), "<= 0.5", ratio.map(|r| r <= TARGET_RHS_RATIO));
-    line("generator_s       modelgen end to end [s]", fmt_opt(f("generator_s").map(|v| format!("{v:.3}"))), "< 1", f("generator_s").map(|v| v < TARGET_GENERATOR_S));
-    line("native_rtf        fig9p 10 s, Rust runtime", fmt_opt(f("native_rtf").map(|v| format!("{v:.0}"))), ">= 10000", f("native_rtf").map(|v| v >= TARGET_NATIVE_RTF));
+    line(
+        "  rhs_ns / casadi_rhs_ns",
+        fmt_opt(ratio.map(|r| format!("{r:.3}"))),
+        "<= 0.5",
+        ratio.map(|r| r <= TARGET_RHS_RATIO),
+    );
+    line(
+        "generator_s       modelgen end to end [s]",
+        fmt_opt(f("generator_s").map(|v| format!("{v:.3}"))),
+        "< 1",
+        f("generator_s").map(|v| v < TARGET_GENERATOR_S),
+    );
+    line(
+        "native_rtf        fig9p 10 s, Rust runtime",
+        fmt_opt(f("native_rtf").map(|v| format!("{v:.0}"))),
+        ">= 10000",
+        f("native_rtf").map(|v| v >= TARGET_NATIVE_RTF),
+    );
     line("  same, native, 1 ms communication steps", fmt_opt(f("native_rtf_1ms").map(|v| format!("{v:.0}"))), "", None);
     line("fmpy_rtf          fig9p 10 s, fmpy 1 ms", fmt_opt(f("fmpy_rtf").map(|v| format!("{v:.1}"))), "", None);
-    line("agreement         max rel err vs CasADi", format!("{:.1e}", s["agreement"]["max_rel_err"].as_f64().unwrap_or(f64::NAN)), "<= 1e-10", s["agreement"]["ok"].as_bool());
+    line(
+        "agreement         max rel err vs CasADi",
+        format!("{:.1e}", s["agreement"]["max_rel_err"].as_f64().unwrap_or(f64::NAN)),
+        "<= 1e-10",
+        s["agreement"]["ok"].as_bool(),
+    );
 
     println!("\nGrowth with the number of casters (ops after CSE; ns per evaluation)");
     println!(
         "{:<5} {:>2} {:>9} {:>9} {:>10} {:>10} {:>9} {:>9} {:>10} {:>10} {:>7} {:>8}",
-        "robot", "N", "mrhr_ops", "rhs_ops", "cas_mrhr", "cas_rhs", "mrhr_ns", "rhs_ns", "cas_mrhr", "cas_rhs", "rhs/cas", "gen_s"
+        "robot",
+        "N",
+        "mrhr_ops",
+        "rhs_ops",
+        "cas_mrhr",
+        "cas_rhs",
+        "mrhr_ns",
+        "rhs_ns",
+        "cas_mrhr",
+        "cas_rhs",
+        "rhs/cas",
+        "gen_s"
     );
     let ns = |v: Option<f64>| v.map(|x| format!("{x:.1}")).unwrap_or_else(|| "—".into());
     for r in rows {

@@ -37,11 +37,7 @@ pub fn casadi_build(ctx: &Ctx, py: &Python, alpha_deg: &[f64]) -> Result<CasadiB
     eprintln!("bench: CasADi SX model and gcc -O3 for hips {alpha} deg…");
     let out = run(Command::new(&py.exe).arg(&script).arg("--alpha-deg").arg(&alpha).arg("--out").arg(&dir))?;
     let info = last_json(&out)?;
-    run(Command::new("gcc")
-        .args(["-O3", "-fPIC", "-shared", "-o"])
-        .arg(&so)
-        .arg(dir.join("c3p_casadi.c"))
-        .arg("-lm"))?;
+    run(Command::new("gcc").args(["-O3", "-fPIC", "-shared", "-o"]).arg(&so).arg(dir.join("c3p_casadi.c")).arg("-lm"))?;
     Ok(CasadiBuild { so, info })
 }
 
@@ -70,10 +66,8 @@ pub fn ops_from_header(src: &str) -> (Option<usize>, Option<usize>) {
         if !l.starts_with("//") || !l.to_ascii_lowercase().contains("ops") {
             continue;
         }
-        let toks: Vec<&str> = l
-            .split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
-            .filter(|t| !t.is_empty())
-            .collect();
+        let toks: Vec<&str> =
+            l.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_')).filter(|t| !t.is_empty()).collect();
         for (k, t) in toks.iter().enumerate() {
             let t = t.to_ascii_lowercase();
             let slot = match t.as_str() {
@@ -94,7 +88,8 @@ pub fn ops_from_header(src: &str) -> (Option<usize>, Option<usize>) {
 pub fn generated_ops(src_dir: &Path) -> (Option<usize>, Option<usize>) {
     let mut text = String::new();
     if let Ok(rd) = std::fs::read_dir(src_dir) {
-        let mut files: Vec<PathBuf> = rd.flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|e| e == "rs")).collect();
+        let mut files: Vec<PathBuf> =
+            rd.flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|e| e == "rs")).collect();
         files.sort();
         for f in files {
             text.push_str(&std::fs::read_to_string(&f).unwrap_or_default());
@@ -156,15 +151,24 @@ pub fn modelgen_binary(ctx: &mut Ctx) -> Option<PathBuf> {
     match r {
         Ok(_) if bin.exists() => Some(bin),
         Ok(_) => {
-            ctx.note(format!("{} missing after building modelgen: generator_s and the N-caster growth are null", bin.display()));
+            ctx.note(format!(
+                "{} missing after building modelgen: generator_s and the N-caster growth are null",
+                bin.display()
+            ));
             None
         }
         Err(e) if bin.exists() => {
-            ctx.note(format!("building modelgen failed, using the existing (maybe stale) binary: {}", e.lines().last().unwrap_or("")));
+            ctx.note(format!(
+                "building modelgen failed, using the existing (maybe stale) binary: {}",
+                e.lines().last().unwrap_or("")
+            ));
             Some(bin)
         }
         Err(e) => {
-            ctx.note(format!("modelgen binary not available ({}): generator_s and the N-caster growth are null", e.lines().last().unwrap_or("")));
+            ctx.note(format!(
+                "modelgen binary not available ({}): generator_s and the N-caster growth are null",
+                e.lines().last().unwrap_or("")
+            ));
             None
         }
     }
@@ -194,8 +198,9 @@ pub fn fmpy_rtf(ctx: &mut Ctx, py: &Python, stop_time: f64) -> Option<f64> {
         return None;
     }
     let script = ctx.root.join("bench/casadi/fmpy_rtf.py");
-    let r = run(Command::new(&py.exe).arg(&script).arg("--fmu").arg(&fmu).arg("--stop-time").arg(format!("{stop_time}")))
-        .and_then(|o| last_json(&o));
+    let r =
+        run(Command::new(&py.exe).arg(&script).arg("--fmu").arg(&fmu).arg("--stop-time").arg(format!("{stop_time}")))
+            .and_then(|o| last_json(&o));
     match r {
         Ok(v) => v["rtf"].as_f64(),
         Err(e) => {

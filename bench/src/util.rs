@@ -115,9 +115,7 @@ fn probe(exe: &Path) -> Option<Python> {
 pub fn python(ctx: &mut Ctx) -> Result<Python, String> {
     let req = ctx.root.join("bench/casadi/requirements.txt");
     let pinned = String::from_utf8_lossy(&read(&req)?).into_owned();
-    let pinned_casadi = pinned
-        .lines()
-        .find_map(|l| l.trim().strip_prefix("casadi==").map(|v| v.trim().to_string()));
+    let pinned_casadi = pinned.lines().find_map(|l| l.trim().strip_prefix("casadi==").map(|v| v.trim().to_string()));
     if let Some(p) = std::env::var_os("C3P_BENCH_PYTHON") {
         match probe(Path::new(&p)) {
             Some(py) if py.casadi_version.is_some() => {
@@ -142,10 +140,10 @@ pub fn python(ctx: &mut Ctx) -> Result<Python, String> {
         if !exe.exists() {
             run(Command::new("python3").arg("-m").arg("venv").arg(&venv))?;
         }
-        run(Command::new(&exe).args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check", "-r"]).arg(&req))?;
+        run(Command::new(&exe)
+            .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check", "-r"])
+            .arg(&req))?;
         std::fs::write(&stamp, &key).map_err(|e| e.to_string())?;
     }
-    probe(&exe)
-        .filter(|p| p.casadi_version.is_some())
-        .ok_or_else(|| format!("{} cannot import casadi", exe.display()))
+    probe(&exe).filter(|p| p.casadi_version.is_some()).ok_or_else(|| format!("{} cannot import casadi", exe.display()))
 }

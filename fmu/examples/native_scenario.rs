@@ -45,10 +45,7 @@ fn ramp(axis: usize) -> Vec<Segment> {
     a[axis] = RAMP_A;
     let mut v = [0.0; 3];
     v[axis] = RAMP_A * RAMP_T;
-    vec![
-        Segment { t_start: 0.0, v_ref: [0.0; 3], a_ref: a },
-        Segment { t_start: RAMP_T, v_ref: v, a_ref: [0.0; 3] },
-    ]
+    vec![Segment { t_start: 0.0, v_ref: [0.0; 3], a_ref: a }, Segment { t_start: RAMP_T, v_ref: v, a_ref: [0.0; 3] }]
 }
 
 fn step09() -> Vec<Segment> {
@@ -122,7 +119,8 @@ fn run() -> Result<(), String> {
             s => return Err(format!("unknown option {s}\n{}", usage())),
         }
     }
-    let sc = scenarios().into_iter().find(|s| s.id == id).ok_or_else(|| format!("unknown scenario {id}\n{}", usage()))?;
+    let sc =
+        scenarios().into_iter().find(|s| s.id == id).ok_or_else(|| format!("unknown scenario {id}\n{}", usage()))?;
     let t_end = t_end.unwrap_or(if smoke { 1.0 } else { sc.t_end });
     if !(dt > 0.0 && t_end > 0.0) {
         return Err("--dt and --t-end must be positive".into());
@@ -200,9 +198,15 @@ fn run() -> Result<(), String> {
     println!("  reference v_ref             = ({})", f3(&last.v_ref_eff));
     println!("  velocity error |v_ref - v|  = {:.3e}", (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt());
     println!("  final steering angles       = ({}) deg", deg(&last.theta_s));
-    println!("  aligned (5 deg, for good)   = ({}) s", align.iter().map(|a| format!("{a:.3}")).collect::<Vec<_>>().join(", "));
+    println!(
+        "  aligned (5 deg, for good)   = ({}) s",
+        align.iter().map(|a| format!("{a:.3}")).collect::<Vec<_>>().join(", ")
+    );
     println!("  peak |tau|                  = {tau_peak:.4} N m at t = {t_peak:.3} s");
-    println!("  final det J_inx             = {:.3e} 1/m2, kinetic energy {:.6} J", last.det_j_inx, last.kinetic_energy);
+    println!(
+        "  final det J_inx             = {:.3e} 1/m2, kinetic energy {:.6} J",
+        last.det_j_inx, last.kinetic_energy
+    );
     println!(
         "  solver: {} accepted, {} rejected steps, {} evaluations",
         stats.accepted, stats.rejected, stats.evaluations
@@ -212,13 +216,15 @@ fn run() -> Result<(), String> {
     if let Some(path) = csv {
         let mut f = std::io::BufWriter::new(std::fs::File::create(&path).map_err(|e| format!("{path}: {e}"))?);
         let idx = |b: &str| (1..=n).map(|i| format!("{b}[{i}]")).collect::<Vec<_>>().join(",");
-        writeln!(f, "time,X,Y,phi,v[1],v[2],v[3],{},{},det_J_inx", idx("theta_s"), idx("tau_applied")).map_err(|e| e.to_string())?;
+        writeln!(f, "time,X,Y,phi,v[1],v[2],v[3],{},{},det_J_inx", idx("theta_s"), idx("tau_applied"))
+            .map_err(|e| e.to_string())?;
         for (ts, o) in &samples {
             let mut row = vec![*ts, o.pose[0], o.pose[1], o.pose[2], o.v[0], o.v[1], o.v[2]];
             row.extend_from_slice(&o.theta_s);
             row.extend_from_slice(&o.tau_applied);
             row.push(o.det_j_inx);
-            writeln!(f, "{}", row.iter().map(|x| format!("{x:.10e}")).collect::<Vec<_>>().join(",")).map_err(|e| e.to_string())?;
+            writeln!(f, "{}", row.iter().map(|x| format!("{x:.10e}")).collect::<Vec<_>>().join(","))
+                .map_err(|e| e.to_string())?;
         }
         println!("  wrote {path}");
     }

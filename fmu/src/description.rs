@@ -318,11 +318,26 @@ mod tests {
             assert!(html.contains(&format!("<h2 id=\"{id}\">")), "{id}");
             assert!(html.contains(&format!("href=\"#{id}\"")), "{id}");
         }
-        for must in ["M_r(q) p̈ + h_r(q, ṗ) = J_inxᵀ τ", "(eq. 2)", "(eq. 3)", "(eq. 5)", "(eq. 7)", "λ² I", "θs = 0", "θ̇x &gt; 0", "v_body", "E12"] {
+        for must in [
+            "M_r(q) p̈ + h_r(q, ṗ) = J_inxᵀ τ",
+            "(eq. 2)",
+            "(eq. 3)",
+            "(eq. 5)",
+            "(eq. 7)",
+            "λ² I",
+            "θs = 0",
+            "θ̇x &gt; 0",
+            "v_body",
+            "E12",
+        ] {
             assert!(html.contains(must), "{must}");
         }
         for v in table() {
-            assert!(html.contains(&format!("<tr><td><code>{}</code></td><td>{}</td>", esc(&v.name), v.vr)), "{}", v.name);
+            assert!(
+                html.contains(&format!("<tr><td><code>{}</code></td><td>{}</td>", esc(&v.name), v.vr)),
+                "{}",
+                v.name
+            );
         }
         // placeholders all filled, from the table
         assert!(!html.contains("{{") && !html.contains("}}"));
@@ -332,7 +347,9 @@ mod tests {
             assert!(!html.contains(bad), "{bad}");
         }
         // tags balanced (the fragments are hand-written)
-        for tag in ["h2", "h3", "p", "ul", "ol", "li", "table", "tr", "td", "th", "pre", "code", "b", "nav", "sub", "sup", "a"] {
+        for tag in
+            ["h2", "h3", "p", "ul", "ol", "li", "table", "tr", "td", "th", "pre", "code", "b", "nav", "sub", "sup", "a"]
+        {
             let open = html.matches(&format!("<{tag}>")).count() + html.matches(&format!("<{tag} ")).count();
             let close = html.matches(&format!("</{tag}>")).count();
             assert_eq!(open, close, "<{tag}>");

@@ -173,7 +173,11 @@ pub unsafe extern "C" fn fmi2Instantiate(
         }
         let cb = *functions;
         let name = c_str(instanceName).unwrap_or_default();
-        let mut logger = Logger::new(Sink::Callback { logger: cb.logger, env: cb.component_environment }, &name, loggingOn != FMI2_FALSE);
+        let mut logger = Logger::new(
+            Sink::Callback { logger: cb.logger, env: cb.component_environment },
+            &name,
+            loggingOn != FMI2_FALSE,
+        );
         if name.is_empty() {
             logger.status(Status::Error, "fmi2Instantiate: instanceName is NULL or empty");
             return std::ptr::null_mut();
@@ -453,7 +457,11 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2F
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, FMUstate: fmi2FMUstate, size: *mut usize) -> fmi2Status {
+pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+    c: fmi2Component,
+    FMUstate: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
     const F: &str = "fmi2SerializedFMUstateSize";
     guard(c, F, |inst| {
         if size.is_null() {
@@ -485,7 +493,10 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
         if size < bytes.len() {
             inst.logger.status(
                 Status::Error,
-                &format!("{F}: buffer of {size} bytes is too small ({} needed, see fmi2SerializedFMUstateSize)", bytes.len()),
+                &format!(
+                    "{F}: buffer of {size} bytes is too small ({} needed, see fmi2SerializedFMUstateSize)",
+                    bytes.len()
+                ),
             );
             return Status::Error;
         }
@@ -614,7 +625,11 @@ pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, s: fmi2StatusKind, 
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Integer) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetIntegerStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
     const F: &str = "fmi2GetIntegerStatus";
     guard(c, F, |i| {
         if value.is_null() {
@@ -625,7 +640,11 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, s: fmi2StatusKin
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetBooleanStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
     const F: &str = "fmi2GetBooleanStatus";
     guard(c, F, |i| {
         if value.is_null() {
@@ -642,7 +661,11 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, s: fmi2StatusKin
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2String) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetStringStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2String,
+) -> fmi2Status {
     const F: &str = "fmi2GetStringStatus";
     guard(c, F, |i| {
         if value.is_null() {

@@ -173,7 +173,8 @@ impl Instance {
         }
         if let Some(s) = stop {
             if !(s.is_finite() && s >= start) {
-                return self.error(format!("fmi2SetupExperiment: stopTime = {s} must be finite and >= startTime = {start}"));
+                return self
+                    .error(format!("fmi2SetupExperiment: stopTime = {s} must be finite and >= startTime = {start}"));
             }
         }
         if let Some(tol) = tolerance {
@@ -245,12 +246,7 @@ impl Instance {
         let _ = self;
         match variables::by_vr(vr) {
             None => Err(format!("{func}: unknown value reference {vr}")),
-            Some(v) if v.ty != ty => Err(format!(
-                "{func}: variable {} is of type {:?}, not {:?}",
-                fmt_vr(v),
-                v.ty,
-                ty
-            )),
+            Some(v) if v.ty != ty => Err(format!("{func}: variable {} is of type {:?}, not {:?}", fmt_vr(v), v.ty, ty)),
             Some(v) => Ok(v),
         }
     }
@@ -361,9 +357,7 @@ impl Instance {
     /// All values are checked first; if any is refused none is taken.
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
         const F: &str = "fmi2SetReal";
-        if let Err(s) =
-            self.require(F, &[Phase::Instantiated, Phase::InitializationMode, Phase::StepComplete])
-        {
+        if let Err(s) = self.require(F, &[Phase::Instantiated, Phase::InitializationMode, Phase::StepComplete]) {
             return s;
         }
         let mut problems = Vec::new();
@@ -408,9 +402,7 @@ impl Instance {
 
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
         const F: &str = "fmi2SetInteger";
-        if let Err(s) =
-            self.require(F, &[Phase::Instantiated, Phase::InitializationMode, Phase::StepComplete])
-        {
+        if let Err(s) = self.require(F, &[Phase::Instantiated, Phase::InitializationMode, Phase::StepComplete]) {
             return s;
         }
         let mut problems = Vec::new();
@@ -465,7 +457,8 @@ impl Instance {
         }
         let t_end = t + step;
         if t_end <= t {
-            return self.error(format!("{F}: communicationStepSize = {step} is too small to advance time from t = {t}"));
+            return self
+                .error(format!("{F}: communicationStepSize = {step} is too small to advance time from t = {t}"));
         }
         // FMI 2.0, fmi2SetupExperiment: with stopTimeDefined = fmi2True the FMU must return
         // fmi2Error if the environment tries to compute past stopTime. A rounding tolerance
@@ -663,7 +656,16 @@ mod tests {
         assert_eq!(i.exit_initialization_mode(), Status::Error);
         assert!(last_msg(&i).contains("e_l"), "{}", last_msg(&i));
         assert_eq!(i.core.phase, Phase::InitializationMode);
-        for (name, bad) in [("d", 0.0), ("r", -1.0), ("M_p", 0.0), ("I_wz", -1e-3), ("rel_tol", 0.0), ("max_step", -1.0), ("K_p", -1.0), ("lambda2", -1e-3)] {
+        for (name, bad) in [
+            ("d", 0.0),
+            ("r", -1.0),
+            ("M_p", 0.0),
+            ("I_wz", -1e-3),
+            ("rel_tol", 0.0),
+            ("max_step", -1.0),
+            ("K_p", -1.0),
+            ("lambda2", -1e-3),
+        ] {
             assert_eq!(i.set_real(&[vr("e_l"), vr(name)], &[0.5, bad]), Status::Ok);
             assert_eq!(i.exit_initialization_mode(), Status::Error);
             assert!(last_msg(&i).contains(&format!("parameter {name} ")), "{}", last_msg(&i));
@@ -676,7 +678,10 @@ mod tests {
     #[test]
     fn outputs_consistent_at_start_and_feedthrough() {
         let mut i = inst();
-        i.set_real(&[vr("theta_s_0[1]"), vr("theta_s_0[2]"), vr("theta_s_0[3]"), vr("v_0[1]"), vr("v_0[2]"), vr("v_0[3]")], &[0.7, -0.7, 1.5, 0.2, -0.1, 0.3]);
+        i.set_real(
+            &[vr("theta_s_0[1]"), vr("theta_s_0[2]"), vr("theta_s_0[3]"), vr("v_0[1]"), vr("v_0[2]"), vr("v_0[3]")],
+            &[0.7, -0.7, 1.5, 0.2, -0.1, 0.3],
+        );
         i.enter_initialization_mode();
         assert_eq!(get(&mut i, "theta_s[2]"), -0.7);
         assert_eq!(get(&mut i, "v[2]"), -0.1);

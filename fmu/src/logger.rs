@@ -92,7 +92,14 @@ impl Logger {
                     // SAFETY: the importer's logger, called with valid NUL-terminated strings
                     // that outlive the call; the format is the constant "%s".
                     unsafe {
-                        f(*env, self.instance_name.as_ptr(), status.to_c(), category.as_ptr(), c"%s".as_ptr(), text.as_ptr());
+                        f(
+                            *env,
+                            self.instance_name.as_ptr(),
+                            status.to_c(),
+                            category.as_ptr(),
+                            c"%s".as_ptr(),
+                            text.as_ptr(),
+                        );
                     }
                 }
             }

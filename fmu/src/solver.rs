@@ -254,11 +254,7 @@ where
         for i in 0..D {
             e[i] = hs * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
         }
-        let err = if all_finite(&y_new) && all_finite(&k7) {
-            err_norm(s, y, &y_new, &e)
-        } else {
-            f64::INFINITY
-        };
+        let err = if all_finite(&y_new) && all_finite(&k7) { err_norm(s, y, &y_new, &e) } else { f64::INFINITY };
 
         if err <= 1.0 {
             stats.accepted += 1;
@@ -286,11 +282,7 @@ where
         } else {
             stats.rejected += 1;
             last_rejected = true;
-            let fac = if err.is_finite() {
-                (SAFETY * err.powf(-0.2)).clamp(FAC_MIN, 1.0)
-            } else {
-                FAC_MIN
-            };
+            let fac = if err.is_finite() { (SAFETY * err.powf(-0.2)).clamp(FAC_MIN, 1.0) } else { FAC_MIN };
             *h = hs * fac;
         }
     }

@@ -417,14 +417,24 @@ fn build() -> Vec<Variable> {
         ("theta_x", "rad", Field::ThetaX, "wheel angle of caster"),
         ("theta_x_dot", "rad/s", Field::ThetaXDot, "wheel rate of caster"),
         ("theta_x_ddot", "rad/s2", Field::ThetaXDdot, "wheel acceleration (eq. 7) of caster"),
-        ("tau_applied", "N.m", Field::TauApplied, "torque acting on the wheel (mode 0: input, mode 1: controller) of caster"),
+        (
+            "tau_applied",
+            "N.m",
+            Field::TauApplied,
+            "torque acting on the wheel (mode 0: input, mode 1: controller) of caster",
+        ),
     ];
     for (name, unit, f, desc) in per_caster {
         for i in 0..N {
             b.output(format!("{name}[{}]", i + 1), unit, f(i), format!("{desc} {}", i + 1));
         }
     }
-    b.output("det_J_inx".into(), "1/m2", Field::DetJInx, "det J_inx of eq. (2); zero at singular configurations".into());
+    b.output(
+        "det_J_inx".into(),
+        "1/m2",
+        Field::DetJInx,
+        "det J_inx of eq. (2); zero at singular configurations".into(),
+    );
     b.output("kinetic_energy".into(), "J", Field::KineticEnergy, "kinetic energy T".into());
     b.output("power".into(), "W", Field::Power, "tau . theta_x_dot, the power the wheels put in".into());
 
@@ -455,8 +465,13 @@ fn build() -> Vec<Variable> {
         );
     }
 
-    let deps: Vec<(usize, Vec<Field>, Vec<Field>)> =
-        b.vars.iter().enumerate().filter(|(_, v)| v.causality == Causality::Output).map(|(i, v)| (i, direct_inputs(v.field), initial_knowns(v.field))).collect();
+    let deps: Vec<(usize, Vec<Field>, Vec<Field>)> = b
+        .vars
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == Causality::Output)
+        .map(|(i, v)| (i, direct_inputs(v.field), initial_knowns(v.field)))
+        .collect();
     for (i, o, init) in deps {
         b.vars[i].output_deps = o;
         b.vars[i].initial_deps = init;

@@ -261,12 +261,18 @@ fn fmu_state_round_trip_is_bit_exact_also_in_another_instance() {
     // restore into the same instance
     assert_eq!(a.set_state(&saved), Status::Ok);
     let again = run_steps(&mut a, t, 20);
-    assert_eq!(first.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), again.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+    assert_eq!(
+        first.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+        again.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+    );
     // restore the serialized bytes into a fresh instance that was never initialized
     let mut b = Instance::new(Logger::new(Sink::Memory(Vec::new()), "other", false));
     assert_eq!(b.set_state(&state_bytes::deserialize(&bytes).unwrap()), Status::Ok);
     let third = run_steps(&mut b, t, 20);
-    assert_eq!(first.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), third.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+    assert_eq!(
+        first.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+        third.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+    );
     assert_eq!(b.get_real_status(StatusKind::LastSuccessfulTime).unwrap(), a.core.t);
 }
 

@@ -69,8 +69,15 @@ fn vr(name: &str) -> u32 {
     table().iter().find(|v| v.name == name).unwrap().vr
 }
 
-type Instantiate =
-    unsafe extern "C" fn(fmi2String, fmi2Type, fmi2String, fmi2String, *const fmi2CallbackFunctions, fmi2Boolean, fmi2Boolean) -> fmi2Component;
+type Instantiate = unsafe extern "C" fn(
+    fmi2String,
+    fmi2Type,
+    fmi2String,
+    fmi2String,
+    *const fmi2CallbackFunctions,
+    fmi2Boolean,
+    fmi2Boolean,
+) -> fmi2Component;
 type C0 = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
 type Setup = unsafe extern "C" fn(fmi2Component, fmi2Boolean, f64, f64, fmi2Boolean, f64) -> fmi2Status;
 type GetR = unsafe extern "C" fn(fmi2Component, *const u32, usize, *mut f64) -> fmi2Status;
@@ -116,7 +123,9 @@ fn drive_the_cdylib_through_its_c_symbols() {
         }
         // Model Exchange is refused
         let guid = CString::new(c3p_fmu::guid()).unwrap();
-        assert!(instantiate(c"smoke".as_ptr(), FMI2_MODEL_EXCHANGE, guid.as_ptr(), std::ptr::null(), &cb, 0, 0).is_null());
+        assert!(
+            instantiate(c"smoke".as_ptr(), FMI2_MODEL_EXCHANGE, guid.as_ptr(), std::ptr::null(), &cb, 0, 0).is_null()
+        );
 
         let c = instantiate(c"smoke".as_ptr(), FMI2_CO_SIMULATION, guid.as_ptr(), std::ptr::null(), &cb, 0, 0);
         assert!(!c.is_null());
@@ -174,7 +183,8 @@ fn drive_the_cdylib_through_its_c_symbols() {
         assert_eq!(out.map(f64::to_bits), again.map(f64::to_bits));
         assert!(at_half[1] < out[1]);
 
-        let free_state: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status = lib.sym("fmi2FreeFMUstate");
+        let free_state: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status =
+            lib.sym("fmi2FreeFMUstate");
         assert_eq!(free_state(c, &mut state), FMI2_OK);
         free(c);
 

@@ -162,10 +162,7 @@ impl Description {
             }
             for (j, o) in self.casters.iter().enumerate().take(i) {
                 if ((c.alpha_deg - o.alpha_deg).rem_euclid(360.0)).abs() < 1e-9 {
-                    return Err(format!(
-                        "key `casters[{i}].alpha_deg` = {}: same hip as casters[{j}]",
-                        c.alpha_deg
-                    ));
+                    return Err(format!("key `casters[{i}].alpha_deg` = {}: same hip as casters[{j}]", c.alpha_deg));
                 }
             }
         }

@@ -422,9 +422,8 @@ impl Ctx {
                 let f = if k >= 0 {
                     self.pow(base, k as u32)
                 } else {
-                    let inv = self
-                        .recip(base)
-                        .unwrap_or_else(|| panic!("substitution makes a non-monomial denominator"));
+                    let inv =
+                        self.recip(base).unwrap_or_else(|| panic!("substitution makes a non-monomial denominator"));
                     self.pow(inv, (-k) as u32)
                 };
                 t = self.mul(t, f);

@@ -56,14 +56,17 @@ pub fn run(robot: &Path) -> Result<Report, String> {
 }
 
 /// The static `lib.rs` of a generated crate.
-pub const GENERATED_LIB_RS: &str = "//! c3p-generated: the model emitted by modelgen (see `c3p.rs`).\n\nmod c3p;\npub use c3p::*;\n";
+pub const GENERATED_LIB_RS: &str =
+    "//! c3p-generated: the model emitted by modelgen (see `c3p.rs`).\n\nmod c3p;\npub use c3p::*;\n";
 
 /// Writes a complete, buildable crate (`Cargo.toml`, `src/lib.rs`, `src/c3p.rs`) into `dir`.
 pub fn write_crate(dir: &Path, source: &str, package: &str) -> Result<(), String> {
     let src = dir.join("src");
     std::fs::create_dir_all(&src).map_err(|e| format!("{}: {e}", src.display()))?;
     let toml = format!("[package]\nname = \"{package}\"\nversion = \"0.1.0\"\nedition = \"2021\"\n\n[lib]\npath = \"src/lib.rs\"\n\n[workspace]\n");
-    for (p, text) in [(dir.join("Cargo.toml"), toml.as_str()), (src.join("lib.rs"), GENERATED_LIB_RS), (src.join("c3p.rs"), source)] {
+    for (p, text) in
+        [(dir.join("Cargo.toml"), toml.as_str()), (src.join("lib.rs"), GENERATED_LIB_RS), (src.join("c3p.rs"), source)]
+    {
         std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))?;
     }
     Ok(())

@@ -149,9 +149,8 @@ pub fn solve_constraints(ctx: &mut Ctx, sys: &System) -> Result<Vec<Vec<ExprId>>
     let mut used = vec![false; nc];
     let mut pivot_of = vec![0usize; nd];
     for col in 0..nd {
-        let pr = (0..nc)
-            .find(|&r| !used[r] && rows[r][col] != 0 && is_monomial(ctx, rows[r][col]))
-            .ok_or_else(|| {
+        let pr =
+            (0..nc).find(|&r| !used[r] && rows[r][col] != 0 && is_monomial(ctx, rows[r][col])).ok_or_else(|| {
                 format!(
                     "constraints: no invertible pivot for the rate of {}",
                     ctx.sym_info(sys.coords[dep[col]].q).name
@@ -277,11 +276,7 @@ pub fn project(ctx: &mut Ctx, sys: &System, s: &[Vec<ExprId>]) -> Projection {
                         best = ([bx, by], Some(w));
                     }
                 }
-                let rows = best
-                    .0
-                    .iter()
-                    .map(|&v| u_syms.iter().map(|&us| ctx.diff(v, us)).collect())
-                    .collect();
+                let rows = best.0.iter().map(|&v| u_syms.iter().map(|&us| ctx.diff(v, us)).collect()).collect();
                 term_rows.push(TermRows { mass: *mass, rows, frame_rate: best.1 });
             }
             KineticTerm::Rotation { inertia, angle, .. } => {

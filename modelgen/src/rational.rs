@@ -107,10 +107,7 @@ impl Add for Rational {
     fn add(self, o: Rational) -> Rational {
         let g = gcd(self.den, o.den);
         let l = self.den / g;
-        let num = self
-            .num
-            .checked_mul(o.den / g)
-            .and_then(|a| o.num.checked_mul(l).and_then(|b| a.checked_add(b)));
+        let num = self.num.checked_mul(o.den / g).and_then(|a| o.num.checked_mul(l).and_then(|b| a.checked_add(b)));
         Rational::checked(num, self.den.checked_mul(o.den / g))
     }
 }
@@ -127,10 +124,7 @@ impl Mul for Rational {
     fn mul(self, o: Rational) -> Rational {
         let g1 = gcd(self.num, o.den).max(1);
         let g2 = gcd(o.num, self.den).max(1);
-        Rational::checked(
-            (self.num / g1).checked_mul(o.num / g2),
-            (self.den / g2).checked_mul(o.den / g1),
-        )
+        Rational::checked((self.num / g1).checked_mul(o.num / g2), (self.den / g2).checked_mul(o.den / g1))
     }
 }
 

@@ -91,9 +91,19 @@ impl Robot {
             let link = behind(ctx, eld);
             let wheel = behind(ctx, d);
             let k = i + 1;
-            terms.push(KineticTerm::Translation { name: format!("link {k}"), mass: m_l, position: link, frame_angle: Some(beta) });
+            terms.push(KineticTerm::Translation {
+                name: format!("link {k}"),
+                mass: m_l,
+                position: link,
+                frame_angle: Some(beta),
+            });
             terms.push(KineticTerm::Rotation { name: format!("link {k} yaw"), inertia: i_l, angle: beta });
-            terms.push(KineticTerm::Translation { name: format!("wheel {k}"), mass: m_w, position: wheel, frame_angle: Some(beta) });
+            terms.push(KineticTerm::Translation {
+                name: format!("wheel {k}"),
+                mass: m_w,
+                position: wheel,
+                frame_angle: Some(beta),
+            });
             terms.push(KineticTerm::Rotation { name: format!("wheel {k} yaw"), inertia: i_wz, angle: beta });
             terms.push(KineticTerm::Rotation { name: format!("wheel {k} spin"), inertia: i_wx, angle: theta_x_i });
             // No slip at the contact point below the wheel centre.

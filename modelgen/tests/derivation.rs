@@ -55,11 +55,15 @@ fn generated_code_matches_the_unsimplified_derivation_at_100_random_states() {
     let (mr, hr) = m.reduced_plain();
     let tx = m.robot.theta_x.clone();
     let ts = m.robot.theta_s.clone();
-    let gcs: Vec<_> = tx.iter().chain(&ts).map(|&j| {
-        let e = m.sdot_pdot(j);
-        let e = m.expand_intermediates(e);
-        m.ctx.neg(e)
-    }).collect();
+    let gcs: Vec<_> = tx
+        .iter()
+        .chain(&ts)
+        .map(|&j| {
+            let e = m.sdot_pdot(j);
+            let e = m.expand_intermediates(e);
+            m.ctx.neg(e)
+        })
+        .collect();
     let t_red = m.expand_intermediates(m.t);
     let mut rng = Rng(0x5eed_c3b0);
     let mut worst = 0.0f64;
@@ -67,9 +71,17 @@ fn generated_code_matches_the_unsimplified_derivation_at_100_random_states() {
         let s = sample(&mut rng, 3, k % 2 == 1, &desc);
         let e = env(&m, &s, None);
         let p = g::Params {
-            h: s.params[0].1, d: s.params[1].1, r: s.params[2].1, m_p: s.params[3].1, i_p: s.params[4].1,
-            m_w: s.params[5].1, i_wx: s.params[6].1, i_wz: s.params[7].1, m_l: s.params[8].1,
-            i_l: s.params[9].1, e_l: s.params[10].1,
+            h: s.params[0].1,
+            d: s.params[1].1,
+            r: s.params[2].1,
+            m_p: s.params[3].1,
+            i_p: s.params[4].1,
+            m_w: s.params[5].1,
+            i_wx: s.params[6].1,
+            i_wz: s.params[7].1,
+            m_l: s.params[8].1,
+            i_l: s.params[9].1,
+            e_l: s.params[10].1,
         };
         let q: [f64; 9] = s.q.clone().try_into().unwrap();
         let (gmr, ghr) = g::mr_hr(&p, &q, &s.pdot);
@@ -79,8 +91,10 @@ fn generated_code_matches_the_unsimplified_derivation_at_100_random_states() {
         let d2 = rel_dev(&ghr, &want_hr);
         let jx = g::j_inx(&p, &q);
         let js = g::j_ins(&p, &q);
-        let want_jx: Vec<f64> = tx.iter().flat_map(|&j| (0..3).map(move |c| (j, c))).map(|(j, c)| eval(&m, m.s[j][c], &e)).collect();
-        let want_js: Vec<f64> = ts.iter().flat_map(|&j| (0..3).map(move |c| (j, c))).map(|(j, c)| eval(&m, m.s[j][c], &e)).collect();
+        let want_jx: Vec<f64> =
+            tx.iter().flat_map(|&j| (0..3).map(move |c| (j, c))).map(|(j, c)| eval(&m, m.s[j][c], &e)).collect();
+        let want_js: Vec<f64> =
+            ts.iter().flat_map(|&j| (0..3).map(move |c| (j, c))).map(|(j, c)| eval(&m, m.s[j][c], &e)).collect();
         let d3 = rel_dev(&jx.iter().flatten().copied().collect::<Vec<_>>(), &want_jx);
         let d4 = rel_dev(&js.iter().flatten().copied().collect::<Vec<_>>(), &want_js);
         let want_g: Vec<f64> = gcs.iter().map(|&x| eval(&m, x, &e)).collect();

@@ -106,7 +106,8 @@ pub fn check_binary(so: &Path, guid: &str) -> Result<(), String> {
                 return Err(format!("the built library refuses the GUID {guid} of modelDescription.xml"));
             }
             free(c);
-            let c = inst(c"xtask".as_ptr(), FMI2_CO_SIMULATION, c"{not-the-guid}".as_ptr(), std::ptr::null(), &cb, 0, 0);
+            let c =
+                inst(c"xtask".as_ptr(), FMI2_CO_SIMULATION, c"{not-the-guid}".as_ptr(), std::ptr::null(), &cb, 0, 0);
             if !c.is_null() {
                 free(c);
                 return Err("the built library accepts a wrong GUID".into());

@@ -168,7 +168,8 @@ fn task_test() -> Result<(), String> {
         want.push('\n');
     }
     if std::fs::read_to_string(&stamp).ok().as_deref() != Some(want.as_str()) {
-        let names: Vec<String> = reqs.iter().map(|r| r.strip_prefix(&root).unwrap_or(r).display().to_string()).collect();
+        let names: Vec<String> =
+            reqs.iter().map(|r| r.strip_prefix(&root).unwrap_or(r).display().to_string()).collect();
         stage(&format!("pip install -r {}", names.join(" -r ")));
         let mut cmd = Command::new(&py);
         cmd.args(["-m", "pip", "install", "--disable-pip-version-check", "-q"]);
