@@ -68,6 +68,18 @@ impl Model {
         self.ctx.time_derivative(e, &q, &qd)
     }
 
+    /// `g_cs` of eq. (7), rows `[wheel; steer]`, fully expanded in `q` and `ṗ` (for checks).
+    pub fn g_cs_expanded(&mut self) -> Vec<ExprId> {
+        let rows: Vec<usize> = self.robot.theta_x.iter().chain(&self.robot.theta_s).copied().collect();
+        rows.into_iter()
+            .map(|j| {
+                let e = self.sdot_pdot(j);
+                let e = self.expand_intermediates(e);
+                self.ctx.neg(e)
+            })
+            .collect()
+    }
+
     /// Replaces the dependent rates and group speeds by their definitions.
     pub fn expand_intermediates(&mut self, e: ExprId) -> ExprId {
         let mut map = std::collections::HashMap::new();

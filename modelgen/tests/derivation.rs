@@ -55,15 +55,7 @@ fn generated_code_matches_the_unsimplified_derivation_at_100_random_states() {
     let (mr, hr) = m.reduced_plain();
     let tx = m.robot.theta_x.clone();
     let ts = m.robot.theta_s.clone();
-    let gcs: Vec<_> = tx
-        .iter()
-        .chain(&ts)
-        .map(|&j| {
-            let e = m.sdot_pdot(j);
-            let e = m.expand_intermediates(e);
-            m.ctx.neg(e)
-        })
-        .collect();
+    let gcs = m.g_cs_expanded();
     let t_red = m.expand_intermediates(m.t);
     let mut rng = Rng(0x5eed_c3b0);
     let mut worst = 0.0f64;
