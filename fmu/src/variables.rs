@@ -433,7 +433,11 @@ fn build() -> Vec<Variable> {
         "det_J_inx".into(),
         "1/m2",
         Field::DetJInx,
-        "det J_inx of eq. (2); zero at singular configurations".into(),
+        if N == 3 {
+            "det J_inx of eq. (2); zero at singular configurations".into()
+        } else {
+            "sqrt(det(J_inxᵀ J_inx)), J_inx of eq. (2) being non-square here; zero at singular configurations".into()
+        },
     );
     b.output("kinetic_energy".into(), "J", Field::KineticEnergy, "kinetic energy T".into());
     b.output("power".into(), "W", Field::Power, "tau . theta_x_dot, the power the wheels put in".into());
