@@ -4,15 +4,23 @@
 //! (`--check`: compare instead of writing, exit 1 when they differ;
 //! `--crate DIR`: write a complete crate into DIR instead).
 
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
+
+/// Prints a line to stdout; a closed pipe (`modelgen | head`) is not an error worth a panic.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        let _ = writeln!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match real_main(&args) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("modelgen: error: {e}");
+            esay!("modelgen: error: {e}");
             ExitCode::from(2)
         }
     }
@@ -32,7 +40,7 @@ fn real_main(args: &[String]) -> Result<ExitCode, String> {
             "--crate" => krate = Some(PathBuf::from(value("--crate")?)),
             "--check" => check = true,
             "-h" | "--help" => {
-                println!("usage: modelgen [--robot FILE] [--out DIR] [--check] [--crate DIR]");
+                say!("usage: modelgen [--robot FILE] [--out DIR] [--check] [--crate DIR]");
                 return Ok(ExitCode::SUCCESS);
             }
             other => return Err(format!("unknown argument `{other}` (see --help)")),
@@ -40,29 +48,29 @@ fn real_main(args: &[String]) -> Result<ExitCode, String> {
     }
     let report = modelgen::run(&robot)?;
     let g = &report.generated;
-    println!("modelgen: {} -> derived and emitted in {:.3} s", robot.display(), report.seconds);
+    say!("modelgen: {} -> derived and emitted in {:.3} s", robot.display(), report.seconds);
     for (f, k) in &g.ops.rows {
-        println!("  ops {f:<16} {k:>6}");
+        say!("  ops {f:<16} {k:>6}");
     }
     if let Some(dir) = krate {
         modelgen::write_crate(&dir, &g.source, "c3p-generated")?;
-        println!("  wrote crate {}", dir.display());
+        say!("  wrote crate {}", dir.display());
         return Ok(ExitCode::SUCCESS);
     }
     let path = out.join("c3p.rs");
     if check {
         let current = std::fs::read_to_string(&path).unwrap_or_default();
         if current == g.source {
-            println!("  {} is up to date", path.display());
+            say!("  {} is up to date", path.display());
             Ok(ExitCode::SUCCESS)
         } else {
-            eprintln!("  {} differs from what modelgen writes: run `cargo xtask regen`", path.display());
+            esay!("  {} differs from what modelgen writes: run `cargo xtask regen`", path.display());
             Ok(ExitCode::from(1))
         }
     } else {
         std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
         std::fs::write(&path, &g.source).map_err(|e| format!("{}: {e}", path.display()))?;
-        println!("  wrote {}", path.display());
+        say!("  wrote {}", path.display());
         Ok(ExitCode::SUCCESS)
     }
 }
