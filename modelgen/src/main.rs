@@ -20,7 +20,7 @@ fn main() -> ExitCode {
     match real_main(&args) {
         Ok(code) => code,
         Err(e) => {
-            esay!("modelgen: error: {e}");
+            eprintln!("modelgen: error: {e}");
             ExitCode::from(2)
         }
     }
@@ -64,7 +64,7 @@ fn real_main(args: &[String]) -> Result<ExitCode, String> {
             say!("  {} is up to date", path.display());
             Ok(ExitCode::SUCCESS)
         } else {
-            esay!("  {} differs from what modelgen writes: run `cargo xtask regen`", path.display());
+            eprintln!("  {} differs from what modelgen writes: run `cargo xtask regen`", path.display());
             Ok(ExitCode::from(1))
         }
     } else {
