@@ -11,6 +11,7 @@
 // ops: kinetic_energy = 182
 // ops: mass_matrix = 87
 // ops: coriolis = 114
+// (M_r + h_r as the expanded plain projection SᵀMS, Sᵀ(MṠṗ + G), term by term: 15456 ops)
 // generator wall time: printed by modelgen and written to target/modelgen-report.txt by
 // `cargo xtask regen` (kept out of this file so that regeneration is byte-for-byte identical)
 

@@ -340,6 +340,10 @@ fn coriolis(model: &Model) -> Func {
 pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Result<Generated, String> {
     let mut model = Model::derive(desc)?;
     let n = model.n_casters();
+    // The cost of M_r + h_r as the plain projection SᵀMS, Sᵀ(MṠṗ + G) would evaluate it,
+    // term by term: what factoring and CSE start from.
+    let (mr_plain, hr_plain) = model.reduced_plain();
+    let expanded: usize = mr_plain.iter().flatten().chain(&hr_plain).map(|&e| model.ctx.naive_ops(e)).sum();
     let ts = model.robot.theta_s.clone();
     let tx = model.robot.theta_x.clone();
     let funcs: Vec<(&str, Func)> = vec![
@@ -364,7 +368,8 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
         ("mass_matrix", mass_matrix(&model)),
         ("coriolis", coriolis(&model)),
     ];
-    let ops = OpCounts { rows: funcs.iter().map(|(n, f)| (n.to_string(), f.ops)).collect() };
+    let mut ops = OpCounts { rows: funcs.iter().map(|(n, f)| (n.to_string(), f.ops)).collect() };
+    ops.rows.push(("mr_hr_expanded".to_string(), expanded));
     let bodies: Vec<&TokenStream> = funcs.iter().map(|(_, f)| &f.tokens).collect();
     let functions = quote!(#(#bodies)*);
     let model_hash = hex(&Sha256::digest(functions.to_string().as_bytes()));
@@ -460,9 +465,12 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
         desc.casters.iter().map(|c| format!("{}", c.alpha_deg)).collect::<Vec<_>>().join(", ")
     ));
     header.push_str("// ops after CSE (+ - * / neg sin cos):\n");
-    for (f, k) in &ops.rows {
+    for (f, k) in ops.rows.iter().filter(|r| r.0 != "mr_hr_expanded") {
         header.push_str(&format!("// ops: {f} = {k}\n"));
     }
+    header.push_str(&format!(
+        "// (M_r + h_r as the expanded plain projection SᵀMS, Sᵀ(MṠṗ + G), term by term: {expanded} ops)\n"
+    ));
     header.push_str("// generator wall time: printed by modelgen and written to target/modelgen-report.txt by\n");
     header.push_str("// `cargo xtask regen` (kept out of this file so that regeneration is byte-for-byte identical)\n");
     header.push('\n');
