@@ -202,7 +202,7 @@ fn mr_hr(model: &Model) -> Func {
     }
 }
 
-fn rhs(model: &mut Model) -> Func {
+fn rhs(model: &Model) -> Func {
     let n = model.n_casters();
     let ts = model.robot.theta_s.clone();
     let tx = model.robot.theta_x.clone();
@@ -276,14 +276,7 @@ fn dynamics_terms(model: &Model) -> Func {
 }
 
 fn g_cs(model: &mut Model) -> Func {
-    let rows: Vec<usize> = model.robot.theta_x.iter().chain(&model.robot.theta_s).copied().collect();
-    let exprs: Vec<_> = rows
-        .iter()
-        .map(|&j| {
-            let e = model.sdot_pdot(j);
-            model.ctx.neg(e)
-        })
-        .collect();
+    let exprs = model.g_cs_rows();
     let mut lw = setup(model, Rates::Reduced);
     let outs: Vec<Node> = exprs.iter().map(|&e| lw.poly(e)).collect();
     let (stmts, ret, ops) = finish(&lw, &outs, |r| vector_tokens(r, &outs));
@@ -361,7 +354,7 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
             ),
         ),
         ("mr_hr", mr_hr(&model)),
-        ("rhs", rhs(&mut model)),
+        ("rhs", rhs(&model)),
         ("dynamics_terms", dynamics_terms(&model)),
         ("g_cs", g_cs(&mut model)),
         ("kinetic_energy", kinetic_energy(&model)),

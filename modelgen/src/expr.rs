@@ -343,14 +343,6 @@ impl Ctx {
         }
     }
 
-    /// An expression made of a single term `c·m`.
-    pub fn from_term(&mut self, m: Mono, c: Rational) -> ExprId {
-        if c.is_zero() {
-            return 0;
-        }
-        self.intern(vec![(m, c)])
-    }
-
     pub fn from_terms(&mut self, t: Terms) -> ExprId {
         let mut acc = BTreeMap::new();
         for (m, c) in t {

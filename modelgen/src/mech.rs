@@ -184,6 +184,17 @@ pub fn solve_constraints(ctx: &mut Ctx, sys: &System) -> Result<Vec<Vec<ExprId>>
     Ok(s)
 }
 
+/// `q̇ = S u`: every coordinate rate as an expression of the independent speeds `u`.
+pub fn rates_from_speeds(ctx: &mut Ctx, sys: &System, s: &[Vec<ExprId>]) -> Vec<ExprId> {
+    let u: Vec<ExprId> = sys.independent.iter().map(|&i| ctx.sym(sys.coords[i].qdot)).collect();
+    s.iter()
+        .map(|row| {
+            let parts: Vec<ExprId> = row.iter().zip(&u).map(|(&sk, &uk)| ctx.mul(sk, uk)).collect();
+            ctx.sum(parts)
+        })
+        .collect()
+}
+
 /// The reduced dynamics, unexpanded: `M_r = Σ_g K_g b_g b_gᵀ`, `h_r = Σ_g b_g s_g`.
 ///
 /// Rows of the partial velocities (each body's velocity components in its own
@@ -236,15 +247,8 @@ pub fn project(ctx: &mut Ctx, sys: &System, s: &[Vec<ExprId>]) -> Projection {
     let u_syms: Vec<SymId> = ind.iter().map(|&i| sys.coords[i].qdot).collect();
     let u_exprs: Vec<ExprId> = u_syms.iter().map(|&x| ctx.sym(x)).collect();
     // q̇ → S u for the dependent rates.
-    let mut to_u: HashMap<SymId, ExprId> = HashMap::new();
-    for j in sys.dependent() {
-        let mut acc = Vec::new();
-        for k in 0..nu {
-            acc.push(ctx.mul(s[j][k], u_exprs[k]));
-        }
-        let v = ctx.sum(acc);
-        to_u.insert(sys.coords[j].qdot, v);
-    }
+    let qdot = rates_from_speeds(ctx, sys, s);
+    let to_u: HashMap<SymId, ExprId> = sys.dependent().into_iter().map(|j| (sys.coords[j].qdot, qdot[j])).collect();
 
     // Rows (speed-space covectors) of each term, in its best frame.
     struct TermRows {
@@ -415,14 +419,7 @@ pub fn project_plain(
 ) -> (Vec<Vec<ExprId>>, Vec<ExprId>) {
     let n = sys.coords.len();
     let nu = sys.independent.len();
-    let u: Vec<ExprId> = sys.independent.iter().map(|&i| ctx.sym(sys.coords[i].qdot)).collect();
-    // q̇ = S u as expressions of u.
-    let qdot: Vec<ExprId> = (0..n)
-        .map(|i| {
-            let parts: Vec<ExprId> = (0..nu).map(|k| ctx.mul(s[i][k], u[k])).collect();
-            ctx.sum(parts)
-        })
-        .collect();
+    let qdot = rates_from_speeds(ctx, sys, s);
     let q = sys.q_syms();
     let sdot_u: Vec<ExprId> = qdot.iter().map(|&e| ctx.time_derivative(e, &q, &qdot)).collect();
     let mut sub = HashMap::new();

@@ -37,13 +37,8 @@ impl Model {
         let s = mech::solve_constraints(&mut ctx, sys)?;
         let proj = mech::project(&mut ctx, sys, &s);
         let group_speeds = mech::group_speed_defs(&mut ctx, sys, &proj);
-        let u: Vec<ExprId> = sys.independent.iter().map(|&i| ctx.sym(sys.coords[i].qdot)).collect();
-        let mut dependent_rates = Vec::new();
-        for j in sys.dependent() {
-            let parts: Vec<ExprId> = (0..u.len()).map(|k| ctx.mul(s[j][k], u[k])).collect();
-            let def = ctx.sum(parts);
-            dependent_rates.push((sys.coords[j].qdot, def));
-        }
+        let qdot = mech::rates_from_speeds(&mut ctx, sys, &s);
+        let dependent_rates = sys.dependent().into_iter().map(|j| (sys.coords[j].qdot, qdot[j])).collect();
         Ok(Model { ctx, robot, t, m, g, s, proj, dependent_rates, group_speeds })
     }
 
@@ -54,9 +49,10 @@ impl Model {
     /// `(S ṗ)_j` in `ṗ` and `q`.
     pub fn rate(&mut self, j: usize) -> ExprId {
         let sys = &self.robot.system;
-        let u: Vec<ExprId> = sys.independent.iter().map(|&i| self.ctx.sym(sys.coords[i].qdot)).collect();
-        let parts: Vec<ExprId> = (0..u.len()).map(|k| self.ctx.mul(self.s[j][k], u[k])).collect();
-        self.ctx.sum(parts)
+        if let Some(&(_, def)) = self.dependent_rates.iter().find(|d| d.0 == sys.coords[j].qdot) {
+            return def;
+        }
+        mech::rates_from_speeds(&mut self.ctx, sys, &self.s)[j]
     }
 
     /// `(Ṡ ṗ)_j = Σ_k ∂(Sṗ)_j/∂q_k q̇_k`, with the dependent rates left as symbols.
@@ -68,16 +64,21 @@ impl Model {
         self.ctx.time_derivative(e, &q, &qd)
     }
 
-    /// `g_cs` of eq. (7), rows `[wheel; steer]`, fully expanded in `q` and `ṗ` (for checks).
-    pub fn g_cs_expanded(&mut self) -> Vec<ExprId> {
+    /// `g_cs = −Ṡṗ` of eq. (7), rows `[wheel; steer]`, with the dependent rates left as symbols.
+    pub fn g_cs_rows(&mut self) -> Vec<ExprId> {
         let rows: Vec<usize> = self.robot.theta_x.iter().chain(&self.robot.theta_s).copied().collect();
         rows.into_iter()
             .map(|j| {
                 let e = self.sdot_pdot(j);
-                let e = self.expand_intermediates(e);
                 self.ctx.neg(e)
             })
             .collect()
+    }
+
+    /// [`Model::g_cs_rows`] fully expanded in `q` and `ṗ` (for checks).
+    pub fn g_cs_expanded(&mut self) -> Vec<ExprId> {
+        let rows = self.g_cs_rows();
+        rows.into_iter().map(|e| self.expand_intermediates(e)).collect()
     }
 
     /// Replaces the dependent rates and group speeds by their definitions.
