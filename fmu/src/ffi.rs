@@ -1,197 +1,28 @@
-//! The thin C layer: the `fmi2*` functions common to both interfaces and those of
-//! Co-Simulation (Model Exchange: `ffi_me.rs`). Each looks its handles up in the [`registry`]
-//! (never dereferencing them), checks its pointers, converts them to slices, and calls the safe
-//! [`Instance`]; `catch_unwind` at every entry turns a panic into fmi2Fatal plus a log line (in
-//! the FMU's log only, see [`catch_quietly`]).
+//! The thin C layer of FMI 2.0: the `fmi2*` functions common to both interfaces and those of
+//! Co-Simulation (Model Exchange: `ffi_me.rs`). Each converts its pointers to slices and calls
+//! the safe [`Instance`] under [`guard`] (the handle looked up in the registry, never
+//! dereferenced; a panic becomes fmi2Fatal plus a line in the FMU's log only, see
+//! [`crate::c_layer`], which the FMI 3.0 layer shares).
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::not_unsafe_ptr_arg_deref)]
 
+pub use crate::c_layer::catch_quietly;
+pub(crate) use crate::c_layer::{c_str, null_arg, slice, slice_mut};
+use crate::c_layer::{self, guard_in};
 use crate::description::guid;
 use crate::fmi2_types::*;
-use crate::instance::{Core, Instance, Interface, StatusKind};
+use crate::func::{Func, Version};
+use crate::instance::{Instance, Interface, StatusKind};
 use crate::logger::{Logger, Sink};
 use crate::registry;
-use crate::state_bytes;
-use std::any::Any;
-use std::ffi::CStr;
 use std::os::raw::c_char;
-use std::panic::{catch_unwind, AssertUnwindSafe};
 
 // The Model Exchange functions and fmi2GetDirectionalDerivative live in `ffi_me.rs`; one path
 // for every importer of the C layer.
 pub use crate::ffi_me::*;
 
-fn panic_text(p: &(dyn Any + Send)) -> String {
-    if let Some(s) = p.downcast_ref::<&str>() {
-        (*s).to_string()
-    } else if let Some(s) = p.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "unknown panic payload".into()
-    }
-}
-
-// ---------------------------------------------------------------------------------------------
-// Panics: caught at every entry, reported in the FMU's log only (issue 12 item 8).
-//
-// A panic hook runs before unwinding starts, so without one the default hook prints "thread
-// panicked at ..." to the host's stderr even though `catch_unwind` catches the panic. We install
-// one chained hook, once per load: while the current thread is inside an FMU call (a
-// thread-local depth counter) it only records the location for the log line; otherwise it
-// calls the hook that was installed before (the default one, or the host's), so other code
-// sees no change. Why this is safe across dlclose: a cdylib carries its own copy of std, so in
-// C3P.so the hook is registered in the library's private std and is unloaded with it; it never
-// touches the host's hook. Linked as an rlib into a Rust host, it is that host's std, but then
-// the code is never unloaded. The hook is a plain function (no captured state, so no heap
-// block that a dlclose would lose), the previous hook is kept in a static, and the
-// thread-locals are `Cell`s of `Copy` data (no destructors registered with the thread).
-
-type Hook = Box<dyn Fn(&std::panic::PanicHookInfo<'_>) + Sync + Send + 'static>;
-
-static PREVIOUS_HOOK: std::sync::Mutex<Option<Hook>> = std::sync::Mutex::new(None);
-
-thread_local! {
-    static IN_FMU_CALL: std::cell::Cell<u32> = const { std::cell::Cell::new(0) };
-    /// Where the last caught panic happened: the file name (its last 64 bytes), line, column.
-    static PANIC_AT: std::cell::Cell<Option<PanicAt>> = const { std::cell::Cell::new(None) };
-}
-
-#[derive(Clone, Copy)]
-struct PanicAt {
-    file: [u8; 64],
-    len: usize,
-    line: u32,
-    col: u32,
-}
-
-impl PanicAt {
-    fn new(l: &std::panic::Location<'_>) -> Self {
-        let b = l.file().as_bytes();
-        let tail = &b[b.len().saturating_sub(64)..];
-        let mut file = [0u8; 64];
-        file[..tail.len()].copy_from_slice(tail);
-        Self { file, len: tail.len(), line: l.line(), col: l.column() }
-    }
-}
-
-impl std::fmt::Display for PanicAt {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}:{}:{}", String::from_utf8_lossy(&self.file[..self.len]), self.line, self.col)
-    }
-}
-
-fn fmu_panic_hook(info: &std::panic::PanicHookInfo<'_>) {
-    if IN_FMU_CALL.with(|d| d.get()) > 0 {
-        PANIC_AT.with(|p| p.set(info.location().map(PanicAt::new)));
-        return;
-    }
-    let prev = PREVIOUS_HOOK.lock().unwrap_or_else(|e| e.into_inner());
-    if let Some(h) = prev.as_ref() {
-        h(info);
-    }
-}
-
-fn install_panic_hook() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        let prev = std::panic::take_hook();
-        *PREVIOUS_HOOK.lock().unwrap_or_else(|e| e.into_inner()) = Some(prev);
-        std::panic::set_hook(Box::new(fmu_panic_hook));
-    });
-}
-
-/// `catch_unwind` with the panic kept out of the host's stderr; Err: the panic message with
-/// its location.
-pub fn catch_quietly<R>(f: impl FnOnce() -> R) -> Result<R, String> {
-    install_panic_hook();
-    // One thread-local look-up per call (in a shared library each costs a __tls_get_addr).
-    // PANIC_AT needs no clearing here: it is only set during a panic, which is always caught
-    // below, and taken there.
-    let r = IN_FMU_CALL.with(|d| {
-        d.set(d.get() + 1);
-        let r = catch_unwind(AssertUnwindSafe(f));
-        d.set(d.get().saturating_sub(1));
-        r
-    });
-    r.map_err(|p| {
-        let at = PANIC_AT.with(|p| p.take());
-        match at {
-            Some(at) => format!("{} at {at}", panic_text(&*p)),
-            None => panic_text(&*p),
-        }
-    })
-}
-
-/// Runs `f` on the instance behind `c`, catching panics. A handle that is not a live instance
-/// of this library is refused (fmi2Error, nothing logged: there is no logger to use); a call
-/// while another thread is in a call on the same instance is refused with fmi2Error and a log
-/// line; a broken (fatal) instance refuses all calls but fmi2FreeInstance.
-pub fn guard(c: fmi2Component, func: &str, f: impl FnOnce(&mut Instance) -> Status) -> fmi2Status {
-    let mut entered = match registry::enter(c as usize) {
-        Ok(e) => e,
-        Err(registry::Refused::Unknown) => return FMI2_ERROR,
-        Err(registry::Refused::Busy(slot)) => {
-            let _ = catch_quietly(|| {
-                slot.echo(
-                    Status::Error,
-                    &format!("{func}: called concurrently: another thread is in a call on this instance; refused"),
-                )
-            });
-            return FMI2_ERROR;
-        }
-    };
-    let inner = entered.inner();
-    if inner.fatal {
-        let _ = catch_quietly(|| {
-            inner.inst.logger.status(
-                Status::Fatal,
-                &format!("{func}: the instance is broken by an earlier fatal error; only fmi2FreeInstance is allowed"),
-            )
-        });
-        return FMI2_FATAL;
-    }
-    match catch_quietly(|| f(&mut inner.inst)) {
-        Ok(s) => s.to_c(),
-        Err(p) => {
-            inner.fatal = true;
-            let msg = format!("{func}: internal error (panic: {p}); the instance is broken");
-            let _ = catch_quietly(|| inner.inst.logger.status(Status::Fatal, &msg));
-            FMI2_FATAL
-        }
-    }
-}
-
-/// `n` elements at `p`; NULL is fine only for n = 0.
-pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
-    if n == 0 {
-        Some(&[])
-    } else if p.is_null() {
-        None
-    } else {
-        Some(std::slice::from_raw_parts(p, n))
-    }
-}
-
-pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
-    if n == 0 {
-        Some(&mut [])
-    } else if p.is_null() {
-        None
-    } else {
-        Some(std::slice::from_raw_parts_mut(p, n))
-    }
-}
-
-pub(crate) fn null_arg(inst: &mut Instance, func: &str, what: &str) -> Status {
-    inst.logger.status(Status::Error, &format!("{func}: argument {what} is NULL"));
-    Status::Error
-}
-
-unsafe fn c_str(p: fmi2String) -> Option<String> {
-    if p.is_null() {
-        None
-    } else {
-        Some(CStr::from_ptr(p).to_string_lossy().into_owned())
-    }
+/// [`guard_in`] for FMI 2.0 handles and status codes.
+pub fn guard(c: fmi2Component, func: Func, f: impl FnOnce(&mut Instance) -> Status) -> fmi2Status {
+    guard_in(Version::Fmi2, c as usize, func, f).to_c()
 }
 
 fn status_kind(k: fmi2StatusKind) -> StatusKind {
@@ -224,7 +55,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     nCategories: usize,
     categories: *const fmi2String,
 ) -> fmi2Status {
-    guard(c, "fmi2SetDebugLogging", |inst| {
+    guard(c, Func::SetDebugLogging, |inst| {
         let Some(cats) = slice(categories, nCategories) else {
             return null_arg(inst, "fmi2SetDebugLogging", "categories");
         };
@@ -327,7 +158,7 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
     stopTimeDefined: fmi2Boolean,
     stopTime: fmi2Real,
 ) -> fmi2Status {
-    guard(c, "fmi2SetupExperiment", |inst| {
+    guard(c, Func::SetupExperiment, |inst| {
         inst.setup_experiment(
             (toleranceDefined != FMI2_FALSE).then_some(tolerance),
             startTime,
@@ -338,22 +169,22 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
-    guard(c, "fmi2EnterInitializationMode", |i| i.enter_initialization_mode())
+    guard(c, Func::EnterInitializationMode, |i| i.enter_initialization_mode())
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-    guard(c, "fmi2ExitInitializationMode", |i| i.exit_initialization_mode())
+    guard(c, Func::ExitInitializationMode, |i| i.exit_initialization_mode())
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-    guard(c, "fmi2Terminate", |i| i.terminate())
+    guard(c, Func::Terminate, |i| i.terminate())
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-    guard(c, "fmi2Reset", |i| i.reset())
+    guard(c, Func::Reset, |i| i.reset())
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -367,7 +198,7 @@ pub unsafe extern "C" fn fmi2GetReal(
     value: *mut fmi2Real,
 ) -> fmi2Status {
     const F: &str = "fmi2GetReal";
-    guard(c, F, |inst| match (slice(vr, nvr), slice_mut(value, nvr)) {
+    guard(c, Func::GetReal, |inst| match (slice(vr, nvr), slice_mut(value, nvr)) {
         (Some(v), Some(out)) => inst.get_real(v, out),
         (None, _) => null_arg(inst, F, "vr"),
         (_, None) => null_arg(inst, F, "value"),
@@ -382,7 +213,7 @@ pub unsafe extern "C" fn fmi2GetInteger(
     value: *mut fmi2Integer,
 ) -> fmi2Status {
     const F: &str = "fmi2GetInteger";
-    guard(c, F, |inst| match (slice(vr, nvr), slice_mut(value, nvr)) {
+    guard(c, Func::GetInteger, |inst| match (slice(vr, nvr), slice_mut(value, nvr)) {
         (Some(v), Some(out)) => inst.get_integer(v, out),
         (None, _) => null_arg(inst, F, "vr"),
         (_, None) => null_arg(inst, F, "value"),
@@ -397,8 +228,8 @@ pub unsafe extern "C" fn fmi2GetBoolean(
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
     const F: &str = "fmi2GetBoolean";
-    guard(c, F, |inst| match (slice(vr, nvr), slice_mut(value, nvr)) {
-        (Some(v), Some(_)) => inst.no_variables_of_type(F, v, false),
+    guard(c, Func::GetBoolean, |inst| match (slice(vr, nvr), slice_mut(value, nvr)) {
+        (Some(v), Some(_)) => inst.no_variables_of_type(Func::GetBoolean, v),
         (None, _) => null_arg(inst, F, "vr"),
         (_, None) => null_arg(inst, F, "value"),
     })
@@ -412,8 +243,8 @@ pub unsafe extern "C" fn fmi2GetString(
     value: *mut fmi2String,
 ) -> fmi2Status {
     const F: &str = "fmi2GetString";
-    guard(c, F, |inst| match (slice(vr, nvr), slice_mut(value, nvr)) {
-        (Some(v), Some(_)) => inst.no_variables_of_type(F, v, false),
+    guard(c, Func::GetString, |inst| match (slice(vr, nvr), slice_mut(value, nvr)) {
+        (Some(v), Some(_)) => inst.no_variables_of_type(Func::GetString, v),
         (None, _) => null_arg(inst, F, "vr"),
         (_, None) => null_arg(inst, F, "value"),
     })
@@ -427,7 +258,7 @@ pub unsafe extern "C" fn fmi2SetReal(
     value: *const fmi2Real,
 ) -> fmi2Status {
     const F: &str = "fmi2SetReal";
-    guard(c, F, |inst| match (slice(vr, nvr), slice(value, nvr)) {
+    guard(c, Func::SetReal, |inst| match (slice(vr, nvr), slice(value, nvr)) {
         (Some(v), Some(x)) => inst.set_real(v, x),
         (None, _) => null_arg(inst, F, "vr"),
         (_, None) => null_arg(inst, F, "value"),
@@ -442,7 +273,7 @@ pub unsafe extern "C" fn fmi2SetInteger(
     value: *const fmi2Integer,
 ) -> fmi2Status {
     const F: &str = "fmi2SetInteger";
-    guard(c, F, |inst| match (slice(vr, nvr), slice(value, nvr)) {
+    guard(c, Func::SetInteger, |inst| match (slice(vr, nvr), slice(value, nvr)) {
         (Some(v), Some(x)) => inst.set_integer(v, x),
         (None, _) => null_arg(inst, F, "vr"),
         (_, None) => null_arg(inst, F, "value"),
@@ -457,8 +288,8 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     value: *const fmi2Boolean,
 ) -> fmi2Status {
     const F: &str = "fmi2SetBoolean";
-    guard(c, F, |inst| match (slice(vr, nvr), slice(value, nvr)) {
-        (Some(v), Some(_)) => inst.no_variables_of_type(F, v, true),
+    guard(c, Func::SetBoolean, |inst| match (slice(vr, nvr), slice(value, nvr)) {
+        (Some(v), Some(_)) => inst.no_variables_of_type(Func::SetBoolean, v),
         (None, _) => null_arg(inst, F, "vr"),
         (_, None) => null_arg(inst, F, "value"),
     })
@@ -472,8 +303,8 @@ pub unsafe extern "C" fn fmi2SetString(
     value: *const fmi2String,
 ) -> fmi2Status {
     const F: &str = "fmi2SetString";
-    guard(c, F, |inst| match (slice(vr, nvr), slice(value, nvr)) {
-        (Some(v), Some(_)) => inst.no_variables_of_type(F, v, true),
+    guard(c, Func::SetString, |inst| match (slice(vr, nvr), slice(value, nvr)) {
+        (Some(v), Some(_)) => inst.no_variables_of_type(Func::SetString, v),
         (None, _) => null_arg(inst, F, "vr"),
         (_, None) => null_arg(inst, F, "value"),
     })
@@ -482,63 +313,34 @@ pub unsafe extern "C" fn fmi2SetString(
 // ---------------------------------------------------------------------------------------------
 // FMU state
 
-/// Stores `core` in `*slot`, reusing the state it names if that is a live state of ours (the
-/// old value of `*slot` is only looked up, never dereferenced).
-unsafe fn store_state(slot: *mut fmi2FMUstate, core: Core) {
-    *slot = registry::store_state(*slot as usize, core) as fmi2FMUstate;
-}
-
-/// The state behind a handle, if it is a live state of this library.
-fn saved(s: fmi2FMUstate) -> Option<Core> {
-    registry::state(s as usize)
-}
-
-fn bad_state(inst: &mut Instance, func: &str) -> Status {
-    inst.logger.status(
-        Status::Error,
-        &format!("{func}: FMUstate is NULL or not a live state of this FMU (never handed out, or freed already)"),
-    );
-    Status::Error
+/// The handle behind an `fmi2FMUstate*`, as a number (0: NULL).
+unsafe fn state_slot<'a>(p: *mut fmi2FMUstate) -> &'a mut usize {
+    // SAFETY: fmi2FMUstate is a pointer, which has the size and alignment of usize.
+    &mut *(p as *mut usize)
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
-    const F: &str = "fmi2GetFMUstate";
-    guard(c, F, |inst| {
+    guard(c, Func::GetFMUState, |inst| {
         if FMUstate.is_null() {
-            return null_arg(inst, F, "FMUstate");
+            return null_arg(inst, "fmi2GetFMUstate", "FMUstate");
         }
-        let core = inst.get_state();
-        store_state(FMUstate, core);
-        Status::Ok
+        c_layer::get_state(inst, state_slot(FMUstate))
     })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
-    const F: &str = "fmi2SetFMUstate";
-    guard(c, F, |inst| match saved(FMUstate) {
-        Some(core) => inst.set_state(&core),
-        None => bad_state(inst, F),
-    })
+    guard(c, Func::SetFMUState, |inst| c_layer::set_state(inst, FMUstate as usize))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
-    const F: &str = "fmi2FreeFMUstate";
-    guard(c, F, |inst| {
+    guard(c, Func::FreeFMUState, |inst| {
         if FMUstate.is_null() {
-            return null_arg(inst, F, "FMUstate");
+            return null_arg(inst, "fmi2FreeFMUstate", "FMUstate");
         }
-        if (*FMUstate).is_null() {
-            return Status::Ok;
-        }
-        if registry::free_state(*FMUstate as usize) {
-            *FMUstate = std::ptr::null_mut();
-            Status::Ok
-        } else {
-            bad_state(inst, F)
-        }
+        c_layer::free_state(inst, state_slot(FMUstate))
     })
 }
 
@@ -548,18 +350,11 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     FMUstate: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
-    const F: &str = "fmi2SerializedFMUstateSize";
-    guard(c, F, |inst| {
+    guard(c, Func::SerializedFMUStateSize, |inst| {
         if size.is_null() {
-            return null_arg(inst, F, "size");
+            return null_arg(inst, "fmi2SerializedFMUstateSize", "size");
         }
-        match saved(FMUstate) {
-            Some(_) => {
-                *size = state_bytes::serialized_size();
-                Status::Ok
-            }
-            None => bad_state(inst, F),
-        }
+        c_layer::serialized_size(inst, FMUstate as usize, &mut *size)
     })
 }
 
@@ -570,28 +365,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     serializedState: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
-    const F: &str = "fmi2SerializeFMUstate";
-    guard(c, F, |inst| {
-        let Some(core) = saved(FMUstate) else {
-            return bad_state(inst, F);
-        };
-        let bytes = state_bytes::serialize(&core);
-        if size < bytes.len() {
-            inst.logger.status(
-                Status::Error,
-                &format!(
-                    "{F}: buffer of {size} bytes is too small ({} needed, see fmi2SerializedFMUstateSize)",
-                    bytes.len()
-                ),
-            );
-            return Status::Error;
-        }
-        let Some(out) = slice_mut(serializedState as *mut u8, bytes.len()) else {
-            return null_arg(inst, F, "serializedState");
-        };
-        out.copy_from_slice(&bytes);
-        Status::Ok
-    })
+    guard(c, Func::SerializeFMUState, |inst| c_layer::serialize(inst, FMUstate as usize, serializedState as *mut u8, size))
 }
 
 #[no_mangle]
@@ -602,23 +376,14 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
     const F: &str = "fmi2DeSerializeFMUstate";
-    guard(c, F, |inst| {
+    guard(c, Func::DeserializeFMUState, |inst| {
         if FMUstate.is_null() {
             return null_arg(inst, F, "FMUstate");
         }
         let Some(bytes) = slice(serializedState as *const u8, size) else {
             return null_arg(inst, F, "serializedState");
         };
-        match state_bytes::deserialize(bytes) {
-            Ok(core) => {
-                store_state(FMUstate, core);
-                Status::Ok
-            }
-            Err(e) => {
-                inst.logger.status(Status::Error, &format!("{F}: {e}"));
-                Status::Error
-            }
-        }
+        c_layer::deserialize(inst, bytes, state_slot(FMUstate))
     })
 }
 
@@ -633,8 +398,7 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     _order: *const fmi2Integer,
     _value: *const fmi2Real,
 ) -> fmi2Status {
-    const F: &str = "fmi2SetRealInputDerivatives";
-    guard(c, F, |i| i.unsupported(F, "canInterpolateInputs=\"false\"; in mode 1 set a_ref instead"))
+    guard(c, Func::SetRealInputDerivatives, |i| i.unsupported(Func::SetRealInputDerivatives, "canInterpolateInputs=\"false\"; in mode 1 set a_ref instead"))
 }
 
 #[no_mangle]
@@ -645,14 +409,12 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     _order: *const fmi2Integer,
     _value: *mut fmi2Real,
 ) -> fmi2Status {
-    const F: &str = "fmi2GetRealOutputDerivatives";
-    guard(c, F, |i| i.unsupported(F, "maxOutputDerivativeOrder=\"0\""))
+    guard(c, Func::GetOutputDerivatives, |i| i.unsupported(Func::GetOutputDerivatives, "maxOutputDerivativeOrder=\"0\""))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-    const F: &str = "fmi2CancelStep";
-    guard(c, F, |i| i.unsupported(F, "canRunAsynchronuously=\"false\": fmi2DoStep never returns fmi2Pending"))
+    guard(c, Func::CancelStep, |i| i.unsupported(Func::CancelStep, "canRunAsynchronuously=\"false\": fmi2DoStep never returns fmi2Pending"))
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -665,24 +427,24 @@ pub unsafe extern "C" fn fmi2DoStep(
     communicationStepSize: fmi2Real,
     _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
 ) -> fmi2Status {
-    guard(c, "fmi2DoStep", |i| i.do_step(currentCommunicationPoint, communicationStepSize))
+    guard(c, Func::DoStep, |i| i.do_step(currentCommunicationPoint, communicationStepSize))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Status) -> fmi2Status {
     const F: &str = "fmi2GetStatus";
-    guard(c, F, |i| {
+    guard(c, Func::GetStatus, |i| {
         if value.is_null() {
             return null_arg(i, F, "value");
         }
-        i.no_status(F, status_kind(s))
+        i.no_status(Func::GetStatus, status_kind(s))
     })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Real) -> fmi2Status {
     const F: &str = "fmi2GetRealStatus";
-    guard(c, F, |i| {
+    guard(c, Func::GetRealStatus, |i| {
         if value.is_null() {
             return null_arg(i, F, "value");
         }
@@ -703,11 +465,11 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(
     value: *mut fmi2Integer,
 ) -> fmi2Status {
     const F: &str = "fmi2GetIntegerStatus";
-    guard(c, F, |i| {
+    guard(c, Func::GetIntegerStatus, |i| {
         if value.is_null() {
             return null_arg(i, F, "value");
         }
-        i.no_status(F, status_kind(s))
+        i.no_status(Func::GetIntegerStatus, status_kind(s))
     })
 }
 
@@ -718,7 +480,7 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
     const F: &str = "fmi2GetBooleanStatus";
-    guard(c, F, |i| {
+    guard(c, Func::GetBooleanStatus, |i| {
         if value.is_null() {
             return null_arg(i, F, "value");
         }
@@ -739,17 +501,22 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
     value: *mut fmi2String,
 ) -> fmi2Status {
     const F: &str = "fmi2GetStringStatus";
-    guard(c, F, |i| {
+    guard(c, Func::GetStringStatus, |i| {
         if value.is_null() {
             return null_arg(i, F, "value");
         }
-        i.no_status(F, status_kind(s))
+        i.no_status(Func::GetStringStatus, status_kind(s))
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::state_bytes;
+
+    fn saved(s: fmi2FMUstate) -> Option<crate::instance::Core> {
+        c_layer::saved(s as usize)
+    }
 
     fn component_with_memory_logger() -> fmi2Component {
         let inst = Instance::new(Logger::new(Sink::Memory(Vec::new()), "t", false));
@@ -765,7 +532,7 @@ mod tests {
     #[test]
     fn panic_becomes_fatal_and_instance_refuses_further_calls() {
         let c = component_with_memory_logger();
-        let st = guard(c, "fmi2Test", |_| panic!("boom"));
+        let st = guard(c, Func::GetVersion, |_| panic!("boom"));
         assert_eq!(st, FMI2_FATAL);
         unsafe {
             let msgs = messages(c);

@@ -6,6 +6,7 @@
 
 use crate::ffi::{guard, null_arg, slice, slice_mut};
 use crate::fmi2_types::*;
+use crate::func::Func;
 
 /// fmi2EventInfo (FMI 2.0 §3.2.2).
 #[repr(C)]
@@ -29,13 +30,13 @@ fn boolean(b: bool) -> fmi2Boolean {
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
-    guard(c, "fmi2EnterEventMode", |i| i.enter_event_mode())
+    guard(c, Func::EnterEventMode, |i| i.enter_event_mode())
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2NewDiscreteStates(c: fmi2Component, eventInfo: *mut fmi2EventInfo) -> fmi2Status {
     const F: &str = "fmi2NewDiscreteStates";
-    guard(c, F, |i| {
+    guard(c, Func::NewDiscreteStates, |i| {
         if eventInfo.is_null() {
             return null_arg(i, F, "fmi2EventInfo");
         }
@@ -58,7 +59,7 @@ pub unsafe extern "C" fn fmi2NewDiscreteStates(c: fmi2Component, eventInfo: *mut
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
-    guard(c, "fmi2EnterContinuousTimeMode", |i| i.enter_continuous_time_mode())
+    guard(c, Func::EnterContinuousTimeMode, |i| i.enter_continuous_time_mode())
 }
 
 #[no_mangle]
@@ -69,7 +70,7 @@ pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
     terminateSimulation: *mut fmi2Boolean,
 ) -> fmi2Status {
     const F: &str = "fmi2CompletedIntegratorStep";
-    guard(c, F, |i| {
+    guard(c, Func::CompletedIntegratorStep, |i| {
         if enterEventMode.is_null() {
             return null_arg(i, F, "enterEventMode");
         }
@@ -89,13 +90,13 @@ pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2Status {
-    guard(c, "fmi2SetTime", |i| i.set_time(time))
+    guard(c, Func::SetTime, |i| i.set_time(time))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetContinuousStates(c: fmi2Component, x: *const fmi2Real, nx: usize) -> fmi2Status {
     const F: &str = "fmi2SetContinuousStates";
-    guard(c, F, |i| match slice(x, nx) {
+    guard(c, Func::SetContinuousStates, |i| match slice(x, nx) {
         Some(x) => i.set_continuous_states(x),
         None => null_arg(i, F, "x"),
     })
@@ -104,7 +105,7 @@ pub unsafe extern "C" fn fmi2SetContinuousStates(c: fmi2Component, x: *const fmi
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetDerivatives(c: fmi2Component, derivatives: *mut fmi2Real, nx: usize) -> fmi2Status {
     const F: &str = "fmi2GetDerivatives";
-    guard(c, F, |i| match slice_mut(derivatives, nx) {
+    guard(c, Func::GetDerivatives, |i| match slice_mut(derivatives, nx) {
         Some(d) => i.get_derivatives(d),
         None => null_arg(i, F, "derivatives"),
     })
@@ -116,13 +117,13 @@ pub unsafe extern "C" fn fmi2GetEventIndicators(
     _eventIndicators: *mut fmi2Real,
     ni: usize,
 ) -> fmi2Status {
-    guard(c, "fmi2GetEventIndicators", |i| i.get_event_indicators(ni))
+    guard(c, Func::GetEventIndicators, |i| i.get_event_indicators(ni))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetContinuousStates(c: fmi2Component, x: *mut fmi2Real, nx: usize) -> fmi2Status {
     const F: &str = "fmi2GetContinuousStates";
-    guard(c, F, |i| match slice_mut(x, nx) {
+    guard(c, Func::GetContinuousStates, |i| match slice_mut(x, nx) {
         Some(x) => i.get_continuous_states(x),
         None => null_arg(i, F, "x"),
     })
@@ -135,7 +136,7 @@ pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
     nx: usize,
 ) -> fmi2Status {
     const F: &str = "fmi2GetNominalsOfContinuousStates";
-    guard(c, F, |i| match slice_mut(x_nominal, nx) {
+    guard(c, Func::GetNominalsOfContinuousStates, |i| match slice_mut(x_nominal, nx) {
         Some(x) => i.get_nominals_of_continuous_states(x),
         None => null_arg(i, F, "x_nominal"),
     })
@@ -152,7 +153,7 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     dvUnknown: *mut fmi2Real,
 ) -> fmi2Status {
     const F: &str = "fmi2GetDirectionalDerivative";
-    guard(c, F, |i| {
+    guard(c, Func::GetDirectionalDerivative, |i| {
         let Some(unknowns) = slice(vUnknown_ref, nUnknown) else { return null_arg(i, F, "vUnknown_ref") };
         let Some(knowns) = slice(vKnown_ref, nKnown) else { return null_arg(i, F, "vKnown_ref") };
         let Some(dv_known) = slice(dvKnown, nKnown) else { return null_arg(i, F, "dvKnown") };

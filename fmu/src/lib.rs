@@ -17,11 +17,13 @@
 // Index loops read like the maths in the small dense linear algebra.
 #![allow(clippy::needless_range_loop)]
 
+pub mod c_layer;
 pub mod control;
 pub mod description;
 pub mod ffi;
 pub mod ffi_me;
 pub mod fmi2_types;
+pub mod func;
 pub mod instance;
 pub mod jacobian;
 pub mod linalg;
@@ -33,5 +35,6 @@ pub mod solver;
 pub mod state_bytes;
 pub mod structure;
 pub mod variables;
+pub mod variables3;
 
 pub use description::{documentation_html, guid, model_description_xml};

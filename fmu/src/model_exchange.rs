@@ -8,7 +8,8 @@
 //! `v_ref + a_ref·(t − t_set)` is then `v_ref`), and `a_ref` is the PI feed-forward.
 
 use crate::fmi2_types::Status;
-use crate::instance::{Instance, Interface, Phase};
+use crate::func::Func;
+use crate::instance::{Instance, Interface, Phase, Row};
 use crate::jacobian::{tangent, Direction};
 use crate::model::{derivative, I_EINT, I_PDOT, NS};
 use crate::variables::{self, output_value, Causality, Field, Type};
@@ -39,15 +40,6 @@ fn seed_slot(dir: &mut Direction, f: Field) -> Option<&mut f64> {
 }
 
 impl Instance {
-    const ME_RUNNING: [Phase; 2] = [Phase::EventMode, Phase::ContinuousTimeMode];
-    /// Where states and derivatives can be read.
-    const ME_READ: [Phase; 4] = [Phase::InitializationMode, Phase::EventMode, Phase::ContinuousTimeMode, Phase::Terminated];
-
-    fn me_call(&mut self, func: &str, allowed: &[Phase]) -> Result<(), Status> {
-        self.require_interface(func, Interface::ModelExchange)?;
-        self.require(func, allowed)
-    }
-
     fn check_nx(&mut self, func: &str, nx: usize) -> Result<(), Status> {
         if nx == NS {
             Ok(())
@@ -62,12 +54,12 @@ impl Instance {
     }
 
     pub fn set_time(&mut self, t: f64) -> Status {
-        const F: &str = "fmi2SetTime";
-        if let Err(s) = self.me_call(F, &Self::ME_RUNNING) {
+        if let Err(s) = self.require(Func::SetTime) {
             return s;
         }
+        let f = self.name(Func::SetTime);
         if !t.is_finite() {
-            return self.error(format!("{F}: time = {t:e} must be finite"));
+            return self.error(format!("{f}: time = {t:e} must be finite"));
         }
         self.core.t = t;
         self.core.last_successful_time = t;
@@ -77,13 +69,13 @@ impl Instance {
     }
 
     pub fn set_continuous_states(&mut self, x: &[f64]) -> Status {
-        const F: &str = "fmi2SetContinuousStates";
-        if let Err(s) = self.me_call(F, &[Phase::ContinuousTimeMode]).and_then(|_| self.check_nx(F, x.len())) {
+        let f = self.name(Func::SetContinuousStates);
+        if let Err(s) = self.require(Func::SetContinuousStates).and_then(|_| self.check_nx(f, x.len())) {
             return s;
         }
         if let Some(j) = x.iter().position(|v| !v.is_finite()) {
             let name = self.vars[variables::index_in(&self.vars, variables::states()[j].0) - 1].name.clone();
-            return self.error(format!("{F}: x[{j}] ({name}) = {:e} is not finite; no state taken", x[j]));
+            return self.error(format!("{f}: x[{j}] ({name}) = {:e} is not finite; no state taken", x[j]));
         }
         self.core.y.copy_from_slice(x);
         self.state_changed();
@@ -91,8 +83,8 @@ impl Instance {
     }
 
     pub fn get_continuous_states(&mut self, x: &mut [f64]) -> Status {
-        const F: &str = "fmi2GetContinuousStates";
-        if let Err(s) = self.me_call(F, &Self::ME_READ).and_then(|_| self.check_nx(F, x.len())) {
+        let f = self.name(Func::GetContinuousStates);
+        if let Err(s) = self.require(Func::GetContinuousStates).and_then(|_| self.check_nx(f, x.len())) {
             return s;
         }
         x.copy_from_slice(&self.core.y);
@@ -100,8 +92,8 @@ impl Instance {
     }
 
     pub fn get_derivatives(&mut self, dx: &mut [f64]) -> Status {
-        const F: &str = "fmi2GetDerivatives";
-        if let Err(s) = self.me_call(F, &Self::ME_READ).and_then(|_| self.check_nx(F, dx.len())) {
+        let f = self.name(Func::GetDerivatives);
+        if let Err(s) = self.require(Func::GetDerivatives).and_then(|_| self.check_nx(f, dx.len())) {
             return s;
         }
         let c = &self.core;
@@ -109,7 +101,7 @@ impl Instance {
         if let Some(j) = d.iter().position(|v| !v.is_finite()) {
             let t = self.core.t;
             return self.error(format!(
-                "{F}: the derivative of state {j} is not finite at t = {t:e} (no finite dynamics at this state)"
+                "{f}: the derivative of state {j} is not finite at t = {t:e} (no finite dynamics at this state)"
             ));
         }
         dx.copy_from_slice(&d);
@@ -117,9 +109,8 @@ impl Instance {
     }
 
     pub fn get_nominals_of_continuous_states(&mut self, x: &mut [f64]) -> Status {
-        const F: &str = "fmi2GetNominalsOfContinuousStates";
-        let allowed = [Phase::Instantiated, Phase::InitializationMode, Phase::EventMode, Phase::ContinuousTimeMode, Phase::Terminated];
-        if let Err(s) = self.me_call(F, &allowed).and_then(|_| self.check_nx(F, x.len())) {
+        let f = self.name(Func::GetNominalsOfContinuousStates);
+        if let Err(s) = self.require(Func::GetNominalsOfContinuousStates).and_then(|_| self.check_nx(f, x.len())) {
             return s;
         }
         x.fill(1.0); // m, rad, m/s: order one for this robot
@@ -127,19 +118,18 @@ impl Instance {
     }
 
     pub fn get_event_indicators(&mut self, ni: usize) -> Status {
-        const F: &str = "fmi2GetEventIndicators";
-        if let Err(s) = self.me_call(F, &Self::ME_READ) {
+        if let Err(s) = self.require(Func::GetEventIndicators) {
             return s;
         }
+        let f = self.name(Func::GetEventIndicators);
         if ni != 0 {
-            return self.error(format!("{F}: ni = {ni}, but the FMU has no event indicators"));
+            return self.error(format!("{f}: ni = {ni}, but the FMU has no event indicators"));
         }
         Status::Ok
     }
 
     pub fn enter_event_mode(&mut self) -> Status {
-        const F: &str = "fmi2EnterEventMode";
-        if let Err(s) = self.me_call(F, &Self::ME_RUNNING) {
+        if let Err(s) = self.require(Func::EnterEventMode) {
             return s;
         }
         self.core.phase = Phase::EventMode;
@@ -147,13 +137,12 @@ impl Instance {
     }
 
     pub fn new_discrete_states(&mut self) -> Result<EventInfo, Status> {
-        self.me_call("fmi2NewDiscreteStates", &[Phase::EventMode])?;
+        self.require(Func::NewDiscreteStates)?;
         Ok(EventInfo::default())
     }
 
     pub fn enter_continuous_time_mode(&mut self) -> Status {
-        const F: &str = "fmi2EnterContinuousTimeMode";
-        if let Err(s) = self.me_call(F, &[Phase::EventMode]) {
+        if let Err(s) = self.require(Func::EnterContinuousTimeMode) {
             return s;
         }
         self.core.phase = Phase::ContinuousTimeMode;
@@ -162,14 +151,15 @@ impl Instance {
 
     /// Returns `(enterEventMode, terminateSimulation)`: never.
     pub fn completed_integrator_step(&mut self) -> Result<(bool, bool), Status> {
-        self.me_call("fmi2CompletedIntegratorStep", &[Phase::ContinuousTimeMode])?;
+        self.require(Func::CompletedIntegratorStep)?;
         self.core.last_successful_time = self.core.t;
         Ok((false, false))
     }
 
     /// `dv_unknown = J[unknowns, knowns] · dv_known`, exact (see [`crate::jacobian`]). ME:
     /// unknowns are the derivatives and outputs, knowns the states and inputs; CS: unknowns
-    /// are the outputs, knowns the inputs.
+    /// are the outputs, knowns the inputs. FMI 3.0 arrays are flattened (`seed` has one entry
+    /// per element of the knowns, `dv_unknown` one per element of the unknowns).
     pub fn get_directional_derivative(
         &mut self,
         unknowns: &[u32],
@@ -177,76 +167,141 @@ impl Instance {
         dv_known: &[f64],
         dv_unknown: &mut [f64],
     ) -> Status {
-        const F: &str = "fmi2GetDirectionalDerivative";
-        let allowed: &[Phase] = match self.interface {
-            Interface::CoSimulation => &[Phase::InitializationMode, Phase::StepComplete, Phase::Terminated],
-            Interface::ModelExchange => &Self::ME_READ,
-        };
-        if let Err(s) = self.require(F, allowed) {
+        let func = Func::GetDirectionalDerivative;
+        let (krows, urows) = (self.rows(knowns), self.rows(unknowns));
+        let mut dir = Direction::default();
+        if let Err(s) = self.check_derivative_call(func, krows.clone(), urows.clone(), dv_known) {
             return s;
         }
-        let me = self.interface == Interface::ModelExchange;
-        // Checked first, logged one by one: nothing is allocated in proportion to the counts.
-        // The instance's own table (never the process-wide one, see `Instance::vars`), and at
-        // most MAX_PROBLEMS_LOGGED problems logged.
         let vars = std::sync::Arc::clone(&self.vars);
-        let mut dir = Direction::default();
-        let mut problems = 0;
-        for (&vr, &dv) in knowns.iter().zip(dv_known) {
-            let Some(v) = vars.get(vr as usize) else {
-                if self.problem(F, &mut problems, format!("{F}: unknown value reference {vr} among the knowns")) {
-                    return Status::Error;
-                }
-                continue;
-            };
-            let is_input = v.causality == Causality::Input;
-            let slot = if is_input || me { seed_slot(&mut dir, v.field) } else { None };
-            let problem = match slot {
-                Some(s) if dv.is_finite() => {
-                    *s += dv;
-                    continue;
-                }
-                Some(_) => format!("{F}: seed {dv:e} for \"{}\" (vr {vr}) is not finite", v.name),
-                None => format!(
-                    "{F}: \"{}\" (vr {vr}) is not a known here (knowns: {})",
-                    v.name,
-                    if me { "continuous states and inputs" } else { "inputs" }
-                ),
-            };
-            if self.problem(F, &mut problems, problem) {
-                return Status::Error;
+        for (row, &dv) in krows.zip(dv_known) {
+            if let Some(slot) = row.ok().and_then(|r| seed_slot(&mut dir, vars[r as usize].field)) {
+                *slot += dv;
             }
-        }
-        for &vr in unknowns {
-            let problem = match vars.get(vr as usize) {
-                None => format!("{F}: unknown value reference {vr} among the unknowns"),
-                Some(v) if Self::is_unknown(v, me) => continue,
-                Some(v) => format!(
-                    "{F}: \"{}\" (vr {vr}) is not an unknown here (unknowns: {})",
-                    v.name,
-                    if me { "state derivatives and outputs" } else { "outputs" }
-                ),
-            };
-            if self.problem(F, &mut problems, problem) {
-                return Status::Error;
-            }
-        }
-        if problems > 0 {
-            return Status::Error;
         }
         let c = &self.core;
         let tg = tangent(&c.params, &c.inputs, c.t, &c.y, &dir);
-        for (out, &vr) in dv_unknown.iter_mut().zip(unknowns) {
-            let f = vars.get(vr as usize).map(|v| v.field);
+        for (out, row) in dv_unknown.iter_mut().zip(urows) {
+            let f = row.ok().map(|r| vars[r as usize].field);
             *out = f.and_then(|f| output_value(&tg.outputs, f)).unwrap_or(f64::NAN);
         }
-        if let Some(j) = dv_unknown.iter().position(|v| !v.is_finite()) {
-            return self.error(format!(
-                "{F}: the derivative of unknown vr {} is not finite at this state (no finite dynamics here)",
-                unknowns[j]
-            ));
+        self.finite_sensitivity(func, dv_unknown)
+    }
+
+    /// FMI 3.0 `fmi3GetAdjointDerivative`: `sensitivity = seedᵀ · J[unknowns, knowns]`, the
+    /// transpose of [`Self::get_directional_derivative`]: one exact tangent per known element
+    /// from one linearization (`seed` per element of the unknowns, `sensitivity` per element of
+    /// the knowns).
+    pub fn get_adjoint_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        sensitivity: &mut [f64],
+    ) -> Status {
+        let func = Func::GetAdjointDerivative;
+        let (krows, urows) = (self.rows(knowns), self.rows(unknowns));
+        if let Err(s) = self.check_derivative_call(func, krows.clone(), urows.clone(), seed) {
+            return s;
         }
-        Status::Ok
+        let vars = std::sync::Arc::clone(&self.vars);
+        let c = &self.core;
+        let lin = crate::jacobian::Linearization::at(&c.params, &c.inputs, c.t, &c.y);
+        for (out, row) in sensitivity.iter_mut().zip(krows) {
+            let mut dir = Direction::default();
+            if let Some(slot) = row.ok().and_then(|r| seed_slot(&mut dir, vars[r as usize].field)) {
+                *slot = 1.0;
+            }
+            let tg = lin.along(&dir);
+            *out = urows
+                .clone()
+                .zip(seed)
+                .map(|(u, &w)| {
+                    let f = u.ok().map(|r| vars[r as usize].field);
+                    w * f.and_then(|f| output_value(&tg.outputs, f)).unwrap_or(f64::NAN)
+                })
+                .sum();
+        }
+        self.finite_sensitivity(func, sensitivity)
+    }
+
+    /// The knowns must be states (ME) or inputs, the unknowns derivatives (ME) or outputs, the
+    /// seeds finite; problems are logged one by one (at most MAX_PROBLEMS_LOGGED), nothing is
+    /// allocated in proportion to the counts. The instance's own table (never the process-wide
+    /// one, see `Instance::vars`).
+    fn check_derivative_call(
+        &mut self,
+        func: Func,
+        knowns: crate::instance::Rows<'_>,
+        unknowns: crate::instance::Rows<'_>,
+        seed: &[f64],
+    ) -> Result<(), Status> {
+        self.require(func)?;
+        let f = self.name(func);
+        let me = self.interface == Interface::ModelExchange;
+        let vars = std::sync::Arc::clone(&self.vars);
+        let what = |row: Row| row.ok().and_then(|r| vars.get(r as usize));
+        let mut problems = 0;
+        let seeds_of_knowns = func == Func::GetDirectionalDerivative;
+        for (k, row) in knowns.enumerate() {
+            let problem = match what(row) {
+                None => format!("{f}: unknown value reference {} among the knowns", row.unwrap_or_else(|vr| vr)),
+                Some(v) if (v.causality == Causality::Input || me) && seed_slot(&mut Direction::default(), v.field).is_some() => {
+                    match seed.get(k) {
+                        Some(dv) if seeds_of_knowns && !dv.is_finite() => {
+                            format!("{f}: seed {dv:e} for \"{}\" (vr {}) is not finite", v.name, v.vr)
+                        }
+                        _ => continue,
+                    }
+                }
+                Some(v) => format!(
+                    "{f}: \"{}\" (vr {}) is not a known here (knowns: {})",
+                    v.name,
+                    v.vr,
+                    if me { "continuous states and inputs" } else { "inputs" }
+                ),
+            };
+            if self.problem(f, &mut problems, problem) {
+                return Err(Status::Error);
+            }
+        }
+        for (k, row) in unknowns.enumerate() {
+            let problem = match what(row) {
+                None => format!("{f}: unknown value reference {} among the unknowns", row.unwrap_or_else(|vr| vr)),
+                Some(v) if Self::is_unknown(v, me) => match seed.get(k) {
+                    Some(w) if !seeds_of_knowns && !w.is_finite() => {
+                        format!("{f}: seed {w:e} for \"{}\" (vr {}) is not finite", v.name, v.vr)
+                    }
+                    _ => continue,
+                },
+                Some(v) => format!(
+                    "{f}: \"{}\" (vr {}) is not an unknown here (unknowns: {})",
+                    v.name,
+                    v.vr,
+                    if me { "state derivatives and outputs" } else { "outputs" }
+                ),
+            };
+            if self.problem(f, &mut problems, problem) {
+                return Err(Status::Error);
+            }
+        }
+        if problems > 0 {
+            Err(Status::Error)
+        } else {
+            Ok(())
+        }
+    }
+
+    fn finite_sensitivity(&mut self, func: Func, out: &[f64]) -> Status {
+        match out.iter().position(|v| !v.is_finite()) {
+            Some(j) => {
+                let f = self.name(func);
+                self.error(format!(
+                    "{f}: element {j} of the result is not finite at this state (no finite dynamics here)"
+                ))
+            }
+            None => Status::Ok,
+        }
     }
 
     fn is_unknown(v: &variables::Variable, me: bool) -> bool {

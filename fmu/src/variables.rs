@@ -102,6 +102,8 @@ pub fn param_name(f: Field) -> String {
 /// What a variable is bound to in the runtime.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Field {
+    /// The independent variable (FMI 3.0 declares it; FMI 2.0 leaves it implicit).
+    Time,
     // parameters
     Mode,
     MaxInternalSteps,
@@ -166,8 +168,22 @@ pub enum Type {
     Integer,
 }
 
+impl Type {
+    /// The type's name in the standard of `version` (the element name of the XML).
+    pub fn name(self, version: crate::func::Version) -> &'static str {
+        use crate::func::Version::*;
+        match (self, version) {
+            (Type::Real, Fmi2) => "Real",
+            (Type::Integer, Fmi2) => "Integer",
+            (Type::Real, Fmi3) => "Float64",
+            (Type::Integer, Fmi3) => "Int32",
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Causality {
+    Independent,
     Parameter,
     Input,
     Output,
@@ -184,6 +200,7 @@ pub enum Variability {
 impl Causality {
     pub fn as_str(self) -> &'static str {
         match self {
+            Causality::Independent => "independent",
             Causality::Parameter => "parameter",
             Causality::Input => "input",
             Causality::Output => "output",
