@@ -9,9 +9,9 @@ use std::fmt::Write;
 use std::sync::OnceLock;
 
 pub const MODEL_IDENTIFIER: &str = "C3P";
-const VERSION: &str = env!("CARGO_PKG_VERSION");
+pub(crate) const VERSION: &str = env!("CARGO_PKG_VERSION");
 
-fn esc(s: &str) -> String {
+pub(crate) fn esc(s: &str) -> String {
     let mut o = String::with_capacity(s.len());
     for ch in s.chars() {
         match ch {
@@ -27,7 +27,7 @@ fn esc(s: &str) -> String {
 }
 
 /// Shortest round-trip decimal of an f64 (valid xs:double).
-fn num(v: f64) -> String {
+pub(crate) fn num(v: f64) -> String {
     format!("{v:?}")
 }
 
@@ -131,7 +131,7 @@ fn variables_and_structure_xml_of(vars: &[Variable]) -> String {
     o
 }
 
-fn units_xml() -> String {
+pub(crate) fn units_xml() -> String {
     let mut o = String::from("  <UnitDefinitions>\n");
     for u in UNITS {
         let mut base = String::new();
@@ -185,19 +185,39 @@ fn compute_guid() -> String {
     g
 }
 
+/// `<LogCategories>` and `<DefaultExperiment>`, the same in both FMI versions.
+pub(crate) fn log_categories_and_experiment_xml() -> String {
+    let mut o = String::from("  <LogCategories>\n");
+    for (n, d) in LOG_CATEGORIES {
+        let _ = writeln!(o, "    <Category name=\"{}\" description=\"{}\"/>", esc(n), esc(d));
+    }
+    o.push_str("  </LogCategories>\n");
+    o.push_str("  <DefaultExperiment startTime=\"0.0\" stopTime=\"10.0\" stepSize=\"0.01\"/>\n");
+    o
+}
+
+/// The model's one-line description and the generating tool (attributes of both versions'
+/// root element).
+pub(crate) fn description_attributes() -> String {
+    format!(
+        "description=\"C3P holonomic platform with {N_CASTERS} actively driven off-centred caster wheels \
+(El-Shenawy, Wagner, Badreddin, ICINCO 2007): constrained Lagrangian dynamics, mode 0 torque input, mode 1 \
+PI velocity loop with damped inverse dynamics\" \
+version=\"{VERSION}\" generationTool=\"c3p-fmu {VERSION} (modelgen equations {MODEL_HASH})\" \
+variableNamingConvention=\"structured\""
+    )
+}
+
 /// The complete `modelDescription.xml`.
 pub fn model_description_xml() -> String {
     let mut o = String::new();
     o.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     let _ = writeln!(
         o,
-        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{MODEL_IDENTIFIER}\" guid=\"{}\" \
-description=\"C3P holonomic platform with {N_CASTERS} actively driven off-centred caster wheels \
-(El-Shenawy, Wagner, Badreddin, ICINCO 2007): constrained Lagrangian dynamics, mode 0 torque input, mode 1 \
-PI velocity loop with damped inverse dynamics\" \
-version=\"{VERSION}\" generationTool=\"c3p-fmu {VERSION} (modelgen equations {MODEL_HASH})\" \
-variableNamingConvention=\"structured\" numberOfEventIndicators=\"0\">",
-        guid()
+        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{MODEL_IDENTIFIER}\" guid=\"{}\" {} \
+numberOfEventIndicators=\"0\">",
+        guid(),
+        description_attributes()
     );
     let _ = writeln!(
         o,
@@ -215,12 +235,7 @@ canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSer
 providesDirectionalDerivative=\"true\"/>"
     );
     o.push_str(&units_xml());
-    o.push_str("  <LogCategories>\n");
-    for (n, d) in LOG_CATEGORIES {
-        let _ = writeln!(o, "    <Category name=\"{}\" description=\"{}\"/>", esc(n), esc(d));
-    }
-    o.push_str("  </LogCategories>\n");
-    o.push_str("  <DefaultExperiment startTime=\"0.0\" stopTime=\"10.0\" stepSize=\"0.01\"/>\n");
+    o.push_str(&log_categories_and_experiment_xml());
     o.push_str(&variables_and_structure_xml());
     o.push_str("</fmiModelDescription>\n");
     o

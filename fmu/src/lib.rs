@@ -20,9 +20,12 @@
 pub mod c_layer;
 pub mod control;
 pub mod description;
+pub mod description3;
 pub mod ffi;
 pub mod ffi_me;
 pub mod fmi2_types;
+pub mod fmi3;
+pub mod fmi3_types;
 pub mod func;
 pub mod instance;
 pub mod jacobian;

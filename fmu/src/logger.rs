@@ -7,7 +7,8 @@
 //! category was switched off explicitly with fmi2SetDebugLogging; debug messages (status OK)
 //! only when debug logging is on and their category (or `logAll`) is enabled.
 
-use crate::fmi2_types::{fmi2CallbackLogger, fmi2ComponentEnvironment, fmi2String, Status};
+use crate::fmi2_types::{fmi2CallbackLogger, fmi2ComponentEnvironment, Status};
+use crate::fmi3_types::{fmi3InstanceEnvironment, fmi3LogMessageCallback};
 use crate::variables::LOG_CATEGORIES;
 use std::ffi::CString;
 
@@ -50,33 +51,40 @@ impl Category {
 pub enum Sink {
     /// The importer's fmi2CallbackLogger.
     Callback { logger: fmi2CallbackLogger, env: fmi2ComponentEnvironment },
+    /// The importer's fmi3LogMessageCallback.
+    Fmi3 { log_message: fmi3LogMessageCallback, env: fmi3InstanceEnvironment },
     /// Collected in memory (Rust tests and tools).
     Memory(Vec<(Status, &'static str, String)>),
 }
 
 /// The importer's logger callback, detached from the [`Logger`] (see [`Logger::echo`]).
 pub struct Echo {
-    logger: unsafe extern "C" fn(
-        fmi2ComponentEnvironment,
-        fmi2String,
-        crate::fmi2_types::fmi2Status,
-        fmi2String,
-        fmi2String,
-        ...
-    ),
-    env: fmi2ComponentEnvironment,
+    sink: Sink,
     instance_name: CString,
 }
 
 impl Echo {
-    /// Passes one message with the category of its status (format "%s", as [`Logger::log`]).
+    /// Passes one message with the category of its status (as [`Logger::log`]).
     pub fn status(&self, status: Status, msg: &str) {
-        let category = c_string(Category::of_status(status).name());
-        let text = c_string(msg);
-        // SAFETY: the importer's logger with valid NUL-terminated strings; the format is "%s".
-        unsafe {
-            (self.logger)(self.env, self.instance_name.as_ptr(), status.to_c(), category.as_ptr(), c"%s".as_ptr(), text.as_ptr());
-        }
+        emit(&self.sink, &self.instance_name, status, Category::of_status(status), msg);
+    }
+}
+
+/// Passes one message to the importer's callback (a memory sink is not one).
+fn emit(sink: &Sink, instance_name: &CString, status: Status, cat: Category, msg: &str) {
+    let category = c_string(cat.name());
+    let text = c_string(msg);
+    match sink {
+        // SAFETY: the importer's logger, called with valid NUL-terminated strings that outlive
+        // the call; the format is the constant "%s".
+        Sink::Callback { logger: Some(f), env } => unsafe {
+            f(*env, instance_name.as_ptr(), status.to_c(), category.as_ptr(), c"%s".as_ptr(), text.as_ptr());
+        },
+        // SAFETY: as above; FMI 3.0 messages are plain text.
+        Sink::Fmi3 { log_message: Some(f), env } => unsafe {
+            f(*env, status.to_c(), category.as_ptr(), text.as_ptr());
+        },
+        _ => {}
     }
 }
 
@@ -111,24 +119,7 @@ impl Logger {
         }
         match &mut self.sink {
             Sink::Memory(v) => v.push((status, cat.name(), msg.to_string())),
-            Sink::Callback { logger, env } => {
-                if let Some(f) = logger {
-                    let category = c_string(cat.name());
-                    let text = c_string(msg);
-                    // SAFETY: the importer's logger, called with valid NUL-terminated strings
-                    // that outlive the call; the format is the constant "%s".
-                    unsafe {
-                        f(
-                            *env,
-                            self.instance_name.as_ptr(),
-                            status.to_c(),
-                            category.as_ptr(),
-                            c"%s".as_ptr(),
-                            text.as_ptr(),
-                        );
-                    }
-                }
-            }
+            sink => emit(sink, &self.instance_name, status, cat, msg),
         }
     }
 
@@ -182,19 +173,19 @@ impl Logger {
     /// A detached copy of the callback sink, for the one message that must be logged while
     /// another thread holds the instance ("called concurrently"). `None` for a memory sink.
     pub fn echo(&self) -> Option<Echo> {
-        match &self.sink {
-            Sink::Callback { logger: Some(f), env } => {
-                Some(Echo { logger: *f, env: *env, instance_name: self.instance_name.clone() })
-            }
-            _ => None,
-        }
+        let sink = match &self.sink {
+            Sink::Callback { logger, env } => Sink::Callback { logger: *logger, env: *env },
+            Sink::Fmi3 { log_message, env } => Sink::Fmi3 { log_message: *log_message, env: *env },
+            Sink::Memory(_) => return None,
+        };
+        Some(Echo { sink, instance_name: self.instance_name.clone() })
     }
 
     /// Messages collected by a [`Sink::Memory`] logger.
     pub fn messages(&self) -> &[(Status, &'static str, String)] {
         match &self.sink {
             Sink::Memory(v) => v,
-            Sink::Callback { .. } => &[],
+            Sink::Callback { .. } | Sink::Fmi3 { .. } => &[],
         }
     }
 }

@@ -1,48 +1,21 @@
-//! Loads the built library (`libloading`) and checks that it exports all 34 fmi2 functions and
-//! accepts the GUID written into modelDescription.xml (and refuses another).
+//! Loads the built library (`libloading`) and checks that it exports the functions of the FMI
+//! function table and accepts the GUID of C3P.fmu's and the instantiationToken of C3P3.fmu's
+//! modelDescription.xml (and refuses others).
 
 use c3p_fmu::fmi2_types::{fmi2CallbackFunctions, fmi2Component, fmi2String, FMI2_CO_SIMULATION};
+use c3p_fmu::fmi3_types::{
+    fmi3Instance, fmi3InstanceEnvironment, fmi3IntermediateUpdateCallback, fmi3LogMessageCallback, fmi3String,
+};
 use libloading::{Library, Symbol};
 use std::ffi::CString;
 use std::os::raw::c_int;
 use std::path::Path;
 
-pub const FMI2_FUNCTIONS: [&str; 34] = [
-    "fmi2GetTypesPlatform",
-    "fmi2GetVersion",
-    "fmi2SetDebugLogging",
-    "fmi2Instantiate",
-    "fmi2FreeInstance",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2Reset",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2GetFMUstate",
-    "fmi2SetFMUstate",
-    "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize",
-    "fmi2SerializeFMUstate",
-    "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative",
-    "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep",
-    "fmi2CancelStep",
-    "fmi2GetStatus",
-    "fmi2GetRealStatus",
-    "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus",
-    "fmi2GetStringStatus",
-];
+/// The functions the library must export: the FMI function table of `c3p_fmu::func`.
+pub fn exported_functions() -> Vec<&'static str> {
+    use c3p_fmu::func::{Func, Version};
+    Func::exported(Version::Fmi2).chain(Func::exported(Version::Fmi3)).collect()
+}
 
 type Instantiate = unsafe extern "C" fn(
     fmi2String,
@@ -55,14 +28,14 @@ type Instantiate = unsafe extern "C" fn(
 ) -> fmi2Component;
 type Free = unsafe extern "C" fn(fmi2Component);
 
-pub fn check_binary(so: &Path, guid: &str) -> Result<(), String> {
+pub fn check_binary(so: &Path, guid: &str, token: &str) -> Result<(), String> {
     use libloading::os::unix::{Library as UnixLibrary, RTLD_LOCAL, RTLD_NOW};
     // SAFETY: loading runs the library's initialisers; C3P.so has none beyond Rust's std.
     // RTLD_NOW: an unresolved symbol fails here, not at the first call.
     let lib: Library = unsafe { UnixLibrary::open(Some(so), RTLD_NOW | RTLD_LOCAL) }
         .map_err(|e| format!("dlopen {}: {e}", so.display()))?
         .into();
-    for f in FMI2_FUNCTIONS {
+    for f in exported_functions() {
         // SAFETY: only the presence of the symbol is checked; it is not called.
         if unsafe { lib.get::<*const ()>(f.as_bytes()) }.is_err() {
             return Err(format!("{} does not export {f}", so.display()));
@@ -94,6 +67,50 @@ pub fn check_binary(so: &Path, guid: &str) -> Result<(), String> {
         if !c.is_null() {
             free(c);
             return Err("the built library accepts a wrong GUID".into());
+        }
+    }
+    check_token(&lib, token)
+}
+
+type Instantiate3 = unsafe extern "C" fn(
+    fmi3String,
+    fmi3String,
+    fmi3String,
+    bool,
+    bool,
+    bool,
+    bool,
+    *const u32,
+    usize,
+    fmi3InstanceEnvironment,
+    fmi3LogMessageCallback,
+    fmi3IntermediateUpdateCallback,
+) -> fmi3Instance;
+type Free3 = unsafe extern "C" fn(fmi3Instance);
+
+/// fmi3InstantiateCoSimulation accepts the token of C3P3.fmu and refuses another.
+fn check_token(lib: &Library, token: &str) -> Result<(), String> {
+    // SAFETY: the function types are those of fmi3FunctionTypes.h.
+    let (inst, free): (Symbol<Instantiate3>, Symbol<Free3>) = unsafe {
+        (
+            lib.get(b"fmi3InstantiateCoSimulation").map_err(|e| e.to_string())?,
+            lib.get(b"fmi3FreeInstance").map_err(|e| e.to_string())?,
+        )
+    };
+    let t = CString::new(token).unwrap();
+    let null = std::ptr::null_mut();
+    // SAFETY: valid C strings, no callbacks; each instance freed once.
+    unsafe {
+        let c = inst(c"xtask".as_ptr(), t.as_ptr(), std::ptr::null(), false, false, false, false, std::ptr::null(), 0, null, None, None);
+        if c.is_null() {
+            return Err(format!("the built library refuses the instantiationToken {token} of C3P3.fmu"));
+        }
+        free(c);
+        let bad = c"{not-the-token}";
+        let c = inst(c"xtask".as_ptr(), bad.as_ptr(), std::ptr::null(), false, false, false, false, std::ptr::null(), 0, null, None, None);
+        if !c.is_null() {
+            free(c);
+            return Err("the built library accepts a wrong instantiationToken".into());
         }
     }
     Ok(())

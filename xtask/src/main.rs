@@ -63,7 +63,44 @@ fn find_python(root: &Path) -> Option<PathBuf> {
 
 const VALIDATE_PY: &str = "import sys\nfrom fmpy.validation import validate_fmu\nproblems = validate_fmu(sys.argv[1])\nfor p in problems:\n    print('   ', p)\nsys.exit(1 if problems else 0)\n";
 
-/// Builds and packages the FMU (linux64, or all platforms); returns its path and binaries.
+/// Writes one FMU archive (reproducibly) into `out_dir`; returns its path and size.
+fn package_fmu(out_dir: &Path, name: &str, entries: &[(&str, &[u8])]) -> Result<(PathBuf, usize), String> {
+    let fmu = out_dir.join(name);
+    stage(&format!("packaging {}", fmu.display()));
+    let bytes = package::write_zip(entries)?;
+    // Reproducible: the same inputs give the same archive (the test of package.rs checks more).
+    let again = package::write_zip(entries)?;
+    if again != bytes {
+        return Err(format!("packaging {name} is not reproducible: two archives of the same files differ"));
+    }
+    let tmp = out_dir.join(format!("{name}.tmp"));
+    std::fs::write(&tmp, &bytes).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, &fmu).map_err(|e| format!("cannot move {} into place: {e}", tmp.display()))?;
+    Ok((fmu, bytes.len()))
+}
+
+/// fmpy's `validate_fmu` on `fmu` (both FMI versions).
+fn validate(root: &Path, fmu: &Path) -> Result<String, String> {
+    match find_python(root) {
+        None => Ok("skipped (no python with fmpy found: tests/.venv/bin/python, python3)".to_string()),
+        Some(py) => {
+            stage(&format!("validating {} with fmpy ({})", fmu.display(), py.display()));
+            let ok = Command::new(&py)
+                .args(["-c", VALIDATE_PY])
+                .arg(fmu)
+                .status()
+                .map_err(|e| format!("cannot run {}: {e}", py.display()))?
+                .success();
+            if !ok {
+                return Err(format!("fmpy.validate_fmu reported problems in {}", fmu.display()));
+            }
+            Ok("fmpy validate_fmu: no problems".to_string())
+        }
+    }
+}
+
+/// Builds the binaries and packages `C3P.fmu` (FMI 2.0) and `C3P3.fmu` (FMI 3.0) around them
+/// (linux64, or all platforms); returns the path of C3P.fmu and the binaries.
 fn task_fmu(all_platforms: bool) -> Result<(PathBuf, Vec<platforms::Binary>), String> {
     let t0 = Instant::now();
     let root = workspace_root();
@@ -71,74 +108,77 @@ fn task_fmu(all_platforms: bool) -> Result<(PathBuf, Vec<platforms::Binary>), St
     let so = built[0].path.clone();
     let mut binaries = Vec::new();
     for b in &built {
-        binaries.push((
-            b.platform.zip_path(),
-            std::fs::read(&b.path).map_err(|e| format!("cannot read {}: {e}", b.path.display()))?,
-        ));
+        let bytes = std::fs::read(&b.path).map_err(|e| format!("cannot read {}: {e}", b.path.display()))?;
+        binaries.push((b.platform, bytes));
     }
 
-    stage("writing modelDescription.xml and documentation/index.html from the variable table");
+    stage("writing modelDescription.xml (FMI 2.0 and 3.0) and documentation/index.html from the variable table");
     let xml = c3p_fmu::model_description_xml();
+    let xml3 = c3p_fmu::description3::model_description_xml();
     let html = c3p_fmu::documentation_html();
     let guid = c3p_fmu::guid();
+    let token = c3p_fmu::description3::instantiation_token();
 
-    stage("reading modelDescription.xml back with fmi-schema (typed FMI 2.0 parse)");
+    stage("reading modelDescription.xml back with fmi-schema (typed FMI 2.0 and 3.0 parses)");
     let nvars = c3p_fmu::variables::table().len();
     let schema_summary = schema::read_back(&xml, nvars, guid)?;
     println!("    {schema_summary}");
+    let nvars3 = c3p_fmu::variables3::build().vars.len();
+    let schema3_summary = schema::read_back3(&xml3, nvars3, token)?;
+    println!("    {schema3_summary}");
 
-    stage("checking that the built binary accepts the description's GUID");
-    load::check_binary(&so, guid)?;
+    stage("checking that the built binary accepts the description's GUID and instantiationToken");
+    load::check_binary(&so, guid, token)?;
 
     let out_dir = root.join("target/fmu");
     std::fs::create_dir_all(&out_dir).map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
-    let fmu = out_dir.join("C3P.fmu");
-    stage(&format!("packaging {}", fmu.display()));
-    let mut entries: Vec<(&str, &[u8])> = vec![("modelDescription.xml", xml.as_bytes())];
-    entries.extend(binaries.iter().map(|(p, b)| (p.as_str(), b.as_slice())));
-    entries.push(("documentation/index.html", html.as_bytes()));
-    let bytes = package::write_zip(&entries)?;
-    // Reproducible: the same inputs give the same archive (the test of package.rs checks more).
-    let again = package::write_zip(&entries)?;
-    if again != bytes {
-        return Err("packaging is not reproducible: two archives of the same files differ".into());
-    }
-    let tmp = out_dir.join("C3P.fmu.tmp");
-    std::fs::write(&tmp, &bytes).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, &fmu).map_err(|e| format!("cannot move {} into place: {e}", tmp.display()))?;
-    // Unpacked copies next to it, for reading.
-    let _ = std::fs::write(out_dir.join("modelDescription.xml"), &xml);
-    let _ = std::fs::write(out_dir.join("index.html"), &html);
-
-    let validation = match find_python(&root) {
-        None => "skipped (no python with fmpy found: tests/.venv/bin/python, python3)".to_string(),
-        Some(py) => {
-            stage(&format!("validating with fmpy ({})", py.display()));
-            let ok = Command::new(&py)
-                .args(["-c", VALIDATE_PY])
-                .arg(&fmu)
-                .status()
-                .map_err(|e| format!("cannot run {}: {e}", py.display()))?
-                .success();
-            if !ok {
-                return Err(format!("fmpy.validate_fmu reported problems in {}", fmu.display()));
-            }
-            "fmpy validate_fmu: no problems".to_string()
-        }
+    let paths2: Vec<String> = binaries.iter().map(|(p, _)| p.zip_path()).collect();
+    let paths3: Vec<String> = binaries.iter().map(|(p, _)| p.zip_path3()).collect();
+    let entries = |xml: &'static str, paths: &'static [String]| {
+        let mut e: Vec<(&str, &[u8])> = vec![("modelDescription.xml", xml.as_bytes())];
+        e.extend(paths.iter().zip(&binaries).map(|(p, (_, b))| (p.as_str(), b.as_slice())));
+        e
     };
+    let (xml, xml3, html) = (leak(xml), leak(xml3), leak(html));
+    let (paths2, paths3): (&'static [String], &'static [String]) = (paths2.leak(), paths3.leak());
+    let mut e2 = entries(xml, paths2);
+    e2.push(("documentation/index.html", html.as_bytes()));
+    let mut e3 = entries(xml3, paths3);
+    e3.push(("documentation/index.html", html.as_bytes()));
+    let (fmu, size) = package_fmu(&out_dir, "C3P.fmu", &e2)?;
+    let (fmu3, size3) = package_fmu(&out_dir, "C3P3.fmu", &e3)?;
+    // Unpacked copies next to them, for reading.
+    let _ = std::fs::write(out_dir.join("modelDescription.xml"), xml);
+    let _ = std::fs::write(out_dir.join("modelDescription3.xml"), xml3);
+    let _ = std::fs::write(out_dir.join("index.html"), html);
+
+    let validation = validate(&root, &fmu)?;
+    let validation3 = validate(&root, &fmu3)?;
     println!();
-    println!("C3P.fmu    {}", fmu.display());
-    println!("size       {} bytes ({} KiB)", bytes.len(), bytes.len() / 1024);
+    println!("C3P.fmu    {} (FMI 2.0)", fmu.display());
+    println!("size       {size} bytes ({} KiB)", size / 1024);
     println!("sha256     {}", sha256_file(&fmu).unwrap_or_default());
     println!("variables  {nvars}");
     println!("schema     {schema_summary}");
+    println!("guid       {guid}");
+    println!("validation {validation}");
+    println!("C3P3.fmu   {} (FMI 3.0)", fmu3.display());
+    println!("size       {size3} bytes ({} KiB)", size3 / 1024);
+    println!("sha256     {}", sha256_file(&fmu3).unwrap_or_default());
+    println!("variables  {nvars3}");
+    println!("schema     {schema3_summary}");
+    println!("token      {token}");
+    println!("validation {validation3}");
     for b in &built {
         println!("binary     {}", platforms::describe(b));
     }
-    println!("guid       {guid}");
-    println!("validation {validation}");
     println!("time       {:.1} s", t0.elapsed().as_secs_f64());
     Ok((fmu, built))
+}
+
+/// A string that lives until the process ends (xtask is a short-lived tool).
+fn leak(s: String) -> &'static str {
+    s.leak()
 }
 
 fn sha256_file(p: &Path) -> Option<String> {

@@ -83,10 +83,28 @@ impl Platform {
             Platform::Aarch64Linux => "aarch64-linux",
         }
     }
-    /// Path of the binary inside the FMU.
+    /// The FMI 3.0 platform tuple under `binaries/` (FMI 3.0 §2.5.1.1).
+    pub fn fmi3_dir(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "x86_64-linux",
+            Platform::Win64 => "x86_64-windows",
+            Platform::Aarch64Linux => "aarch64-linux",
+        }
+    }
+    /// Path of the binary inside the FMU (`C3P.fmu`).
     pub fn zip_path(self) -> String {
-        let ext = if self == Platform::Win64 { "dll" } else { "so" };
-        format!("binaries/{}/C3P.{ext}", self.fmi_dir())
+        format!("binaries/{}/C3P.{}", self.fmi_dir(), self.ext())
+    }
+    /// Path of the same binary inside `C3P3.fmu`.
+    pub fn zip_path3(self) -> String {
+        format!("binaries/{}/C3P.{}", self.fmi3_dir(), self.ext())
+    }
+    fn ext(self) -> &'static str {
+        if self == Platform::Win64 {
+            "dll"
+        } else {
+            "so"
+        }
     }
     pub fn triple(self) -> &'static str {
         match self {
@@ -391,16 +409,17 @@ pub fn pe_imports_exports(dll: &Path) -> Result<(Vec<String>, Vec<String>), Stri
     Ok((imports, exports))
 }
 
-/// The package contract of each binary: exports only `fmi2*` symbols, among them the 34 of the
-/// CS interface (and whatever other fmi2 functions the FMU implements, e.g. Model Exchange's);
-/// linux binaries within the glibc baseline when zig-linked (reported either way).
+/// The package contract of each binary: it exports exactly the functions of the FMI function
+/// table (`c3p_fmu::func`: the 44 of FMI 2.0 and the 75 of FMI 3.0) and nothing else; linux
+/// binaries within the glibc baseline when zig-linked (reported either way).
 fn check_binary_file(b: &Binary) -> Result<(), String> {
     let exports = if b.platform == Platform::Win64 { pe_imports_exports(&b.path)?.1 } else { elf_exports(&b.path)? };
-    let extra: Vec<_> = exports.iter().filter(|e| !e.starts_with("fmi2")).collect();
-    let missing: Vec<_> = crate::load::FMI2_FUNCTIONS.iter().filter(|w| !exports.iter().any(|e| e == *w)).collect();
+    let wanted = crate::load::exported_functions();
+    let extra: Vec<_> = exports.iter().filter(|e| !wanted.contains(&e.as_str())).collect();
+    let missing: Vec<_> = wanted.iter().filter(|w| !exports.iter().any(|e| e == *w)).collect();
     if !extra.is_empty() || !missing.is_empty() {
         return Err(format!(
-            "{}: must export only fmi2* symbols, all 34 CS functions among them; extra {extra:?}, missing {missing:?}",
+            "{}: must export exactly the fmi2 and fmi3 functions of the table; extra {extra:?}, missing {missing:?}",
             b.path.display()
         ));
     }

@@ -49,8 +49,52 @@ pub fn read_back(xml: &str, n_vars: usize, guid: &str) -> Result<String, String>
     ))
 }
 
+/// The FMI 3.0 description of `C3P3.fmu`, parsed with fmi-schema's typed FMI 3.0 schema: the
+/// version, the token, `n_vars` variables, both interfaces, and one `<ContinuousStateDerivative>`
+/// per state variable.
+pub fn read_back3(xml: &str, n_vars: usize, token: &str) -> Result<String, String> {
+    use fmi_schema::fmi3::{ArrayableVariableTrait, Fmi3ModelDescription};
+    use fmi_schema::traits::FmiModelDescription;
+    let md = Fmi3ModelDescription::deserialize(xml)
+        .map_err(|e| format!("fmi-schema cannot parse the FMI 3.0 modelDescription.xml: {e}"))?;
+    if md.fmi_version != "3.0" {
+        return Err(format!("fmi-schema: fmiVersion {:?}, expected \"3.0\"", md.fmi_version));
+    }
+    if md.instantiation_token != token {
+        return Err(format!("fmi-schema: instantiationToken {} differs from the binary's {token}", md.instantiation_token));
+    }
+    if md.model_exchange.is_none() || md.co_simulation.is_none() {
+        return Err("fmi-schema: C3P3.fmu must declare <ModelExchange> and <CoSimulation>".into());
+    }
+    let n = md.model_variables.len();
+    if n != n_vars {
+        return Err(format!("fmi-schema: {n} variables, the FMI 3.0 table has {n_vars}"));
+    }
+    let ms = &md.model_structure;
+    let arrays = md.model_variables.float64().iter().filter(|v| !v.dimensions().is_empty()).count();
+    Ok(format!(
+        "fmi-schema {} (FMI 3.0): CoSimulation + ModelExchange, {n} variables ({} Float64 of which {arrays} arrays, {} Int32), {} outputs, {} continuous-state derivatives and {} initial unknowns in ModelStructure",
+        md.model_name,
+        md.model_variables.float64().len(),
+        md.model_variables.int32().len(),
+        ms.outputs().count(),
+        ms.continuous_state_derivatives().count(),
+        ms.initial_unknowns().count(),
+    ))
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_fmi3_description_reads_back() {
+        let xml = c3p_fmu::description3::model_description_xml();
+        let n = c3p_fmu::variables3::build().vars.len();
+        let token = c3p_fmu::description3::instantiation_token();
+        let s = super::read_back3(&xml, n, token).unwrap();
+        assert!(s.contains("11 continuous-state derivatives"), "{s}");
+        assert!(super::read_back3(&xml, n, "{other}").is_err());
+    }
+
     #[test]
     fn the_written_description_reads_back() {
         let xml = c3p_fmu::model_description_xml();
