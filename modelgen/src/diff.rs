@@ -40,7 +40,7 @@ impl Ctx {
                 if x == s {
                     self.int(1)
                 } else {
-                    0
+                    ExprId::ZERO
                 }
             }
             Atom::Sin(u) => {
@@ -62,7 +62,7 @@ impl Ctx {
         let mut parts = Vec::new();
         for (&qk, &vk) in q.iter().zip(qdot) {
             let d = self.diff(e, qk);
-            if d != 0 {
+            if !d.is_zero() {
                 parts.push(self.mul(d, vk));
             }
         }

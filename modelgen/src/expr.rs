@@ -17,9 +17,48 @@ use crate::rational::Rational;
 use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write as _;
 
-pub type ExprId = u32;
-pub type AtomId = u32;
-pub type SymId = u32;
+/// Defines an index newtype into one of the arenas of [`Ctx`], so that an expression id can
+/// never be passed where a symbol or atom id is meant.
+macro_rules! id_type {
+    ($(#[$doc:meta])* $name:ident) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug, PartialOrd, Ord)]
+        pub struct $name(u32);
+
+        impl $name {
+            /// The position in its arena (for indexing tables built alongside it).
+            pub fn index(self) -> usize {
+                self.0 as usize
+            }
+
+            fn from_index(i: usize) -> $name {
+                $name(u32::try_from(i).expect("arena larger than u32"))
+            }
+        }
+    };
+}
+
+id_type!(
+    /// An expression in canonical form; equal expressions have equal ids.
+    ExprId
+);
+id_type!(
+    /// A symbol (coordinate, rate, parameter, constant, intermediate).
+    SymId
+);
+id_type!(
+    /// A factor of a monomial: a symbol, or `sin`/`cos` of an expression.
+    AtomId
+);
+
+impl ExprId {
+    /// The expression `0` (interned first, so every context has it at the same id).
+    pub const ZERO: ExprId = ExprId(0);
+
+    pub fn is_zero(self) -> bool {
+        self == ExprId::ZERO
+    }
+}
 
 /// What a symbol stands for; decides how code generation treats it.
 #[derive(Clone, Debug, PartialEq)]
@@ -69,7 +108,7 @@ impl Ctx {
     pub fn new() -> Ctx {
         let mut c = Ctx::default();
         let z = c.intern(Vec::new());
-        debug_assert_eq!(z, 0);
+        debug_assert_eq!(z, ExprId::ZERO);
         c
     }
 
@@ -78,17 +117,17 @@ impl Ctx {
     /// The symbol called `name`, created with `kind` on first use.
     pub fn symbol(&mut self, name: &str, kind: SymKind) -> SymId {
         if let Some(&s) = self.sym_by_name.get(name) {
-            assert_eq!(self.syms[s as usize].kind, kind, "symbol {name} redeclared with another kind");
+            assert_eq!(self.syms[s.index()].kind, kind, "symbol {name} redeclared with another kind");
             return s;
         }
-        let id = self.syms.len() as SymId;
+        let id = SymId::from_index(self.syms.len());
         self.syms.push(Symbol { name: name.to_string(), kind });
         self.sym_by_name.insert(name.to_string(), id);
         id
     }
 
     pub fn sym_info(&self, s: SymId) -> &Symbol {
-        &self.syms[s as usize]
+        &self.syms[s.index()]
     }
 
     pub fn n_syms(&self) -> usize {
@@ -96,14 +135,14 @@ impl Ctx {
     }
 
     pub fn atom(&self, a: AtomId) -> Atom {
-        self.atoms[a as usize]
+        self.atoms[a.index()]
     }
 
     fn atom_id(&mut self, a: Atom) -> AtomId {
         if let Some(&id) = self.atom_ids.get(&a) {
             return id;
         }
-        let id = self.atoms.len() as AtomId;
+        let id = AtomId::from_index(self.atoms.len());
         self.atoms.push(a);
         self.atom_ids.insert(a, id);
         id
@@ -113,25 +152,25 @@ impl Ctx {
         if let Some(&id) = self.expr_ids.get(&t) {
             return id;
         }
-        let id = self.exprs.len() as ExprId;
+        let id = ExprId::from_index(self.exprs.len());
         self.expr_ids.insert(t.clone(), id);
         self.exprs.push(t);
         id
     }
 
     pub fn terms(&self, e: ExprId) -> &Terms {
-        &self.exprs[e as usize]
+        &self.exprs[e.index()]
     }
 
     // ----- constructors ------------------------------------------------------------------------
 
     pub fn zero(&self) -> ExprId {
-        0
+        ExprId::ZERO
     }
 
     pub fn num(&mut self, r: Rational) -> ExprId {
         if r.is_zero() {
-            return 0;
+            return ExprId::ZERO;
         }
         self.intern(vec![(Vec::new(), r)])
     }
@@ -148,8 +187,8 @@ impl Ctx {
     /// `sin(arg)`, with `sin 0 = 0` and `sin(−u) = −sin u` (the argument's leading
     /// coefficient is made positive).
     pub fn sin(&mut self, arg: ExprId) -> ExprId {
-        if arg == 0 {
-            return 0;
+        if arg.is_zero() {
+            return ExprId::ZERO;
         }
         let (arg, flip) = self.positive_arg(arg);
         let a = self.atom_id(Atom::Sin(arg));
@@ -163,7 +202,7 @@ impl Ctx {
 
     /// `cos(arg)`, with `cos 0 = 1` and `cos(−u) = cos u`.
     pub fn cos(&mut self, arg: ExprId) -> ExprId {
-        if arg == 0 {
+        if arg.is_zero() {
             return self.int(1);
         }
         let (arg, _) = self.positive_arg(arg);
@@ -186,10 +225,10 @@ impl Ctx {
     }
 
     pub fn add(&mut self, a: ExprId, b: ExprId) -> ExprId {
-        if a == 0 {
+        if a.is_zero() {
             return b;
         }
-        if b == 0 {
+        if b.is_zero() {
             return a;
         }
         let mut acc: BTreeMap<Mono, Rational> = BTreeMap::new();
@@ -212,8 +251,8 @@ impl Ctx {
     }
 
     pub fn scale(&mut self, a: ExprId, r: Rational) -> ExprId {
-        if r.is_zero() || a == 0 {
-            return 0;
+        if r.is_zero() || a.is_zero() {
+            return ExprId::ZERO;
         }
         let t: Terms = self.terms(a).iter().map(|(m, c)| (m.clone(), *c * r)).collect();
         self.intern(t)
@@ -254,7 +293,7 @@ impl Ctx {
 
     /// Adds `c·m` to `acc`, applying `sin²u = 1 − cos²u` until no sine has a power above one.
     fn add_reduced(&mut self, acc: &mut BTreeMap<Mono, Rational>, m: Mono, c: Rational) {
-        let hit = m.iter().position(|&(a, e)| matches!(self.atoms[a as usize], Atom::Sin(_)) && e >= 2);
+        let hit = m.iter().position(|&(a, e)| matches!(self.atoms[a.index()], Atom::Sin(_)) && e >= 2);
         match hit {
             None => {
                 let e = acc.entry(m).or_insert(Rational::ZERO);
@@ -263,7 +302,7 @@ impl Ctx {
             Some(k) => {
                 let (sa, e) = m[k];
                 assert!(e > 0, "negative power of a sine");
-                let arg = match self.atoms[sa as usize] {
+                let arg = match self.atoms[sa.index()] {
                     Atom::Sin(u) => u,
                     _ => unreachable!(),
                 };
@@ -282,8 +321,8 @@ impl Ctx {
     }
 
     pub fn mul(&mut self, a: ExprId, b: ExprId) -> ExprId {
-        if a == 0 || b == 0 {
-            return 0;
+        if a.is_zero() || b.is_zero() {
+            return ExprId::ZERO;
         }
         let ta = self.terms(a).clone();
         let tb = self.terms(b).clone();
@@ -321,7 +360,7 @@ impl Ctx {
             return None;
         }
         let (m, c) = &t[0];
-        if m.iter().any(|&(x, _)| !matches!(self.atoms[x as usize], Atom::Sym(_))) {
+        if m.iter().any(|&(x, _)| !matches!(self.atoms[x.index()], Atom::Sym(_))) {
             return None;
         }
         let inv: Mono = m.iter().map(|&(x, e)| (x, -e)).collect();
@@ -330,7 +369,7 @@ impl Ctx {
     }
 
     pub fn is_zero(&self, e: ExprId) -> bool {
-        e == 0
+        e.is_zero()
     }
 
     /// The rational value if `e` is a constant.
@@ -364,7 +403,7 @@ impl Ctx {
     }
 
     pub fn atom_depends_on(&self, a: AtomId, s: SymId) -> bool {
-        match self.atoms[a as usize] {
+        match self.atoms[a.index()] {
             Atom::Sym(x) => x == s,
             Atom::Sin(u) | Atom::Cos(u) => self.depends_on(u, s),
         }
@@ -372,8 +411,8 @@ impl Ctx {
 
     /// True when every atom of `a` is a parameter or a baked-in constant.
     pub fn atom_is_parametric(&self, a: AtomId) -> bool {
-        match self.atoms[a as usize] {
-            Atom::Sym(x) => matches!(self.syms[x as usize].kind, SymKind::Param | SymKind::Constant(_)),
+        match self.atoms[a.index()] {
+            Atom::Sym(x) => matches!(self.syms[x.index()].kind, SymKind::Param | SymKind::Constant(_)),
             Atom::Sin(u) | Atom::Cos(u) => {
                 self.terms(u).iter().all(|(m, _)| m.iter().all(|&(b, _)| self.atom_is_parametric(b)))
             }
@@ -397,7 +436,7 @@ impl Ctx {
         for (m, c) in terms {
             let mut t = self.num(c);
             for (a, k) in m {
-                let base = match self.atoms[a as usize] {
+                let base = match self.atoms[a.index()] {
                     Atom::Sym(s) => match map.get(&s) {
                         Some(&x) => x,
                         None => self.sym(s),
@@ -441,10 +480,10 @@ impl Ctx {
         for (m, c) in self.terms(e) {
             let mut t = c.to_f64();
             for &(a, k) in m {
-                let v = match self.atoms[a as usize] {
-                    Atom::Sym(s) => match self.syms[s as usize].kind {
+                let v = match self.atoms[a.index()] {
+                    Atom::Sym(s) => match self.syms[s.index()].kind {
                         SymKind::Constant(x) => x,
-                        _ => env[s as usize],
+                        _ => env[s.index()],
                     },
                     Atom::Sin(u) => self.eval_memo(u, env, memo).sin(),
                     Atom::Cos(u) => self.eval_memo(u, env, memo).cos(),
@@ -492,8 +531,8 @@ impl Ctx {
     }
 
     pub fn atom_to_string(&self, a: AtomId) -> String {
-        match self.atoms[a as usize] {
-            Atom::Sym(x) => self.syms[x as usize].name.clone(),
+        match self.atoms[a.index()] {
+            Atom::Sym(x) => self.syms[x.index()].name.clone(),
             Atom::Sin(u) => format!("sin({})", self.to_string(u)),
             Atom::Cos(u) => format!("cos({})", self.to_string(u)),
         }
@@ -543,8 +582,8 @@ mod tests {
         map.insert(xs, x2);
         let e2 = c.subst(e, &map);
         let mut env = vec![0.0; c.n_syms()];
-        env[xs as usize] = 0.3;
-        env[ps as usize] = 1.5;
+        env[xs.index()] = 0.3;
+        env[ps.index()] = 1.5;
         assert!((c.eval(e2, &env) - 1.5 * (0.6f64).sin()).abs() < 1e-15);
         let inv = c.recip(p).unwrap();
         let one = c.mul(inv, p);

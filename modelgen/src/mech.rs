@@ -93,7 +93,7 @@ pub fn kinetic_energy(ctx: &mut Ctx, sys: &System) -> ExprId {
 /// `M(q) = ∂²T/∂q̇²`.
 pub fn mass_matrix(ctx: &mut Ctx, sys: &System, t: ExprId) -> Vec<Vec<ExprId>> {
     let n = sys.coords.len();
-    let mut m = vec![vec![0; n]; n];
+    let mut m = vec![vec![ExprId::ZERO; n]; n];
     for a in 0..n {
         let dta = ctx.diff(t, sys.coords[a].qdot);
         for b in 0..n {
@@ -150,7 +150,7 @@ pub fn solve_constraints(ctx: &mut Ctx, sys: &System) -> Result<Vec<Vec<ExprId>>
     let mut pivot_of = vec![0usize; nd];
     for col in 0..nd {
         let pr =
-            (0..nc).find(|&r| !used[r] && rows[r][col] != 0 && is_monomial(ctx, rows[r][col])).ok_or_else(|| {
+            (0..nc).find(|&r| !used[r] && !rows[r][col].is_zero() && is_monomial(ctx, rows[r][col])).ok_or_else(|| {
                 format!(
                     "constraints: no invertible pivot for the rate of {}",
                     ctx.sym_info(sys.coords[dep[col]].q).name
@@ -162,7 +162,7 @@ pub fn solve_constraints(ctx: &mut Ctx, sys: &System) -> Result<Vec<Vec<ExprId>>
         let prow: Vec<ExprId> = rows[pr].iter().map(|&x| ctx.mul(x, inv)).collect();
         rows[pr] = prow.clone();
         for r in 0..nc {
-            if r != pr && rows[r][col] != 0 {
+            if r != pr && !rows[r][col].is_zero() {
                 let f = rows[r][col];
                 for k in 0..prow.len() {
                     let t = ctx.mul(f, prow[k]);
@@ -172,7 +172,7 @@ pub fn solve_constraints(ctx: &mut Ctx, sys: &System) -> Result<Vec<Vec<ExprId>>
         }
     }
     let n = sys.coords.len();
-    let mut s = vec![vec![0; ind.len()]; n];
+    let mut s = vec![vec![ExprId::ZERO; ind.len()]; n];
     for (k, &i) in ind.iter().enumerate() {
         s[i][k] = ctx.int(1);
     }
@@ -218,7 +218,7 @@ pub struct Group {
 
 /// The parameter-only coefficient of the first state monomial of the first non-zero entry.
 fn leading(ctx: &mut Ctx, row: &[ExprId]) -> Option<(usize, Mono, ExprId)> {
-    let j = row.iter().position(|&e| e != 0)?;
+    let j = row.iter().position(|&e| !e.is_zero())?;
     let (state, coef) = split_state(ctx, row[j]).into_iter().next()?;
     Some((j, state, coef))
 }
@@ -235,7 +235,7 @@ pub fn split_state(ctx: &mut Ctx, e: ExprId) -> BTreeMap<Mono, ExprId> {
 
 /// Coefficient of state monomial `state` in entry `j` of `row` (parameter polynomial).
 fn coef_at(ctx: &mut Ctx, row: &[ExprId], j: usize, state: &Mono) -> ExprId {
-    split_state(ctx, row[j]).get(state).copied().unwrap_or(0)
+    split_state(ctx, row[j]).get(state).copied().unwrap_or(ExprId::ZERO)
 }
 
 /// Projects the kinetic terms onto the independent speeds (Kane's method).
@@ -323,7 +323,7 @@ pub fn project(ctx: &mut Ctx, sys: &System, s: &[Vec<ExprId>]) -> Projection {
                 continue;
             }
             let pc = coef_at(ctx, &row, j, st);
-            if pc == 0 {
+            if pc.is_zero() {
                 continue;
             }
             let lambda = ctx.scale(pc, rb.recip());
@@ -379,7 +379,7 @@ pub fn project(ctx: &mut Ctx, sys: &System, s: &[Vec<ExprId>]) -> Projection {
                         let ug = ctx.sym(group_speed[go]);
                         ctx.mul(lo, ug)
                     }
-                    None => 0,
+                    None => ExprId::ZERO,
                 };
                 let wv = ctx.mul(w, v_other);
                 acc = if k == 0 { ctx.sub(acc, wv) } else { ctx.add(acc, wv) };
@@ -428,8 +428,8 @@ pub fn project_plain(
     }
     let g_sub: Vec<ExprId> = g.iter().map(|&x| ctx.subst(x, &sub)).collect();
     // MS and M Ṡu + G.
-    let mut ms = vec![vec![0; nu]; n];
-    let mut f = vec![0; n];
+    let mut ms = vec![vec![ExprId::ZERO; nu]; n];
+    let mut f = vec![ExprId::ZERO; n];
     for i in 0..n {
         for k in 0..nu {
             let parts: Vec<ExprId> = (0..n).map(|j| ctx.mul(m[i][j], s[j][k])).collect();
@@ -439,8 +439,8 @@ pub fn project_plain(
         let mu = ctx.sum(parts);
         f[i] = ctx.add(mu, g_sub[i]);
     }
-    let mut mr = vec![vec![0; nu]; nu];
-    let mut hr = vec![0; nu];
+    let mut mr = vec![vec![ExprId::ZERO; nu]; nu];
+    let mut hr = vec![ExprId::ZERO; nu];
     for a in 0..nu {
         for b in 0..nu {
             let parts: Vec<ExprId> = (0..n).map(|i| ctx.mul(s[i][a], ms[i][b])).collect();

@@ -93,8 +93,8 @@ impl Model {
     /// `M_r`, `h_r` from the grouped projection, fully expanded (for checks).
     pub fn reduced_from_projection(&mut self) -> (Vec<Vec<ExprId>>, Vec<ExprId>) {
         let nu = 3;
-        let mut mr = vec![vec![0; nu]; nu];
-        let mut hr = vec![0; nu];
+        let mut mr = vec![vec![ExprId::ZERO; nu]; nu];
+        let mut hr = vec![ExprId::ZERO; nu];
         let groups: Vec<(ExprId, Vec<ExprId>, ExprId)> =
             self.proj.groups.iter().map(|g| (g.inertia, g.base.clone(), g.bias)).collect();
         for (k, b, s) in groups {

@@ -68,18 +68,18 @@ pub fn sample(rng: &mut Rng, n_casters: usize, random_params: bool, defaults: &D
 pub fn env(model: &Model, s: &Sample, qdot_all: Option<&[f64]>) -> Vec<f64> {
     let mut env = vec![0.0; model.ctx.n_syms()];
     for (f, v) in &s.params {
-        env[model.robot.params[f] as usize] = *v;
+        env[model.robot.params[f].index()] = *v;
     }
     let sys = &model.robot.system;
     for (k, c) in sys.coords.iter().enumerate() {
-        env[c.q as usize] = s.q[k];
+        env[c.q.index()] = s.q[k];
     }
     for (k, &i) in sys.independent.iter().enumerate() {
-        env[sys.coords[i].qdot as usize] = s.pdot[k];
+        env[sys.coords[i].qdot.index()] = s.pdot[k];
     }
     if let Some(qd) = qdot_all {
         for (k, c) in sys.coords.iter().enumerate() {
-            env[c.qdot as usize] = qd[k];
+            env[c.qdot.index()] = qd[k];
         }
     }
     env
