@@ -72,27 +72,15 @@ impl Ctx {
 
 #[cfg(test)]
 mod tests {
-    use crate::expr::{Ctx, SymKind};
+    use crate::assert_canon;
 
     #[test]
     fn chain_and_product_rules() {
-        let mut c = Ctx::new();
-        let xs = c.symbol("x", SymKind::Coordinate);
-        let x = c.sym(xs);
-        let sx = c.sin(x);
-        let e = c.mul(x, sx); // x sin x
-        let d = c.diff(e, xs); // sin x + x cos x
-        let cx = c.cos(x);
-        let xcx = c.mul(x, cx);
-        let expected = c.add(sx, xcx);
-        assert_eq!(d, expected);
-        let two = c.int(2);
-        let x2 = c.mul(two, x);
-        let c2 = c.cos(x2);
-        let d2 = c.diff(c2, xs); // -2 sin 2x
-        let s2 = c.sin(x2);
-        let m2 = c.int(-2);
-        let expected2 = c.mul(m2, s2);
-        assert_eq!(d2, expected2);
+        assert_canon!("diff(x*sin(x), x)" => "sin(x) + x*cos(x)");
+        assert_canon!("diff(cos(2*x), x)" => "-2*sin(2*x)");
+        assert_canon!("diff(sin(x)^2 + cos(x)^2, x)" => "0");
+        assert_canon!("diff(x^-2, x)" => "-2*x^-3");
+        assert_canon!("diff(y*x^2, y)" => "x^2");
+        assert_canon!("diff(sin(x + 2*y), y)" => "2*cos(x + 2*y)");
     }
 }

@@ -126,6 +126,11 @@ impl Ctx {
         id
     }
 
+    /// The symbol called `name`, if there is one.
+    pub fn symbol_named(&self, name: &str) -> Option<SymId> {
+        self.sym_by_name.get(name).copied()
+    }
+
     pub fn sym_info(&self, s: SymId) -> &Symbol {
         &self.syms[s.index()]
     }
@@ -542,30 +547,22 @@ impl Ctx {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::assert_canon;
 
     #[test]
     fn canonical_forms_cancel_at_construction() {
-        let mut c = Ctx::new();
-        let x = c.symbol("x", SymKind::Coordinate);
-        let y = c.symbol("y", SymKind::Coordinate);
-        let (x, y) = (c.sym(x), c.sym(y));
-        let a = c.add(x, y);
-        let b = c.add(y, x);
-        assert_eq!(a, b, "sums are sorted");
-        let d = c.sub(a, b);
-        assert_eq!(d, c.zero(), "x - x vanishes");
-        let s = c.sin(x);
-        let co = c.cos(x);
-        let s2 = c.mul(s, s);
-        let c2 = c.mul(co, co);
-        let one = c.add(s2, c2);
-        assert_eq!(c.as_const(one), Some(Rational::ONE), "sin² + cos² = 1");
-        let nx = c.neg(x);
-        let sn = c.sin(nx);
-        let ns = c.neg(s);
-        assert_eq!(sn, ns, "sin(-x) = -sin x");
-        let prod = c.mul(a, a);
-        assert_eq!(c.n_terms(prod), 3, "(x+y)^2 expands to three terms");
+        assert_canon!("x + y" => "y + x");
+        assert_canon!("x - x" => "0");
+        assert_canon!("x/2 + x/2" => "x");
+        assert_canon!("x^-1 * x" => "1");
+        assert_canon!("(x + y)^2" => "y^2 + 2*x*y + x^2");
+        assert_canon!("(x + y)*(x - y)" => "x^2 - y^2");
+        assert_canon!("sin(x)^2 + cos(x)^2" => "1");
+        assert_canon!("sin(x)^3" => "sin(x) - sin(x)*cos(x)^2");
+        assert_canon!("sin(-x)" => "-sin(x)");
+        assert_canon!("cos(y - x)" => "cos(x - y)");
+        assert_canon!("sin(0) + cos(0)" => "1");
+        assert_canon!("sin(x + y) - sin(y + x)" => "0");
     }
 
     #[test]

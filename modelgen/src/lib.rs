@@ -7,19 +7,22 @@
 //! emission graph [`ir`], which does the CSE) → [`emit`] / [`codegen`]
 //! (quote + prettyplease). The symbolic engine is [`expr`] (canonical
 //! hash-consed polynomials over symbols and sin/cos atoms), [`diff`] and
-//! [`rational`].
+//! [`rational`]; [`handle`] gives `Copy` expression handles with operators,
+//! [`scalar`] and [`planar`] the scalar trait and the planar vector the
+//! kinematics is written over, [`parse`] a small parser for one-line identities.
 //!
 //! ```
 //! use modelgen::expr::{Ctx, SymKind};
-//! let mut c = Ctx::new();
-//! let x = c.symbol("x", SymKind::Coordinate);
-//! let xe = c.sym(x);
-//! let s = c.sin(xe);
-//! let co = c.cos(xe);
-//! let s2 = c.mul(s, s);
-//! let c2 = c.mul(co, co);
-//! let one = c.add(s2, c2);
-//! assert_eq!(c.to_string(one), "1"); // sin² + cos² = 1 at construction
+//! use modelgen::planar::V2;
+//! let mut ctx = Ctx::new();
+//! let one = ctx.scoped(|s| {
+//!     let beta = s.var("beta", SymKind::Coordinate);
+//!     let a_L = V2::unit(beta);
+//!     assert!(a_L.dot(a_L.perp()).is_zero()); // cancels at construction
+//!     a_L.dot(a_L).id()
+//! });
+//! assert_eq!(ctx.to_string(one), "1"); // sin² + cos² = 1 at construction
+//! modelgen::assert_canon!("sin(x)^2 + cos(x)^2" => "1");
 //! ```
 
 // Index loops read like the matrix algebra they implement; float guards read like the folding rules.
@@ -32,13 +35,17 @@ pub mod description;
 pub mod diff;
 pub mod emit;
 pub mod expr;
+pub mod handle;
 pub mod ir;
 pub mod lower;
 pub mod mech;
 pub mod model;
+pub mod parse;
 pub mod partials;
+pub mod planar;
 pub mod rational;
 pub mod robot;
+pub mod scalar;
 pub mod sin_cos;
 
 use std::path::Path;
