@@ -25,6 +25,8 @@
 //! modelgen::assert_canon!("sin(x)^2 + cos(x)^2" => "1");
 //! ```
 
+// Drake's monogram names (`p_NH`: position of H in frame N) carry their frames in capitals.
+#![allow(non_snake_case)]
 // Index loops read like the matrix algebra they implement; float guards read like the folding rules.
 #![allow(clippy::needless_range_loop, clippy::redundant_guards, clippy::suspicious_arithmetic_impl)]
 

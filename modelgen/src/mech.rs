@@ -9,6 +9,8 @@
 //! `u` (Kane / Lagrange–d'Alembert). Nothing here knows about casters.
 
 use crate::expr::{Ctx, ExprId, Mono, SymId, SymKind};
+use crate::handle::{Expr, Scope};
+use crate::planar::V2;
 use crate::rational::Rational;
 use std::collections::{BTreeMap, HashMap};
 
@@ -17,6 +19,28 @@ use std::collections::{BTreeMap, HashMap};
 pub struct Coord {
     pub q: SymId,
     pub qdot: SymId,
+}
+
+impl Coord {
+    /// The coordinate `name`, with the rate symbol `{name}_dot`.
+    pub fn new(s: Scope, name: &str) -> Coord {
+        let q = s.symbol(name, SymKind::Coordinate);
+        let qdot = s.symbol(&format!("{name}_dot"), SymKind::Rate);
+        Coord { q, qdot }
+    }
+}
+
+/// `v = Σ_k ∂p/∂q_k q̇_k`: the velocity of a point along the coordinates, in the same frame.
+pub fn rate_of<'c>(coords: &[Coord], p: V2<Expr<'c>>) -> V2<Expr<'c>> {
+    let q: Vec<SymId> = coords.iter().map(|c| c.q).collect();
+    p.map(|e| {
+        let s = e.scope();
+        let v = s.with(|ctx| {
+            let qd: Vec<ExprId> = coords.iter().map(|c| ctx.sym(c.qdot)).collect();
+            ctx.time_derivative(e.id(), &q, &qd)
+        });
+        s.of(v)
+    })
 }
 
 /// One contribution `½ m |v|²` or `½ I ω²` to the kinetic energy.
@@ -29,11 +53,34 @@ pub enum KineticTerm {
     Rotation { name: String, inertia: ExprId, angle: ExprId },
 }
 
+impl KineticTerm {
+    /// A body of mass `m` at `p_N` (world frame), whose own frame has yaw `frame_angle`.
+    pub fn point_mass(name: impl Into<String>, m: Expr, p_N: V2<Expr>, frame_angle: Expr) -> KineticTerm {
+        KineticTerm::Translation {
+            name: name.into(),
+            mass: m.id(),
+            position: [p_N.x.id(), p_N.y.id()],
+            frame_angle: Some(frame_angle.id()),
+        }
+    }
+
+    /// An inertia `i` turning with `angle`.
+    pub fn rotor(name: impl Into<String>, i: Expr, angle: Expr) -> KineticTerm {
+        KineticTerm::Rotation { name: name.into(), inertia: i.id(), angle: angle.id() }
+    }
+}
+
 /// A velocity constraint `expr = 0`, linear in the rates.
 #[derive(Clone, Debug)]
 pub struct Constraint {
     pub name: String,
     pub expr: ExprId,
+}
+
+impl Constraint {
+    pub fn new(name: impl Into<String>, expr: Expr) -> Constraint {
+        Constraint { name: name.into(), expr: expr.id() }
+    }
 }
 
 pub struct System {

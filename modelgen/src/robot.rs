@@ -1,17 +1,53 @@
-//! The caster platform built from a robot description: coordinates, bodies
-//! (platform, steering links, wheels), and the no-slip constraints from which
-//! J_inx and J_ins are derived.
+//! The caster platform of a robot description, written like the mechanics
+//! (c3p-model.md §1; the same model as `tests/reference/dynamics_sympy.py`).
 //!
-//! Frames and names (c3p-model.md §1): world frame N; `p = (X, Y, φ)`;
-//! hip i at `H_i = (X, Y) + h·(cos(φ+α_i), sin(φ+α_i))`; leg heading
-//! `β_i = φ + θs_i`; rolling direction `w_i = (−sin β_i, cos β_i)`, axle
-//! `a_i = (cos β_i, sin β_i)`; wheel centre (and contact point) `C_i = H_i − d·w_i`,
-//! link CoM `L_i = H_i − e_l·d·w_i`.
+//! Frames (Drake monograms: `p_NH` is the position of H in N): world N, platform P at
+//! `p_NP = (X, Y)` with yaw φ, steering link L of caster i with yaw `β_i = φ + θs_i`, axle
+//! `a_L = (cos β, sin β)`, rolling direction `w_L = a_L` turned by +90°. Hip H on the platform at
+//! hip angle α_i, wheel centre C trailing the hip by d (above the contact point), link centre of
+//! mass Lo at `e_l·d` behind the hip. The wheel spins by θx_i about its axle.
 
 use crate::description::{Description, PHYSICAL};
-use crate::expr::{Ctx, ExprId, SymId, SymKind};
-use crate::mech::{Constraint, Coord, KineticTerm, System};
+use crate::expr::{Ctx, SymId, SymKind};
+use crate::mech::{rate_of, Constraint, Coord, KineticTerm, System};
+use crate::planar::V2;
+use crate::scalar::Scalar;
 use std::collections::BTreeMap;
+
+/// The lengths the kinematics reads.
+pub struct Geometry<S> {
+    pub h: S,
+    pub d: S,
+    pub r: S,
+    pub e_l: S,
+}
+
+/// The points and directions of one caster, for any [`Scalar`] (symbolic or `f64`).
+pub struct Caster<S> {
+    pub p_NH: V2<S>,
+    /// `β = φ + θs`, the yaw of the steering link L.
+    pub beta: S,
+    pub a_L: V2<S>,
+    pub w_L: V2<S>,
+    pub p_NC: V2<S>,
+    pub p_NLo: V2<S>,
+}
+
+impl<S: Scalar> Caster<S> {
+    /// The caster at hip angle `alpha` of the platform at `p_NP` with yaw `phi`, steered to `theta_s`.
+    pub fn new(g: &Geometry<S>, p_NP: V2<S>, phi: S, alpha: S, theta_s: S) -> Caster<S> {
+        let p_NH = p_NP + V2::polar(g.h, phi + alpha);
+        let beta = phi + theta_s;
+        let a_L = V2::unit(beta);
+        let w_L = a_L.perp();
+        Caster { p_NH, beta, a_L, w_L, p_NC: p_NH - g.d * w_L, p_NLo: p_NH - g.e_l * g.d * w_L }
+    }
+
+    /// No slip at the contact point below C (§2.1), given C's velocity: `[rolling, lateral] = 0`.
+    pub fn no_slip(&self, g: &Geometry<S>, v_NC: V2<S>, theta_x_dot: S) -> [S; 2] {
+        [v_NC.dot(self.w_L) - g.r * theta_x_dot, v_NC.dot(self.a_L)]
+    }
+}
 
 pub struct Robot {
     pub n_casters: usize,
@@ -27,109 +63,42 @@ pub struct Robot {
 
 impl Robot {
     pub fn build(ctx: &mut Ctx, desc: &Description) -> Robot {
-        let n = desc.casters.len();
-        let mut params = BTreeMap::new();
-        for (field, _, _) in PHYSICAL {
-            params.insert(field, ctx.symbol(field, SymKind::Param));
-        }
-        let mut coords = Vec::new();
-        let mut coord = |ctx: &mut Ctx, name: &str| {
-            let q = ctx.symbol(name, SymKind::Coordinate);
-            let qdot = ctx.symbol(&format!("{name}_dot"), SymKind::Rate);
-            coords.push(Coord { q, qdot });
-        };
-        for name in ["X", "Y", "phi"] {
-            coord(ctx, name);
-        }
-        for i in 1..=n {
-            coord(ctx, &format!("theta_s{i}"));
-        }
-        for i in 1..=n {
-            coord(ctx, &format!("theta_x{i}"));
-        }
-        let theta_s: Vec<usize> = (3..3 + n).collect();
-        let theta_x: Vec<usize> = (3 + n..3 + 2 * n).collect();
-        let p = |ctx: &mut Ctx, k: &str| ctx.sym(params[k]);
-        let (h, d, r) = (p(ctx, "h"), p(ctx, "d"), p(ctx, "r"));
-        let (m_p, i_p, m_w, i_wx, i_wz) = (p(ctx, "m_p"), p(ctx, "i_p"), p(ctx, "m_w"), p(ctx, "i_wx"), p(ctx, "i_wz"));
-        let (m_l, i_l, e_l) = (p(ctx, "m_l"), p(ctx, "i_l"), p(ctx, "e_l"));
-        let x = ctx.sym(coords[0].q);
-        let y = ctx.sym(coords[1].q);
-        let phi = ctx.sym(coords[2].q);
-
-        let mut terms = vec![
-            KineticTerm::Translation { name: "platform".into(), mass: m_p, position: [x, y], frame_angle: Some(phi) },
-            KineticTerm::Rotation { name: "platform yaw".into(), inertia: i_p, angle: phi },
-        ];
-        let mut constraints = Vec::new();
-        let mut alpha = Vec::new();
-        for (i, caster) in desc.casters.iter().enumerate() {
-            let a_rad = caster.alpha_deg.to_radians();
-            alpha.push(a_rad);
-            let alpha_i = ctx.symbol(&format!("alpha{}", i + 1), SymKind::Constant(a_rad));
-            let alpha_i = ctx.sym(alpha_i);
-            let hip_angle = ctx.add(phi, alpha_i); // φ + α_i
-            let theta_s_i = ctx.sym(coords[theta_s[i]].q);
-            let beta = ctx.add(phi, theta_s_i); // β_i = φ + θs_i
-            let theta_x_i = ctx.sym(coords[theta_x[i]].q);
-            // p_NoH_N: hip position in N.
-            let ch = ctx.cos(hip_angle);
-            let sh = ctx.sin(hip_angle);
-            let hx = ctx.mul(h, ch);
-            let hy = ctx.mul(h, sh);
-            let hip = [ctx.add(x, hx), ctx.add(y, hy)];
-            let (cb, sb) = (ctx.cos(beta), ctx.sin(beta));
-            let w = [ctx.neg(sb), cb];
-            let a = [cb, sb];
-            // Point at distance `k` behind the hip along −w: H − k·w.
-            let behind = |ctx: &mut Ctx, k: ExprId| -> [ExprId; 2] {
-                let kx = ctx.mul(k, w[0]);
-                let ky = ctx.mul(k, w[1]);
-                [ctx.sub(hip[0], kx), ctx.sub(hip[1], ky)]
-            };
-            let eld = ctx.mul(e_l, d);
-            let link = behind(ctx, eld);
-            let wheel = behind(ctx, d);
-            let k = i + 1;
-            terms.push(KineticTerm::Translation {
-                name: format!("link {k}"),
-                mass: m_l,
-                position: link,
-                frame_angle: Some(beta),
-            });
-            terms.push(KineticTerm::Rotation { name: format!("link {k} yaw"), inertia: i_l, angle: beta });
-            terms.push(KineticTerm::Translation {
-                name: format!("wheel {k}"),
-                mass: m_w,
-                position: wheel,
-                frame_angle: Some(beta),
-            });
-            terms.push(KineticTerm::Rotation { name: format!("wheel {k} yaw"), inertia: i_wz, angle: beta });
-            terms.push(KineticTerm::Rotation { name: format!("wheel {k} spin"), inertia: i_wx, angle: theta_x_i });
-            // No slip at the contact point below the wheel centre.
-            let sys_tmp = System { coords: coords.clone(), terms: vec![], constraints: vec![], independent: vec![] };
-            let vcx = sys_tmp.rate_of(ctx, wheel[0]);
-            let vcy = sys_tmp.rate_of(ctx, wheel[1]);
-            let dot = |ctx: &mut Ctx, u: [ExprId; 2]| {
-                let a0 = ctx.mul(vcx, u[0]);
-                let a1 = ctx.mul(vcy, u[1]);
-                ctx.add(a0, a1)
-            };
-            let along_w = dot(ctx, w);
-            let txd = ctx.sym(coords[theta_x[i]].qdot);
-            let roll = ctx.mul(r, txd);
-            let rolling = ctx.sub(along_w, roll);
-            let lateral = dot(ctx, a);
-            constraints.push(Constraint { name: format!("rolling {k}"), expr: rolling });
-            constraints.push(Constraint { name: format!("lateral {k}"), expr: lateral });
-        }
-        Robot {
-            n_casters: n,
-            system: System { coords, terms, constraints, independent: vec![0, 1, 2] },
-            params,
-            alpha,
-            theta_s,
-            theta_x,
-        }
+        ctx.scoped(|s| {
+            let n = desc.casters.len();
+            let params: BTreeMap<_, _> = PHYSICAL.iter().map(|&(f, _, _)| (f, s.symbol(f, SymKind::Param))).collect();
+            let names = ["X", "Y", "phi"].map(String::from).into_iter();
+            let names =
+                names.chain((1..=n).map(|i| format!("theta_s{i}"))).chain((1..=n).map(|i| format!("theta_x{i}")));
+            let coords: Vec<Coord> = names.map(|q| Coord::new(s, &q)).collect();
+            let (theta_s, theta_x): (Vec<usize>, Vec<usize>) = ((3..3 + n).collect(), (3 + n..3 + 2 * n).collect());
+            let q = |k: usize| s.sym(coords[k].q);
+            let [h, d, r, m_p, i_p, m_w, i_wx, i_wz, m_l, i_l, e_l] =
+                ["h", "d", "r", "m_p", "i_p", "m_w", "i_wx", "i_wz", "m_l", "i_l", "e_l"].map(|k| s.sym(params[k]));
+            let g = Geometry { h, d, r, e_l };
+            let (p_NP, phi) = (V2::new(q(0), q(1)), q(2));
+            let mut terms =
+                vec![KineticTerm::point_mass("platform", m_p, p_NP, phi), KineticTerm::rotor("platform yaw", i_p, phi)];
+            let mut constraints = Vec::new();
+            let alpha: Vec<f64> = desc.casters.iter().map(|c| c.alpha_deg.to_radians()).collect();
+            for i in 0..n {
+                let k = i + 1;
+                let alpha_i = s.constant(&format!("alpha{k}"), alpha[i]);
+                let (theta_s_i, theta_x_i) = (q(theta_s[i]), q(theta_x[i]));
+                let c = Caster::new(&g, p_NP, phi, alpha_i, theta_s_i);
+                terms.extend([
+                    KineticTerm::point_mass(format!("link {k}"), m_l, c.p_NLo, c.beta),
+                    KineticTerm::rotor(format!("link {k} yaw"), i_l, c.beta),
+                    KineticTerm::point_mass(format!("wheel {k}"), m_w, c.p_NC, c.beta),
+                    KineticTerm::rotor(format!("wheel {k} yaw"), i_wz, c.beta),
+                    KineticTerm::rotor(format!("wheel {k} spin"), i_wx, theta_x_i),
+                ]);
+                let v_NC = rate_of(&coords, c.p_NC);
+                let [rolling, lateral] = c.no_slip(&g, v_NC, s.sym(coords[theta_x[i]].qdot));
+                constraints.push(Constraint::new(format!("rolling {k}"), rolling));
+                constraints.push(Constraint::new(format!("lateral {k}"), lateral));
+            }
+            let system = System { coords, terms, constraints, independent: vec![0, 1, 2] };
+            Robot { n_casters: n, system, params, alpha, theta_s, theta_x }
+        })
     }
 }
