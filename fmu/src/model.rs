@@ -15,7 +15,7 @@ pub const I_PDOT: usize = N_Q;
 /// Offset of the PI integrator in the state vector.
 pub const I_EINT: usize = N_Q + 3;
 
-/// Defaults of the non-physics parameters (robots/c3p.toml `[parameters]`; a test checks them).
+/// Defaults of the non-physics parameters (robots/c3p.toml `[parameters.runtime]`; a test checks them).
 pub const DEFAULT_K_P: f64 = 4.0;
 pub const DEFAULT_K_I: f64 = 4.0;
 pub const DEFAULT_LAMBDA2: f64 = 1.0e-2;

@@ -306,14 +306,16 @@ fn non_physics_defaults_equal_robot_description() {
     for line in toml.lines() {
         let line = line.split('#').next().unwrap().trim();
         if line.starts_with('[') {
-            in_params = line == "[parameters]";
+            in_params = line.starts_with("[parameters.");
             continue;
         }
         let Some((k, v)) = line.split_once('=') else { continue };
         if !in_params {
             continue;
         }
-        let v: f64 = v.trim().parse().unwrap();
+        // `name = { value = 0.343, unit = "m", ... }`
+        let v = v.split_once("value =").expect("`value =` in a parameter").1;
+        let v: f64 = v.split(',').next().unwrap().trim().parse().unwrap();
         let ours = match k.trim() {
             "K_p" => d.k_p,
             "K_i" => d.k_i,

@@ -2,7 +2,7 @@
 //! Rust, formatted by prettyplease, with a header giving the description's
 //! hash and the operation counts. Byte-for-byte deterministic.
 
-use crate::description::{Description, PHYSICAL};
+use crate::description::Description;
 use crate::emit;
 use crate::{codegen_jacobian, codegen_loop_jacobian};
 use crate::ir::{Ir, Node};
@@ -48,8 +48,8 @@ fn hex(bytes: &[u8]) -> String {
 pub(crate) fn setup<'a>(model: &'a Model, rates: Rates) -> Lower<'a> {
     let ctx = &model.ctx;
     let mut lw = Lower::new(ctx);
-    for (field, sym) in &model.robot.params {
-        lw.bind_input(*sym, &format!("p.{field}"));
+    for (param, sym) in &model.robot.params {
+        lw.bind_input(*sym, &format!("p.{}", param.field()));
     }
     let sys = &model.robot.system;
     for (k, c) in sys.coords.iter().enumerate() {
@@ -378,22 +378,27 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
     let description_hash = hex(&Sha256::digest(desc_bytes));
 
     let alpha: Vec<TokenStream> = model.robot.alpha.iter().map(|&a| emit::float_literal(a)).collect();
-    let fields: Vec<_> = PHYSICAL
+    let physical = &desc.parameters.physical;
+    let ids: Vec<_> = physical.iter().map(|p| format_ident!("{}", p.field())).collect();
+    let fields: Vec<_> = physical
         .iter()
-        .map(|(f, fmu, unit)| {
-            let id = format_ident!("{}", f);
-            let doc = format!("`{fmu}` [{unit}]");
+        .zip(&ids)
+        .map(|(p, id)| {
+            let doc = format!("`{}` [{}]", p.name, p.unit);
             quote!(#[doc = #doc] pub #id: f64,)
         })
         .collect();
-    let defaults: Vec<_> = PHYSICAL
+    let values: Vec<_> = physical.iter().map(|p| emit::float_literal(p.value)).collect();
+    let table: Vec<_> = physical
         .iter()
-        .map(|(f, _, _)| {
-            let id = format_ident!("{}", f);
-            let v = emit::float_literal(desc.parameters.physical(f));
-            quote!(#id: #v,)
+        .zip(&values)
+        .map(|(p, v)| {
+            let (name, unit, about) = (&p.name, &p.unit, &p.description);
+            quote!(ParamInfo { name: #name, unit: #unit, default: #v, description: #about })
         })
         .collect();
+    let n_params = proc_macro2::Literal::usize_unsuffixed(physical.len());
+    let index = (0..physical.len()).map(proc_macro2::Literal::usize_unsuffixed);
     let n_q = proc_macro2::Literal::usize_unsuffixed(3 + 2 * n);
     let mr_hr_ops = proc_macro2::Literal::usize_unsuffixed(ops.get("mr_hr"));
     let rhs_ops = proc_macro2::Literal::usize_unsuffixed(ops.get("rhs"));
@@ -436,12 +441,36 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
 
         impl Params {
             /// The `[parameters]` of the robot description.
-            pub const DEFAULT: Params = Params { #(#defaults)* };
+            pub const DEFAULT: Params = Params { #(#ids: #values,)* };
+
+            /// The values, in the order of [`PARAMS`].
+            pub const fn to_array(&self) -> [f64; N_PARAMS] { [#(self.#ids),*] }
+
+            /// The parameters with values `v`, in the order of [`PARAMS`].
+            pub const fn from_array(v: [f64; N_PARAMS]) -> Params { Params { #(#ids: v[#index],)* } }
         }
 
         impl Default for Params {
             fn default() -> Params { Params::DEFAULT }
         }
+
+        /// Number of physical parameters (fields of [`Params`]).
+        pub const N_PARAMS: usize = #n_params;
+
+        /// One physical parameter of the robot description.
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct ParamInfo {
+            /// FMU name.
+            pub name: &'static str,
+            pub unit: &'static str,
+            /// The value in [`Params::DEFAULT`].
+            pub default: f64,
+            pub description: &'static str,
+        }
+
+        /// The physical parameters of the robot description, in the order of the fields of
+        /// [`Params`] (and of [`PARAM_NAMES`]).
+        pub const PARAMS: [ParamInfo; N_PARAMS] = [#(#table),*];
 
         /// Output of [`rhs`].
         #[derive(Clone, Copy, Debug, PartialEq)]

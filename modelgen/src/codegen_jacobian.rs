@@ -398,8 +398,8 @@ pub(crate) fn parameter_dependencies(model: &mut Model, parts: &Partials) -> Tok
         })
         .collect();
     let det = model.det_j_inx_dependencies();
-    let names = crate::description::PHYSICAL.iter().map(|(_, fmu, _)| *fmu);
-    let n = proc_macro2::Literal::usize_unsuffixed(crate::description::PHYSICAL.len());
+    let names = model.robot.params.iter().map(|(p, _)| p.name.as_str());
+    let n = proc_macro2::Literal::usize_unsuffixed(model.robot.params.len());
     quote! {
         /// FMU names of the physical parameters, in the order of [`PARAM_DEPS`].
         pub const PARAM_NAMES: [&str; #n] = [#(#names),*];

@@ -1,39 +1,57 @@
 //! The robot description (`robots/*.toml`): parsing and validation.
 //!
-//! Every error names the file, the key and what is wrong; nothing here panics
-//! on bad input.
+//! Every parameter is `name = { value, unit, description, range? }` under
+//! `[parameters.physical]` (the symbols of the equations of motion) or
+//! `[parameters.runtime]` (controller and solver settings of the FMU). The
+//! physical ones, in their order in the file, become the fields of the
+//! generated `Params` and its `PARAMS` table: adding one to the file needs no
+//! edit here. Every error names the file, the key and what is wrong; nothing
+//! here panics on bad input.
 
 use serde::Deserialize;
 use std::path::Path;
 
-/// Default values of the FMU parameters (names as in fmu-interface.md).
+/// One parameter: FMU name, default value, unit, meaning and admissible range.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
+pub struct Param {
+    /// The key in the description (the FMU name, e.g. `M_p`).
+    #[serde(skip)]
+    pub name: String,
+    /// The default value.
+    pub value: f64,
+    pub unit: String,
+    pub description: String,
+    /// Closed admissible interval; without one the value must be > 0.
+    #[serde(default)]
+    pub range: Option<[f64; 2]>,
+}
+
+impl Param {
+    /// The Rust field of the generated `Params`: the name in lower case (`M_p` → `m_p`).
+    pub fn field(&self) -> String {
+        self.name.to_lowercase()
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
 pub struct Parameters {
-    pub h: f64,
-    pub d: f64,
-    pub r: f64,
-    #[serde(rename = "M_p")]
-    pub m_p: f64,
-    #[serde(rename = "I_p")]
-    pub i_p: f64,
-    pub m_w: f64,
-    #[serde(rename = "I_wx")]
-    pub i_wx: f64,
-    #[serde(rename = "I_wz")]
-    pub i_wz: f64,
-    pub m_l: f64,
-    #[serde(rename = "I_l")]
-    pub i_l: f64,
-    pub e_l: f64,
-    #[serde(rename = "K_p")]
-    pub k_p: f64,
-    #[serde(rename = "K_i")]
-    pub k_i: f64,
-    pub lambda2: f64,
-    pub rel_tol: f64,
-    pub abs_tol: f64,
-    pub max_step: f64,
+    /// In the order of the description.
+    pub physical: Vec<Param>,
+    pub runtime: Vec<Param>,
+}
+
+impl Parameters {
+    /// The parameter called `name` (FMU name), physical or runtime.
+    pub fn get(&self, name: &str) -> Option<&Param> {
+        self.physical.iter().chain(&self.runtime).find(|p| p.name == name)
+    }
+
+    /// The default of the parameter called `name`; panics if there is none (for tests and
+    /// code that has checked the names).
+    pub fn value(&self, name: &str) -> f64 {
+        self.get(name).unwrap_or_else(|| panic!("no parameter {name}")).value
+    }
 }
 
 #[derive(Clone, Debug, Deserialize, PartialEq)]
@@ -43,70 +61,40 @@ pub struct Caster {
     pub alpha_deg: f64,
 }
 
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Description {
     pub name: String,
     pub parameters: Parameters,
     pub casters: Vec<Caster>,
 }
 
-/// The physical parameters that become runtime fields of the generated `Params`,
-/// as (field name in Rust, FMU name, unit).
-pub const PHYSICAL: [(&str, &str, &str); 11] = [
-    ("h", "h", "m"),
-    ("d", "d", "m"),
-    ("r", "r", "m"),
-    ("m_p", "M_p", "kg"),
-    ("i_p", "I_p", "kg.m2"),
-    ("m_w", "m_w", "kg"),
-    ("i_wx", "I_wx", "kg.m2"),
-    ("i_wz", "I_wz", "kg.m2"),
-    ("m_l", "m_l", "kg"),
-    ("i_l", "I_l", "kg.m2"),
-    ("e_l", "e_l", "1"),
-];
+/// The file as written (tables keep their order: `toml` with `preserve_order`).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Raw {
+    name: String,
+    parameters: RawParameters,
+    casters: Vec<Caster>,
+}
 
-impl Parameters {
-    /// Value of a physical parameter by its Rust field name.
-    pub fn physical(&self, field: &str) -> f64 {
-        match field {
-            "h" => self.h,
-            "d" => self.d,
-            "r" => self.r,
-            "m_p" => self.m_p,
-            "i_p" => self.i_p,
-            "m_w" => self.m_w,
-            "i_wx" => self.i_wx,
-            "i_wz" => self.i_wz,
-            "m_l" => self.m_l,
-            "i_l" => self.i_l,
-            "e_l" => self.e_l,
-            _ => panic!("unknown physical parameter {field}"),
-        }
-    }
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawParameters {
+    physical: toml::Table,
+    runtime: toml::Table,
+}
 
-    fn all(&self) -> [(&'static str, f64); 17] {
-        [
-            ("h", self.h),
-            ("d", self.d),
-            ("r", self.r),
-            ("M_p", self.m_p),
-            ("I_p", self.i_p),
-            ("m_w", self.m_w),
-            ("I_wx", self.i_wx),
-            ("I_wz", self.i_wz),
-            ("m_l", self.m_l),
-            ("I_l", self.i_l),
-            ("e_l", self.e_l),
-            ("K_p", self.k_p),
-            ("K_i", self.k_i),
-            ("lambda2", self.lambda2),
-            ("rel_tol", self.rel_tol),
-            ("abs_tol", self.abs_tol),
-            ("max_step", self.max_step),
-        ]
-    }
+fn params(table: toml::Table, section: &str) -> Result<Vec<Param>, String> {
+    table
+        .into_iter()
+        .map(|(name, v)| {
+            let mut p: Param = v.try_into().map_err(|e: toml::de::Error| {
+                format!("key `parameters.{section}.{name}`: {}", e.message().trim_end())
+            })?;
+            p.name = name;
+            Ok(p)
+        })
+        .collect()
 }
 
 impl Description {
@@ -118,7 +106,12 @@ impl Description {
     }
 
     pub fn parse(text: &str) -> Result<Description, String> {
-        let d: Description = toml::from_str(text).map_err(|e| e.to_string().trim_end().to_string())?;
+        let raw: Raw = toml::from_str(text).map_err(|e| e.to_string().trim_end().to_string())?;
+        let parameters = Parameters {
+            physical: params(raw.parameters.physical, "physical")?,
+            runtime: params(raw.parameters.runtime, "runtime")?,
+        };
+        let d = Description { name: raw.name, parameters, casters: raw.casters };
         d.validate()?;
         Ok(d)
     }
@@ -127,27 +120,29 @@ impl Description {
         if self.name.trim().is_empty() {
             return Err("key `name`: must not be empty".into());
         }
-        for (k, v) in self.parameters.all() {
-            if !v.is_finite() {
-                return Err(format!("key `parameters.{k}` = {v}: must be finite"));
-            }
-        }
-        let p = &self.parameters;
-        for (k, v) in [("h", p.h), ("d", p.d), ("r", p.r), ("M_p", p.m_p), ("I_p", p.i_p), ("m_w", p.m_w)]
-            .into_iter()
-            .chain([("I_wx", p.i_wx), ("I_wz", p.i_wz), ("m_l", p.m_l), ("I_l", p.i_l)])
-            .chain([("rel_tol", p.rel_tol), ("abs_tol", p.abs_tol), ("max_step", p.max_step)])
-        {
-            if v <= 0.0 {
-                return Err(format!("key `parameters.{k}` = {v}: must be > 0"));
-            }
-        }
-        if !(0.0..=1.0).contains(&p.e_l) {
-            return Err(format!("key `parameters.e_l` = {}: must lie in [0, 1]", p.e_l));
-        }
-        for (k, v) in [("K_p", p.k_p), ("K_i", p.k_i), ("lambda2", p.lambda2)] {
-            if v < 0.0 {
-                return Err(format!("key `parameters.{k}` = {v}: must be >= 0"));
+        let sections = [("physical", &self.parameters.physical), ("runtime", &self.parameters.runtime)];
+        for (section, list) in sections {
+            for (i, p) in list.iter().enumerate() {
+                let key = format!("parameters.{section}.{}", p.name);
+                let ident = p.name.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+                    && p.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+                if !ident {
+                    return Err(format!("key `{key}`: a name is a letter, then letters, digits and `_`"));
+                }
+                if let Some(o) = list[..i].iter().find(|o| o.field() == p.field()) {
+                    return Err(format!("key `{key}`: same field `{}` as `{}`", p.field(), o.name));
+                }
+                let v = p.value;
+                if !v.is_finite() {
+                    return Err(format!("key `{key}` = {v}: must be finite"));
+                }
+                match p.range {
+                    Some([lo, hi]) if !(lo <= v && v <= hi) => {
+                        return Err(format!("key `{key}` = {v}: must lie in [{lo}, {hi}]"));
+                    }
+                    None if v <= 0.0 => return Err(format!("key `{key}` = {v}: must be > 0")),
+                    _ => {}
+                }
             }
         }
         if self.casters.len() < 3 {
@@ -177,31 +172,45 @@ mod tests {
     const GOOD: &str = include_str!("../../robots/c3p.toml");
 
     #[test]
-    fn the_c3p_description_parses() {
+    fn the_c3p_description_parses_in_order() {
         let d = Description::parse(GOOD).unwrap();
         assert_eq!(d.casters.len(), 3);
-        assert_eq!(d.parameters.h, 0.343);
+        assert_eq!(d.parameters.value("h"), 0.343);
+        let names: Vec<&str> = d.parameters.physical.iter().map(|p| p.name.as_str()).collect();
+        assert_eq!(names, ["h", "d", "r", "M_p", "I_p", "m_w", "I_wx", "I_wz", "m_l", "I_l", "e_l"]);
+        assert_eq!(d.parameters.get("I_p").unwrap().unit, "kg.m2");
+        assert_eq!(d.parameters.runtime.len(), 6);
     }
 
     #[test]
     fn errors_name_the_key_and_the_problem() {
-        let bad = GOOD.replace("d = 0.04 ", "d = -0.04 ");
+        let bad = GOOD.replace(
+            "value = 0.04,   unit = \"m\",     description = \"caster",
+            "value = -0.04, unit = \"m\", description = \"caster",
+        );
         let e = Description::parse(&bad).unwrap_err();
-        assert!(e.contains("parameters.d") && e.contains("> 0"), "{e}");
-        let bad = GOOD.replace("e_l = 0.5", "e_l = 1.5");
+        assert!(e.contains("parameters.physical.d") && e.contains("> 0"), "{e}");
+        let bad = GOOD.replace("value = 0.5,    unit = \"1\"", "value = 1.5, unit = \"1\"");
         let e = Description::parse(&bad).unwrap_err();
         assert!(e.contains("e_l") && e.contains("[0, 1]"), "{e}");
-        let bad = GOOD.replace("m_w = 0.5", "m_w = \"heavy\"");
+        let bad = GOOD.replace("value = 0.5,    unit = \"kg\"", "value = \"heavy\", unit = \"kg\"");
         let e = Description::parse(&bad).unwrap_err();
         assert!(e.contains("m_w"), "{e}");
-        let bad = GOOD.replace("I_l = 1.0e-3", "I_l = 1.0e-3\nbogus = 1.0");
+        let bad =
+            GOOD.replace("unit = \"kg.m2\", description = \"wheel spin", "unit = \"kg.m2\", about = \"wheel spin");
         let e = Description::parse(&bad).unwrap_err();
-        assert!(e.contains("bogus"), "{e}");
+        assert!(e.contains("I_wx") && e.contains("about"), "{e}");
+        let bad = GOOD.replace(
+            "[parameters.runtime]",
+            "m_P = { value = 1.0, unit = \"kg\", description = \"x\" }\n[parameters.runtime]",
+        );
+        let e = Description::parse(&bad).unwrap_err();
+        assert!(e.contains("m_P") && e.contains("m_p"), "{e}");
         let bad = GOOD.replace("alpha_deg = 150.0", "alpha_deg = 30.0");
         let e = Description::parse(&bad).unwrap_err();
         assert!(e.contains("casters[1]"), "{e}");
-        let bad = GOOD.replace("r = 0.04", "");
+        let bad = GOOD.replace("[[casters]]\nalpha_deg = 270.0\n", "");
         let e = Description::parse(&bad).unwrap_err();
-        assert!(e.contains("`r`") || e.contains("r"), "{e}");
+        assert!(e.contains("at least 3"), "{e}");
     }
 }

@@ -29,7 +29,7 @@ pub struct Model {
 impl Model {
     pub fn derive(desc: &Description) -> Result<Model, String> {
         let mut ctx = Ctx::new();
-        let robot = Robot::build(&mut ctx, desc);
+        let robot = Robot::build(&mut ctx, desc)?;
         let sys = &robot.system;
         let t = mech::kinetic_energy(&mut ctx, sys);
         let m = mech::mass_matrix(&mut ctx, sys, t);

@@ -61,10 +61,10 @@ impl Model {
         self.ctx.sum(parts)
     }
 
-    /// Which physical parameters (in [`PHYSICAL`](crate::description::PHYSICAL) order) any of
+    /// Which physical parameters (in the description's order) any of
     /// `exprs` depends on, with the intermediates expanded.
     pub fn parameter_dependencies(&mut self, exprs: &[ExprId]) -> Vec<bool> {
-        let syms: Vec<SymId> = crate::description::PHYSICAL.iter().map(|(f, _, _)| self.robot.params[f]).collect();
+        let syms: Vec<SymId> = self.robot.params.iter().map(|&(_, s)| s).collect();
         let expanded: Vec<ExprId> = exprs.iter().map(|&e| self.expand_intermediates(e)).collect();
         syms.iter().map(|&s| expanded.iter().any(|&e| self.ctx.depends_on(e, s))).collect()
     }

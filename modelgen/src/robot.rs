@@ -7,7 +7,7 @@
 //! hip angle α_i, wheel centre C trailing the hip by d (above the contact point), link centre of
 //! mass Lo at `e_l·d` behind the hip. The wheel spins by θx_i about its axle.
 
-use crate::description::{Description, PHYSICAL};
+use crate::description::{Description, Param};
 use crate::expr::{Ctx, SymId, SymKind};
 use crate::mech::{rate_of, Constraint, Coord, KineticTerm, System};
 use crate::planar::V2;
@@ -49,11 +49,14 @@ impl<S: Scalar> Caster<S> {
     }
 }
 
+/// The physical parameters (fields) the caster model reads; the description may have more.
+pub const USES: [&str; 11] = ["h", "d", "r", "m_p", "i_p", "m_w", "i_wx", "i_wz", "m_l", "i_l", "e_l"];
+
 pub struct Robot {
     pub n_casters: usize,
     pub system: System,
-    /// Parameter symbols by Rust field name.
-    pub params: BTreeMap<&'static str, SymId>,
+    /// The physical parameters of the description, in its order, with their symbols.
+    pub params: Vec<(Param, SymId)>,
     /// Hip angles, in radians.
     pub alpha: Vec<f64>,
     /// Coordinate indices: X, Y, φ, then θs_1..N, then θx_1..N.
@@ -62,18 +65,28 @@ pub struct Robot {
 }
 
 impl Robot {
-    pub fn build(ctx: &mut Ctx, desc: &Description) -> Robot {
-        ctx.scoped(|s| {
+    /// The symbol of the physical parameter with Rust field `field`.
+    pub fn param(&self, field: &str) -> SymId {
+        self.params.iter().find(|(p, _)| p.field() == field).unwrap_or_else(|| panic!("no parameter {field}")).1
+    }
+
+    pub fn build(ctx: &mut Ctx, desc: &Description) -> Result<Robot, String> {
+        let physical = &desc.parameters.physical;
+        if let Some(f) = USES.iter().find(|&&f| !physical.iter().any(|p| p.field() == f)) {
+            return Err(format!("key `parameters.physical`: the caster model needs `{f}`"));
+        }
+        Ok(ctx.scoped(|s| {
             let n = desc.casters.len();
-            let params: BTreeMap<_, _> = PHYSICAL.iter().map(|&(f, _, _)| (f, s.symbol(f, SymKind::Param))).collect();
+            let params: Vec<(Param, SymId)> =
+                physical.iter().map(|p| (p.clone(), s.symbol(&p.field(), SymKind::Param))).collect();
+            let by_field: BTreeMap<String, SymId> = params.iter().map(|(p, s)| (p.field(), *s)).collect();
             let names = ["X", "Y", "phi"].map(String::from).into_iter();
             let names =
                 names.chain((1..=n).map(|i| format!("theta_s{i}"))).chain((1..=n).map(|i| format!("theta_x{i}")));
             let coords: Vec<Coord> = names.map(|q| Coord::new(s, &q)).collect();
             let (theta_s, theta_x): (Vec<usize>, Vec<usize>) = ((3..3 + n).collect(), (3 + n..3 + 2 * n).collect());
             let q = |k: usize| s.sym(coords[k].q);
-            let [h, d, r, m_p, i_p, m_w, i_wx, i_wz, m_l, i_l, e_l] =
-                ["h", "d", "r", "m_p", "i_p", "m_w", "i_wx", "i_wz", "m_l", "i_l", "e_l"].map(|k| s.sym(params[k]));
+            let [h, d, r, m_p, i_p, m_w, i_wx, i_wz, m_l, i_l, e_l] = USES.map(|k| s.sym(by_field[k]));
             let g = Geometry { h, d, r, e_l };
             let (p_NP, phi) = (V2::new(q(0), q(1)), q(2));
             let mut terms =
@@ -99,6 +112,6 @@ impl Robot {
             }
             let system = System { coords, terms, constraints, independent: vec![0, 1, 2] };
             Robot { n_casters: n, system, params, alpha, theta_s, theta_x }
-        })
+        }))
     }
 }

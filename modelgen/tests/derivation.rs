@@ -64,19 +64,7 @@ fn generated_code_matches_the_unsimplified_derivation_at_100_random_states() {
     for k in 0..100 {
         let s = sample(&mut rng, 3, k % 2 == 1, &desc);
         let e = env(&m, &s, None);
-        let p = g::Params {
-            h: s.params[0].1,
-            d: s.params[1].1,
-            r: s.params[2].1,
-            m_p: s.params[3].1,
-            i_p: s.params[4].1,
-            m_w: s.params[5].1,
-            i_wx: s.params[6].1,
-            i_wz: s.params[7].1,
-            m_l: s.params[8].1,
-            i_l: s.params[9].1,
-            e_l: s.params[10].1,
-        };
+        let p = g::Params::from_array(s.params.iter().map(|x| x.1).collect::<Vec<_>>().try_into().unwrap());
         let q: [f64; 9] = s.q.clone().try_into().unwrap();
         let (gmr, ghr) = g::mr_hr(&p, &q, &s.pdot);
         let want_mr: Vec<f64> = mr.iter().flatten().map(|&x| eval(&m, x, &e)).collect();

@@ -62,13 +62,19 @@ impl Scalar for Dual {
     }
 }
 
+/// The lengths of the C3P description.
+fn lengths() -> Geometry<f64> {
+    let p = c3p().parameters;
+    Geometry { h: p.value("h"), d: p.value("d"), r: p.value("r"), e_l: p.value("e_l") }
+}
+
 fn close(a: f64, b: f64) -> bool {
     (a - b).abs() < 1e-13 * (1.0 + b.abs())
 }
 
 #[test]
 fn positions_are_the_closed_forms_of_the_spec() {
-    let p = c3p().parameters;
+    let p = lengths();
     let g = Geometry { h: p.h, d: p.d, r: p.r, e_l: p.e_l };
     let mut rng = Rng(3);
     for _ in 0..100 {
@@ -94,7 +100,7 @@ fn positions_are_the_closed_forms_of_the_spec() {
 
 #[test]
 fn the_spec_jacobians_satisfy_the_no_slip_constraints_of_the_description() {
-    let p = c3p().parameters;
+    let p = lengths();
     let g = Geometry { h: c(p.h), d: c(p.d), r: c(p.r), e_l: c(p.e_l) };
     let mut rng = Rng(5);
     for _ in 0..200 {

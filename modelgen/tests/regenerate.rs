@@ -15,7 +15,7 @@ fn lit(v: &[f64]) -> String {
 }
 
 /// Rust source of a test that checks the emitted functions at a few states.
-fn self_check_source(desc: &Description) -> String {
+fn self_check_source(desc: &Description, extra: &str) -> String {
     let mut m = Model::derive(desc).unwrap();
     let n = m.n_casters();
     let (mr, hr) = m.reduced_plain();
@@ -36,7 +36,7 @@ fn self_check_source(desc: &Description) -> String {
         let pv: Vec<f64> = s.params.iter().map(|x| x.1).collect();
         writeln!(src, "    {{").unwrap();
         writeln!(src, "        let v = {};", lit(&pv)).unwrap();
-        writeln!(src, "        let p = Params {{ h: v[0], d: v[1], r: v[2], m_p: v[3], i_p: v[4], m_w: v[5], i_wx: v[6], i_wz: v[7], m_l: v[8], i_l: v[9], e_l: v[10] }};").unwrap();
+        writeln!(src, "        let p = Params::from_array(v);").unwrap();
         writeln!(src, "        let q: [f64; N_Q] = {};", lit(&s.q)).unwrap();
         writeln!(src, "        let pdot = {};", lit(&s.pdot)).unwrap();
         writeln!(src, "        let (mr, hr) = mr_hr(&p, &q, &pdot);").unwrap();
@@ -56,18 +56,25 @@ fn self_check_source(desc: &Description) -> String {
         writeln!(src, "        }}").unwrap();
         writeln!(src, "    }}").unwrap();
     }
+    src.push_str(extra);
     src.push_str("}\n");
     src
 }
 
 fn regenerate_build_and_check(desc: &Description, tag: &str) {
     let g = modelgen::codegen::generate(desc, format!("{desc:?}").as_bytes(), tag).unwrap();
-    assert!(g.source.contains(&format!("pub const N_CASTERS: usize = {}", desc.casters.len())));
+    build_and_check(&g.source, desc, tag, "");
+}
+
+/// Writes `source` as a crate, with the self-check against `desc` plus the test lines `extra`,
+/// and runs its tests.
+fn build_and_check(source: &str, desc: &Description, tag: &str, extra: &str) {
+    assert!(source.contains(&format!("pub const N_CASTERS: usize = {}", desc.casters.len())));
     let dir = std::env::temp_dir().join(format!("modelgen-regen-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    modelgen::write_crate(&dir, &g.source, "c3p-generated").unwrap();
+    modelgen::write_crate(&dir, source, "c3p-generated").unwrap();
     std::fs::create_dir_all(dir.join("tests")).unwrap();
-    std::fs::write(dir.join("tests/self_check.rs"), self_check_source(desc)).unwrap();
+    std::fs::write(dir.join("tests/self_check.rs"), self_check_source(desc, extra)).unwrap();
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = Command::new(cargo)
         .args(["test", "--offline", "--quiet"])
@@ -89,4 +96,21 @@ fn other_hip_angles_regenerate_and_check() {
 #[test]
 fn a_four_caster_platform_regenerates_and_checks() {
     regenerate_build_and_check(&with_hips(&[45.0, 135.0, 225.0, 315.0]), "c4p");
+}
+
+#[test]
+fn a_parameter_added_to_the_description_reaches_the_generated_code() {
+    // A temporary copy of robots/c3p.toml with one more physical parameter, through `modelgen::run`.
+    let text = include_str!("../../robots/c3p.toml").replace(
+        "\n# Controller and solver",
+        "K_bump = { value = 7.5, unit = \"N/m\", description = \"bumper stiffness\" }\n\n# Controller and solver",
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("c3p-bump.toml");
+    std::fs::write(&path, &text).unwrap();
+    let report = modelgen::run(&path).unwrap();
+    assert_eq!(report.generated.model_hash, c3p_generated::MODEL_HASH, "an unused parameter changes no equation");
+    let desc = Description::parse(&text).unwrap();
+    let extra = "    assert_eq!(N_PARAMS, 12);\n    assert_eq!(Params::DEFAULT.k_bump, 7.5);\n    assert_eq!(PARAMS[11], ParamInfo { name: \"K_bump\", unit: \"N/m\", default: 7.5, description: \"bumper stiffness\" });\n    assert_eq!(PARAM_NAMES[11], \"K_bump\");\n    assert_eq!(Params::from_array(Params::DEFAULT.to_array()), Params::DEFAULT);\n    assert!(!PARAM_DEPS.m_r[11] && PARAM_DEPS.m_r[3]);\n";
+    build_and_check(&report.generated.source, &desc, "added-param", extra);
 }

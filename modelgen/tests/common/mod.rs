@@ -1,7 +1,7 @@
 //! Shared helpers of the modelgen integration tests.
 #![allow(dead_code)]
 
-use modelgen::description::{Description, PHYSICAL};
+use modelgen::description::Description;
 use modelgen::expr::ExprId;
 use modelgen::model::Model;
 
@@ -32,26 +32,25 @@ pub fn with_hips(alpha_deg: &[f64]) -> Description {
     d
 }
 
-/// One random state and parameter set.
+/// One random state and parameter set (parameters by Rust field, in the description's order).
 pub struct Sample {
-    pub params: Vec<(&'static str, f64)>,
+    pub params: Vec<(String, f64)>,
     pub q: Vec<f64>,
     pub pdot: [f64; 3],
 }
 
 pub fn sample(rng: &mut Rng, n_casters: usize, random_params: bool, defaults: &Description) -> Sample {
-    let params = PHYSICAL
+    let params = defaults
+        .parameters
+        .physical
         .iter()
-        .map(|(f, _, _)| {
-            let v = defaults.parameters.physical(f);
-            let v = if !random_params {
-                v
-            } else if *f == "e_l" {
-                rng.range(0.0, 1.0)
-            } else {
-                v * rng.range(0.5, 2.0)
+        .map(|p| {
+            let v = match p.range {
+                _ if !random_params => p.value,
+                Some([lo, hi]) => rng.range(lo, hi),
+                None => p.value * rng.range(0.5, 2.0),
             };
-            (*f, v)
+            (p.field(), v)
         })
         .collect();
     let mut q = vec![rng.range(-2.0, 2.0), rng.range(-2.0, 2.0), rng.range(-3.2, 3.2)];
@@ -68,7 +67,7 @@ pub fn sample(rng: &mut Rng, n_casters: usize, random_params: bool, defaults: &D
 pub fn env(model: &Model, s: &Sample, qdot_all: Option<&[f64]>) -> Vec<f64> {
     let mut env = vec![0.0; model.ctx.n_syms()];
     for (f, v) in &s.params {
-        env[model.robot.params[f].index()] = *v;
+        env[model.robot.param(f).index()] = *v;
     }
     let sys = &model.robot.system;
     for (k, c) in sys.coords.iter().enumerate() {
