@@ -6,7 +6,9 @@ use crate::description::Description;
 use crate::emit;
 use crate::{codegen_jacobian, codegen_loop_jacobian};
 use crate::ir::{Ir, Node};
+use crate::expr::ExprId;
 use crate::lower::Lower;
+use crate::mech::{self, Algebra, Arith};
 use crate::model::Model;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
@@ -75,67 +77,62 @@ pub(crate) fn setup<'a>(model: &'a Model, rates: Rates) -> Lower<'a> {
     lw
 }
 
-/// `M_r = Σ_g K_g b_g b_gᵀ` and `h_r = Σ_g b_g s_g` in the emission graph.
-pub(crate) fn assemble(lw: &mut Lower, model: &Model) -> ([[Node; 3]; 3], [Node; 3]) {
-    let zero = lw.ir.constant(0.0);
-    let mut mr = [[zero; 3]; 3];
-    let mut hr = [zero; 3];
-    for g in &model.proj.groups {
-        let k = lw.poly(g.inertia);
-        let b: Vec<Node> = g.base.iter().map(|&e| lw.poly(e)).collect();
-        let s = lw.poly(g.bias);
-        for j in 0..3 {
-            let kb = lw.ir.mul(k, b[j]);
-            for i in 0..=j {
-                let t = lw.ir.mul(b[i], kb);
-                mr[i][j] = lw.ir.add(mr[i][j], t);
-            }
-            let t = lw.ir.mul(b[j], s);
-            hr[j] = lw.ir.add(hr[j], t);
-        }
+impl Arith for Ir {
+    type V = Node;
+    fn add(&mut self, a: Node, b: Node) -> Node {
+        Ir::add(self, a, b)
     }
-    for j in 0..3 {
-        for i in 0..j {
-            mr[j][i] = mr[i][j];
-        }
+    fn sub(&mut self, a: Node, b: Node) -> Node {
+        Ir::sub(self, a, b)
     }
-    (mr, hr)
+    fn mul(&mut self, a: Node, b: Node) -> Node {
+        Ir::mul(self, a, b)
+    }
+    fn recip(&mut self, a: Node) -> Node {
+        Ir::recip(self, a)
+    }
 }
 
-/// Unrolled `LDLᵀ` solve of the symmetric positive definite 3×3 system `M x = b`.
+impl Arith for Lower<'_> {
+    type V = Node;
+    fn add(&mut self, a: Node, b: Node) -> Node {
+        self.ir.add(a, b)
+    }
+    fn sub(&mut self, a: Node, b: Node) -> Node {
+        self.ir.sub(a, b)
+    }
+    fn mul(&mut self, a: Node, b: Node) -> Node {
+        self.ir.mul(a, b)
+    }
+    fn recip(&mut self, a: Node) -> Node {
+        self.ir.recip(a)
+    }
+}
+
+/// The method code of [`crate::mech`] runs on the lowering: an expression's value is its node.
+impl Algebra for Lower<'_> {
+    fn zero(&mut self) -> Node {
+        self.ir.constant(0.0)
+    }
+    fn expr(&mut self, e: ExprId) -> Node {
+        self.poly(e)
+    }
+}
+
+/// [`mech::reduced_dynamics`] in the emission graph, as the fixed-size arrays of the emitters.
+pub(crate) fn assemble(lw: &mut Lower, model: &Model) -> ([[Node; 3]; 3], [Node; 3]) {
+    let (mr, hr) = mech::reduced_dynamics(lw, &model.proj);
+    (mr.iter().map(|r| array3(r)).collect::<Vec<_>>().try_into().expect("3 speeds"), array3(&hr))
+}
+
+fn array3(v: &[Node]) -> [Node; 3] {
+    v.try_into().expect("3 speeds")
+}
+
+/// [`mech::solve_ldlt`] in the emission graph for the 3×3 `M_r`.
 pub(crate) fn solve_spd3(ir: &mut Ir, m: &[[Node; 3]; 3], b: &[Node; 3]) -> [Node; 3] {
-    let d0 = m[0][0];
-    let i0 = ir.recip(d0);
-    let l10 = ir.mul(m[1][0], i0);
-    let l20 = ir.mul(m[2][0], i0);
-    let t = ir.mul(l10, m[1][0]);
-    let d1 = ir.sub(m[1][1], t);
-    let i1 = ir.recip(d1);
-    let t = ir.mul(l20, m[1][0]);
-    let m21 = ir.sub(m[2][1], t);
-    let l21 = ir.mul(m21, i1);
-    let t = ir.mul(l20, m[2][0]);
-    let d2 = ir.sub(m[2][2], t);
-    let t = ir.mul(l21, m21);
-    let d2 = ir.sub(d2, t);
-    let i2 = ir.recip(d2);
-    let y0 = b[0];
-    let t = ir.mul(l10, y0);
-    let y1 = ir.sub(b[1], t);
-    let t = ir.mul(l20, y0);
-    let y2 = ir.sub(b[2], t);
-    let t = ir.mul(l21, y1);
-    let y2 = ir.sub(y2, t);
-    let x2 = ir.mul(y2, i2);
-    let z1 = ir.mul(y1, i1);
-    let t = ir.mul(l21, x2);
-    let x1 = ir.sub(z1, t);
-    let z0 = ir.mul(y0, i0);
-    let t = ir.mul(l10, x1);
-    let x0 = ir.sub(z0, t);
-    let t = ir.mul(l20, x2);
-    let x0 = ir.sub(x0, t);
-    [x0, x1, x2]
+    let rows: Vec<Vec<Node>> = m.iter().map(|r| r.to_vec()).collect();
+    array3(&mech::solve_ldlt(ir, &rows, b))
 }
 
 pub(crate) struct Func {
@@ -211,19 +208,22 @@ fn rhs(model: &Model) -> Func {
         (ts.iter().map(|&j| sys.coords[j].qdot).collect(), tx.iter().map(|&j| sys.coords[j].qdot).collect())
     };
     let mut lw = setup(model, Rates::Reduced);
-    let (mr, hr) = assemble(&mut lw, model);
-    let jx: Vec<Vec<Node>> = tx.iter().map(|&j| (0..3).map(|k| lw.poly(model.s[j][k])).collect()).collect();
+    let (mr, hr) = mech::reduced_dynamics(&mut lw, &model.proj);
+    let nu = hr.len();
+    let jx: Vec<Vec<Node>> = tx.iter().map(|&j| (0..nu).map(|k| lw.poly(model.s[j][k])).collect()).collect();
     let tau: Vec<Node> = (0..n).map(|i| lw.ir.input(&format!("tau[{i}]"))).collect();
-    let mut b = [lw.ir.constant(0.0); 3];
-    for k in 0..3 {
-        let mut acc = lw.ir.neg(hr[k]);
-        for i in 0..n {
-            let t = lw.ir.mul(jx[i][k], tau[i]);
-            acc = lw.ir.add(acc, t);
-        }
-        b[k] = acc;
-    }
-    let pdd = solve_spd3(&mut lw.ir, &mr, &b);
+    // b = J_inxᵀ τ − h_r
+    let b: Vec<Node> = (0..nu)
+        .map(|k| {
+            let mut acc = lw.ir.neg(hr[k]);
+            for i in 0..n {
+                let t = lw.ir.mul(jx[i][k], tau[i]);
+                acc = lw.ir.add(acc, t);
+            }
+            acc
+        })
+        .collect();
+    let pdd = mech::solve_ldlt(&mut lw, &mr, &b);
     let definition = |s| model.dependent_rates.iter().find(|d| d.0 == s).expect("dependent rate").1;
     let tsd: Vec<Node> = tsd_syms.iter().map(|&s| lw.poly(definition(s))).collect();
     let txd: Vec<Node> = txd_syms.iter().map(|&s| lw.poly(definition(s))).collect();

@@ -196,13 +196,14 @@ pub fn solve_constraints(ctx: &mut Ctx, sys: &System) -> Result<Vec<Vec<ExprId>>
     let mut used = vec![false; nc];
     let mut pivot_of = vec![0usize; nd];
     for col in 0..nd {
-        let pr =
-            (0..nc).find(|&r| !used[r] && !rows[r][col].is_zero() && is_monomial(ctx, rows[r][col])).ok_or_else(|| {
+        let pr = (0..nc).find(|&r| !used[r] && !rows[r][col].is_zero() && is_monomial(ctx, rows[r][col])).ok_or_else(
+            || {
                 format!(
                     "constraints: no invertible pivot for the rate of {}",
                     ctx.sym_info(sys.coords[dep[col]].q).name
                 )
-            })?;
+            },
+        )?;
         used[pr] = true;
         pivot_of[col] = pr;
         let inv = ctx.recip(rows[pr][col]).expect("monomial pivot");
@@ -497,4 +498,166 @@ pub fn project_plain(
         hr[a] = ctx.sum(parts);
     }
     (mr, hr)
+}
+
+/// The arithmetic the equation-forming methods below are written in, over values `V` of some
+/// algebra: symbolic expressions ([`Ctx`]) or the printer's emission graph. Each method is one
+/// operation, so running a method on the emission graph unrolls it into straight-line code.
+pub trait Arith {
+    type V: Copy;
+    fn add(&mut self, a: Self::V, b: Self::V) -> Self::V;
+    fn sub(&mut self, a: Self::V, b: Self::V) -> Self::V;
+    fn mul(&mut self, a: Self::V, b: Self::V) -> Self::V;
+    fn recip(&mut self, a: Self::V) -> Self::V;
+}
+
+/// An [`Arith`] that also has a value for every symbolic expression (and a zero).
+pub trait Algebra: Arith {
+    fn zero(&mut self) -> Self::V;
+    /// The value of expression `e` (the lowering of `e`, for the printer).
+    fn expr(&mut self, e: ExprId) -> Self::V;
+}
+
+impl Arith for Ctx {
+    type V = ExprId;
+    fn add(&mut self, a: ExprId, b: ExprId) -> ExprId {
+        Ctx::add(self, a, b)
+    }
+    fn sub(&mut self, a: ExprId, b: ExprId) -> ExprId {
+        Ctx::sub(self, a, b)
+    }
+    fn mul(&mut self, a: ExprId, b: ExprId) -> ExprId {
+        Ctx::mul(self, a, b)
+    }
+    /// Exact for monomials only (the engine has no rational functions); panics otherwise.
+    fn recip(&mut self, a: ExprId) -> ExprId {
+        Ctx::recip(self, a).expect("symbolic reciprocal of a monomial")
+    }
+}
+
+impl Algebra for Ctx {
+    fn zero(&mut self) -> ExprId {
+        ExprId::ZERO
+    }
+    fn expr(&mut self, e: ExprId) -> ExprId {
+        e
+    }
+}
+
+/// `M_r = Σ_g K_g b_g b_gᵀ` and `h_r = Σ_g b_g s_g` from the grouped projection: the upper
+/// triangle formed group by group, then mirrored. Size: the number of independent speeds.
+pub fn reduced_dynamics<A: Algebra>(a: &mut A, proj: &Projection) -> (Vec<Vec<A::V>>, Vec<A::V>) {
+    let nu = proj.groups.first().map_or(0, |g| g.base.len());
+    let zero = a.zero();
+    let mut mr = vec![vec![zero; nu]; nu];
+    let mut hr = vec![zero; nu];
+    for g in &proj.groups {
+        let k = a.expr(g.inertia);
+        let b: Vec<A::V> = g.base.iter().map(|&e| a.expr(e)).collect();
+        let s = a.expr(g.bias);
+        for j in 0..nu {
+            let kb = a.mul(k, b[j]);
+            for i in 0..=j {
+                let t = a.mul(b[i], kb);
+                mr[i][j] = a.add(mr[i][j], t);
+            }
+            let t = a.mul(b[j], s);
+            hr[j] = a.add(hr[j], t);
+        }
+    }
+    for j in 0..nu {
+        for i in 0..j {
+            mr[j][i] = mr[i][j];
+        }
+    }
+    (mr, hr)
+}
+
+/// `x = M⁻¹ b` for symmetric positive definite `M` by `LDLᵀ` (reads the lower triangle), any size:
+/// `c_ij = m_ij − Σ_{k<j} l_ik c_jk`, `d_j = m_jj − Σ_{k<j} l_jk c_jk`, `l_ij = c_ij / d_j`; then
+/// `L y = b` forward and `D Lᵀ x = y` backward. One reciprocal per pivot.
+pub fn solve_ldlt<A: Arith>(a: &mut A, m: &[Vec<A::V>], b: &[A::V]) -> Vec<A::V> {
+    let n = b.len();
+    let (mut c, mut l) = (vec![Vec::new(); n], vec![Vec::new(); n]);
+    let mut inv = Vec::with_capacity(n);
+    for j in 0..n {
+        let mut d = m[j][j];
+        for k in 0..j {
+            let t = a.mul(l[j][k], c[j][k]);
+            d = a.sub(d, t);
+        }
+        inv.push(a.recip(d));
+        for i in j + 1..n {
+            let mut cij = m[i][j];
+            for k in 0..j {
+                let t = a.mul(l[i][k], c[j][k]);
+                cij = a.sub(cij, t);
+            }
+            c[i].push(cij);
+            let lij = a.mul(cij, inv[j]);
+            l[i].push(lij);
+        }
+    }
+    let mut y = b.to_vec();
+    for i in 1..n {
+        for k in 0..i {
+            let t = a.mul(l[i][k], y[k]);
+            y[i] = a.sub(y[i], t);
+        }
+    }
+    let mut x = y.clone();
+    for i in (0..n).rev() {
+        x[i] = a.mul(y[i], inv[i]);
+        for k in i + 1..n {
+            let t = a.mul(l[k][i], x[k]);
+            x[i] = a.sub(x[i], t);
+        }
+    }
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Plain `f64` arithmetic, to run the method code numerically.
+    struct F64;
+
+    impl Arith for F64 {
+        type V = f64;
+        fn add(&mut self, a: f64, b: f64) -> f64 {
+            a + b
+        }
+        fn sub(&mut self, a: f64, b: f64) -> f64 {
+            a - b
+        }
+        fn mul(&mut self, a: f64, b: f64) -> f64 {
+            a * b
+        }
+        fn recip(&mut self, a: f64) -> f64 {
+            1.0 / a
+        }
+    }
+
+    #[test]
+    fn ldlt_solves_spd_systems_of_any_size() {
+        for n in 1..=6 {
+            // M = AᵀA + n I is symmetric positive definite.
+            let a: Vec<Vec<f64>> =
+                (0..n).map(|i| (0..n).map(|j| ((3 * i + 7 * j) % 5) as f64 - 2.0).collect()).collect();
+            let m: Vec<Vec<f64>> = (0..n)
+                .map(|i| {
+                    (0..n)
+                        .map(|j| (0..n).map(|k| a[k][i] * a[k][j]).sum::<f64>() + if i == j { n as f64 } else { 0.0 })
+                        .collect()
+                })
+                .collect();
+            let b: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
+            let x = solve_ldlt(&mut F64, &m, &b);
+            for i in 0..n {
+                let r: f64 = (0..n).map(|j| m[i][j] * x[j]).sum::<f64>() - b[i];
+                assert!(r.abs() < 1e-12, "n = {n}: residual {r}");
+            }
+        }
+    }
 }

@@ -92,22 +92,7 @@ impl Model {
 
     /// `M_r`, `h_r` from the grouped projection, fully expanded (for checks).
     pub fn reduced_from_projection(&mut self) -> (Vec<Vec<ExprId>>, Vec<ExprId>) {
-        let nu = 3;
-        let mut mr = vec![vec![ExprId::ZERO; nu]; nu];
-        let mut hr = vec![ExprId::ZERO; nu];
-        let groups: Vec<(ExprId, Vec<ExprId>, ExprId)> =
-            self.proj.groups.iter().map(|g| (g.inertia, g.base.clone(), g.bias)).collect();
-        for (k, b, s) in groups {
-            for i in 0..nu {
-                for j in 0..nu {
-                    let kb = self.ctx.mul(k, b[j]);
-                    let t = self.ctx.mul(b[i], kb);
-                    mr[i][j] = self.ctx.add(mr[i][j], t);
-                }
-                let t = self.ctx.mul(b[i], s);
-                hr[i] = self.ctx.add(hr[i], t);
-            }
-        }
+        let (mr, hr) = mech::reduced_dynamics(&mut self.ctx, &self.proj);
         let hr = hr.into_iter().map(|e| self.expand_intermediates(e)).collect();
         (mr, hr)
     }
