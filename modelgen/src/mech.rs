@@ -9,6 +9,8 @@
 //! `u` (Kane / Lagrange–d'Alembert). Nothing here knows about casters.
 
 use crate::expr::{Ctx, ExprId, Mono, SymId, SymKind};
+use crate::handle::{Expr, Scope};
+use crate::planar::V2;
 use crate::rational::Rational;
 use std::collections::{BTreeMap, HashMap};
 
@@ -17,6 +19,28 @@ use std::collections::{BTreeMap, HashMap};
 pub struct Coord {
     pub q: SymId,
     pub qdot: SymId,
+}
+
+impl Coord {
+    /// The coordinate `name`, with the rate symbol `{name}_dot`.
+    pub fn new(s: Scope, name: &str) -> Coord {
+        let q = s.symbol(name, SymKind::Coordinate);
+        let qdot = s.symbol(&format!("{name}_dot"), SymKind::Rate);
+        Coord { q, qdot }
+    }
+}
+
+/// `v = Σ_k ∂p/∂q_k q̇_k`: the velocity of a point along the coordinates, in the same frame.
+pub fn rate_of<'c>(coords: &[Coord], p: V2<Expr<'c>>) -> V2<Expr<'c>> {
+    let q: Vec<SymId> = coords.iter().map(|c| c.q).collect();
+    p.map(|e| {
+        let s = e.scope();
+        let v = s.with(|ctx| {
+            let qd: Vec<ExprId> = coords.iter().map(|c| ctx.sym(c.qdot)).collect();
+            ctx.time_derivative(e.id(), &q, &qd)
+        });
+        s.of(v)
+    })
 }
 
 /// One contribution `½ m |v|²` or `½ I ω²` to the kinetic energy.
@@ -29,11 +53,34 @@ pub enum KineticTerm {
     Rotation { name: String, inertia: ExprId, angle: ExprId },
 }
 
+impl KineticTerm {
+    /// A body of mass `m` at `p_N` (world frame), whose own frame has yaw `frame_angle`.
+    pub fn point_mass(name: impl Into<String>, m: Expr, p_N: V2<Expr>, frame_angle: Expr) -> KineticTerm {
+        KineticTerm::Translation {
+            name: name.into(),
+            mass: m.id(),
+            position: [p_N.x.id(), p_N.y.id()],
+            frame_angle: Some(frame_angle.id()),
+        }
+    }
+
+    /// An inertia `i` turning with `angle`.
+    pub fn rotor(name: impl Into<String>, i: Expr, angle: Expr) -> KineticTerm {
+        KineticTerm::Rotation { name: name.into(), inertia: i.id(), angle: angle.id() }
+    }
+}
+
 /// A velocity constraint `expr = 0`, linear in the rates.
 #[derive(Clone, Debug)]
 pub struct Constraint {
     pub name: String,
     pub expr: ExprId,
+}
+
+impl Constraint {
+    pub fn new(name: impl Into<String>, expr: Expr) -> Constraint {
+        Constraint { name: name.into(), expr: expr.id() }
+    }
 }
 
 pub struct System {
@@ -93,7 +140,7 @@ pub fn kinetic_energy(ctx: &mut Ctx, sys: &System) -> ExprId {
 /// `M(q) = ∂²T/∂q̇²`.
 pub fn mass_matrix(ctx: &mut Ctx, sys: &System, t: ExprId) -> Vec<Vec<ExprId>> {
     let n = sys.coords.len();
-    let mut m = vec![vec![0; n]; n];
+    let mut m = vec![vec![ExprId::ZERO; n]; n];
     for a in 0..n {
         let dta = ctx.diff(t, sys.coords[a].qdot);
         for b in 0..n {
@@ -149,20 +196,21 @@ pub fn solve_constraints(ctx: &mut Ctx, sys: &System) -> Result<Vec<Vec<ExprId>>
     let mut used = vec![false; nc];
     let mut pivot_of = vec![0usize; nd];
     for col in 0..nd {
-        let pr =
-            (0..nc).find(|&r| !used[r] && rows[r][col] != 0 && is_monomial(ctx, rows[r][col])).ok_or_else(|| {
+        let pr = (0..nc).find(|&r| !used[r] && !rows[r][col].is_zero() && is_monomial(ctx, rows[r][col])).ok_or_else(
+            || {
                 format!(
                     "constraints: no invertible pivot for the rate of {}",
                     ctx.sym_info(sys.coords[dep[col]].q).name
                 )
-            })?;
+            },
+        )?;
         used[pr] = true;
         pivot_of[col] = pr;
         let inv = ctx.recip(rows[pr][col]).expect("monomial pivot");
         let prow: Vec<ExprId> = rows[pr].iter().map(|&x| ctx.mul(x, inv)).collect();
         rows[pr] = prow.clone();
         for r in 0..nc {
-            if r != pr && rows[r][col] != 0 {
+            if r != pr && !rows[r][col].is_zero() {
                 let f = rows[r][col];
                 for k in 0..prow.len() {
                     let t = ctx.mul(f, prow[k]);
@@ -172,7 +220,7 @@ pub fn solve_constraints(ctx: &mut Ctx, sys: &System) -> Result<Vec<Vec<ExprId>>
         }
     }
     let n = sys.coords.len();
-    let mut s = vec![vec![0; ind.len()]; n];
+    let mut s = vec![vec![ExprId::ZERO; ind.len()]; n];
     for (k, &i) in ind.iter().enumerate() {
         s[i][k] = ctx.int(1);
     }
@@ -218,7 +266,7 @@ pub struct Group {
 
 /// The parameter-only coefficient of the first state monomial of the first non-zero entry.
 fn leading(ctx: &mut Ctx, row: &[ExprId]) -> Option<(usize, Mono, ExprId)> {
-    let j = row.iter().position(|&e| e != 0)?;
+    let j = row.iter().position(|&e| !e.is_zero())?;
     let (state, coef) = split_state(ctx, row[j]).into_iter().next()?;
     Some((j, state, coef))
 }
@@ -235,7 +283,7 @@ pub fn split_state(ctx: &mut Ctx, e: ExprId) -> BTreeMap<Mono, ExprId> {
 
 /// Coefficient of state monomial `state` in entry `j` of `row` (parameter polynomial).
 fn coef_at(ctx: &mut Ctx, row: &[ExprId], j: usize, state: &Mono) -> ExprId {
-    split_state(ctx, row[j]).get(state).copied().unwrap_or(0)
+    split_state(ctx, row[j]).get(state).copied().unwrap_or(ExprId::ZERO)
 }
 
 /// Projects the kinetic terms onto the independent speeds (Kane's method).
@@ -323,7 +371,7 @@ pub fn project(ctx: &mut Ctx, sys: &System, s: &[Vec<ExprId>]) -> Projection {
                 continue;
             }
             let pc = coef_at(ctx, &row, j, st);
-            if pc == 0 {
+            if pc.is_zero() {
                 continue;
             }
             let lambda = ctx.scale(pc, rb.recip());
@@ -379,7 +427,7 @@ pub fn project(ctx: &mut Ctx, sys: &System, s: &[Vec<ExprId>]) -> Projection {
                         let ug = ctx.sym(group_speed[go]);
                         ctx.mul(lo, ug)
                     }
-                    None => 0,
+                    None => ExprId::ZERO,
                 };
                 let wv = ctx.mul(w, v_other);
                 acc = if k == 0 { ctx.sub(acc, wv) } else { ctx.add(acc, wv) };
@@ -428,8 +476,8 @@ pub fn project_plain(
     }
     let g_sub: Vec<ExprId> = g.iter().map(|&x| ctx.subst(x, &sub)).collect();
     // MS and M Ṡu + G.
-    let mut ms = vec![vec![0; nu]; n];
-    let mut f = vec![0; n];
+    let mut ms = vec![vec![ExprId::ZERO; nu]; n];
+    let mut f = vec![ExprId::ZERO; n];
     for i in 0..n {
         for k in 0..nu {
             let parts: Vec<ExprId> = (0..n).map(|j| ctx.mul(m[i][j], s[j][k])).collect();
@@ -439,8 +487,8 @@ pub fn project_plain(
         let mu = ctx.sum(parts);
         f[i] = ctx.add(mu, g_sub[i]);
     }
-    let mut mr = vec![vec![0; nu]; nu];
-    let mut hr = vec![0; nu];
+    let mut mr = vec![vec![ExprId::ZERO; nu]; nu];
+    let mut hr = vec![ExprId::ZERO; nu];
     for a in 0..nu {
         for b in 0..nu {
             let parts: Vec<ExprId> = (0..n).map(|i| ctx.mul(s[i][a], ms[i][b])).collect();
@@ -450,4 +498,166 @@ pub fn project_plain(
         hr[a] = ctx.sum(parts);
     }
     (mr, hr)
+}
+
+/// The arithmetic the equation-forming methods below are written in, over values `V` of some
+/// algebra: symbolic expressions ([`Ctx`]) or the printer's emission graph. Each method is one
+/// operation, so running a method on the emission graph unrolls it into straight-line code.
+pub trait Arith {
+    type V: Copy;
+    fn add(&mut self, a: Self::V, b: Self::V) -> Self::V;
+    fn sub(&mut self, a: Self::V, b: Self::V) -> Self::V;
+    fn mul(&mut self, a: Self::V, b: Self::V) -> Self::V;
+    fn recip(&mut self, a: Self::V) -> Self::V;
+}
+
+/// An [`Arith`] that also has a value for every symbolic expression (and a zero).
+pub trait Algebra: Arith {
+    fn zero(&mut self) -> Self::V;
+    /// The value of expression `e` (the lowering of `e`, for the printer).
+    fn expr(&mut self, e: ExprId) -> Self::V;
+}
+
+impl Arith for Ctx {
+    type V = ExprId;
+    fn add(&mut self, a: ExprId, b: ExprId) -> ExprId {
+        Ctx::add(self, a, b)
+    }
+    fn sub(&mut self, a: ExprId, b: ExprId) -> ExprId {
+        Ctx::sub(self, a, b)
+    }
+    fn mul(&mut self, a: ExprId, b: ExprId) -> ExprId {
+        Ctx::mul(self, a, b)
+    }
+    /// Exact for monomials only (the engine has no rational functions); panics otherwise.
+    fn recip(&mut self, a: ExprId) -> ExprId {
+        Ctx::recip(self, a).expect("symbolic reciprocal of a monomial")
+    }
+}
+
+impl Algebra for Ctx {
+    fn zero(&mut self) -> ExprId {
+        ExprId::ZERO
+    }
+    fn expr(&mut self, e: ExprId) -> ExprId {
+        e
+    }
+}
+
+/// `M_r = Σ_g K_g b_g b_gᵀ` and `h_r = Σ_g b_g s_g` from the grouped projection: the upper
+/// triangle formed group by group, then mirrored. Size: the number of independent speeds.
+pub fn reduced_dynamics<A: Algebra>(a: &mut A, proj: &Projection) -> (Vec<Vec<A::V>>, Vec<A::V>) {
+    let nu = proj.groups.first().map_or(0, |g| g.base.len());
+    let zero = a.zero();
+    let mut mr = vec![vec![zero; nu]; nu];
+    let mut hr = vec![zero; nu];
+    for g in &proj.groups {
+        let k = a.expr(g.inertia);
+        let b: Vec<A::V> = g.base.iter().map(|&e| a.expr(e)).collect();
+        let s = a.expr(g.bias);
+        for j in 0..nu {
+            let kb = a.mul(k, b[j]);
+            for i in 0..=j {
+                let t = a.mul(b[i], kb);
+                mr[i][j] = a.add(mr[i][j], t);
+            }
+            let t = a.mul(b[j], s);
+            hr[j] = a.add(hr[j], t);
+        }
+    }
+    for j in 0..nu {
+        for i in 0..j {
+            mr[j][i] = mr[i][j];
+        }
+    }
+    (mr, hr)
+}
+
+/// `x = M⁻¹ b` for symmetric positive definite `M` by `LDLᵀ` (reads the lower triangle), any size:
+/// `c_ij = m_ij − Σ_{k<j} l_ik c_jk`, `d_j = m_jj − Σ_{k<j} l_jk c_jk`, `l_ij = c_ij / d_j`; then
+/// `L y = b` forward and `D Lᵀ x = y` backward. One reciprocal per pivot.
+pub fn solve_ldlt<A: Arith>(a: &mut A, m: &[Vec<A::V>], b: &[A::V]) -> Vec<A::V> {
+    let n = b.len();
+    let (mut c, mut l) = (vec![Vec::new(); n], vec![Vec::new(); n]);
+    let mut inv = Vec::with_capacity(n);
+    for j in 0..n {
+        let mut d = m[j][j];
+        for k in 0..j {
+            let t = a.mul(l[j][k], c[j][k]);
+            d = a.sub(d, t);
+        }
+        inv.push(a.recip(d));
+        for i in j + 1..n {
+            let mut cij = m[i][j];
+            for k in 0..j {
+                let t = a.mul(l[i][k], c[j][k]);
+                cij = a.sub(cij, t);
+            }
+            c[i].push(cij);
+            let lij = a.mul(cij, inv[j]);
+            l[i].push(lij);
+        }
+    }
+    let mut y = b.to_vec();
+    for i in 1..n {
+        for k in 0..i {
+            let t = a.mul(l[i][k], y[k]);
+            y[i] = a.sub(y[i], t);
+        }
+    }
+    let mut x = y.clone();
+    for i in (0..n).rev() {
+        x[i] = a.mul(y[i], inv[i]);
+        for k in i + 1..n {
+            let t = a.mul(l[k][i], x[k]);
+            x[i] = a.sub(x[i], t);
+        }
+    }
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Plain `f64` arithmetic, to run the method code numerically.
+    struct F64;
+
+    impl Arith for F64 {
+        type V = f64;
+        fn add(&mut self, a: f64, b: f64) -> f64 {
+            a + b
+        }
+        fn sub(&mut self, a: f64, b: f64) -> f64 {
+            a - b
+        }
+        fn mul(&mut self, a: f64, b: f64) -> f64 {
+            a * b
+        }
+        fn recip(&mut self, a: f64) -> f64 {
+            1.0 / a
+        }
+    }
+
+    #[test]
+    fn ldlt_solves_spd_systems_of_any_size() {
+        for n in 1..=6 {
+            // M = AᵀA + n I is symmetric positive definite.
+            let a: Vec<Vec<f64>> =
+                (0..n).map(|i| (0..n).map(|j| ((3 * i + 7 * j) % 5) as f64 - 2.0).collect()).collect();
+            let m: Vec<Vec<f64>> = (0..n)
+                .map(|i| {
+                    (0..n)
+                        .map(|j| (0..n).map(|k| a[k][i] * a[k][j]).sum::<f64>() + if i == j { n as f64 } else { 0.0 })
+                        .collect()
+                })
+                .collect();
+            let b: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
+            let x = solve_ldlt(&mut F64, &m, &b);
+            for i in 0..n {
+                let r: f64 = (0..n).map(|j| m[i][j] * x[j]).sum::<f64>() - b[i];
+                assert!(r.abs() < 1e-12, "n = {n}: residual {r}");
+            }
+        }
+    }
 }
