@@ -110,7 +110,7 @@ fn vars_of<'t>(t: &'t Table3, fields: impl IntoIterator<Item = Field>) -> Vec<&'
 /// The type (and quantity) name of a unit: FMI 3.0 variables carry their unit through a
 /// `<Float64Type>` of `<TypeDefinitions>` (`declaredType`), as fmi-schema, the typed parser of
 /// the rust-fmi importer, reads it.
-fn quantity(unit: &str) -> &'static str {
+fn quantity(unit: &str) -> String {
     match unit {
         "1" => "Dimensionless",
         "m" => "Length",
@@ -129,8 +129,10 @@ fn quantity(unit: &str) -> &'static str {
         "1/s" => "Rate",
         "1/s2" => "RateSquared",
         "1/(kg.m2)" => "InverseMomentOfInertia",
-        other => panic!("unit {other} has no FMI 3.0 type name in description3::quantity"),
+        // a unit added with a parameter of the robot description: named after itself
+        other => return format!("Unit_{}", other.replace('.', "_").replace('/', "_per_").replace(['(', ')'], "")),
     }
+    .to_string()
 }
 
 /// `<TypeDefinitions>`: one `<Float64Type>` per unit the variables use, angles displayed in

@@ -73,29 +73,12 @@ impl Default for ModelParams {
 impl ModelParams {
     /// The physical-validity rules of the contract; the error names the parameter.
     pub fn validate(&self) -> Result<(), String> {
-        let p = &self.phys;
-        let positive = [
-            ("h", p.h),
-            ("d", p.d),
-            ("r", p.r),
-            ("M_p", p.m_p),
-            ("I_p", p.i_p),
-            ("m_w", p.m_w),
-            ("I_wx", p.i_wx),
-            ("I_wz", p.i_wz),
-            ("m_l", p.m_l),
-            ("I_l", p.i_l),
-            ("rel_tol", self.rel_tol),
-            ("abs_tol", self.abs_tol),
-            ("max_step", self.max_step),
-        ];
+        // The physical parameters: the ranges of the robot description (below, with the rest).
+        let positive = [("rel_tol", self.rel_tol), ("abs_tol", self.abs_tol), ("max_step", self.max_step)];
         for (name, v) in positive {
             if !(v > 0.0 && v.is_finite()) {
                 return Err(format!("parameter {name} = {v:e} must be positive and finite"));
             }
-        }
-        if !(0.0..=1.0).contains(&p.e_l) {
-            return Err(format!("parameter e_l = {:e} must lie in [0, 1]", p.e_l));
         }
         for (name, v) in [("K_p", self.k_p), ("K_i", self.k_i), ("lambda2", self.lambda2)] {
             if !(v >= 0.0 && v.is_finite()) {

@@ -71,11 +71,9 @@ impl<'a> R<'a> {
 }
 
 fn params_fields(p: &ModelParams) -> Vec<f64> {
-    let ph = &p.phys;
-    let mut v = vec![
-        ph.h, ph.d, ph.r, ph.m_p, ph.i_p, ph.m_w, ph.i_wx, ph.i_wz, ph.m_l, ph.i_l, ph.e_l, p.k_p, p.k_i, p.lambda2,
-        p.x_0, p.y_0, p.phi_0,
-    ];
+    // the physical parameters in the order of the robot description, then the FMU's own
+    let mut v = p.phys.to_array().to_vec();
+    v.extend_from_slice(&[p.k_p, p.k_i, p.lambda2, p.x_0, p.y_0, p.phi_0]);
     v.extend_from_slice(&p.theta_s_0);
     v.extend_from_slice(&p.theta_x_0);
     v.extend_from_slice(&p.v_0);
@@ -151,14 +149,15 @@ pub fn deserialize(b: &[u8]) -> Result<Core, String> {
     let phase = Phase::from_u8(r.u8()?).ok_or("bad phase")?;
     let mode = r.i32()?;
     let max_internal_steps = r.i32()?;
-    let [h, d, rr, m_p, i_p, m_w, i_wx, i_wz, m_l, i_l, e_l, k_p, k_i, lambda2, x_0, y_0, phi_0] = r.f64s::<17>()?;
+    let phys = Params::from_array(r.f64s::<{ c3p_generated::N_PARAMS }>()?);
+    let [k_p, k_i, lambda2, x_0, y_0, phi_0] = r.f64s::<6>()?;
     let theta_s_0 = r.f64s::<N>()?;
     let theta_x_0 = r.f64s::<N>()?;
     let v_0 = r.f64s::<3>()?;
     let [rel_tol, abs_tol, max_step] = r.f64s::<3>()?;
     let e_int_max = r.f64s::<3>()?;
     let params = ModelParams {
-        phys: Params { h, d, r: rr, m_p, i_p, m_w, i_wx, i_wz, m_l, i_l, e_l },
+        phys,
         mode,
         k_p,
         k_i,
@@ -355,9 +354,9 @@ mod tests {
             (-0.123456789, f64::NAN, "continuous state[5] = NaN"),
             (0.0987654321, f64::NEG_INFINITY, "continuous state["),
             (0.0123456789, f64::NAN, "step-size proposal = NaN"),
-            (0.0412345, -0.04, "parameter d = -4e-2 must be positive"),
+            (0.0412345, -0.04, "parameter d = -4e-2 is outside its range"),
             (0.0412345, f64::NAN, "parameter d"),
-            (0.4321, 1.5, "parameter e_l = 1.5e0 must lie in [0, 1]"),
+            (0.4321, 1.5, "parameter e_l = 1.5e0 is outside its range"),
             (4.321, -1.0, "parameter K_p"),
             (0.75319, f64::NAN, "input tau[2] = NaN"),
             (0.31415, f64::INFINITY, "input v_ref[3] = inf"),

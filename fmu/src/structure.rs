@@ -8,7 +8,7 @@
 //! (InitialUnknowns) are the parameters and the inputs.
 
 use crate::variables::{states, Field};
-use c3p_generated::{DET_J_INX_NZ, PARAM_DEPS, PARAM_NAMES, RHS_JACOBIAN_NZ, TERMS_JACOBIAN_NZ, N_CASTERS as N, N_Q};
+use c3p_generated::{DET_J_INX_NZ, PARAMS, PARAM_DEPS, PARAM_NAMES, RHS_JACOBIAN_NZ, TERMS_JACOBIAN_NZ, N_CASTERS as N, N_Q};
 
 /// `dependenciesKind` of FMI 2.0.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -192,19 +192,9 @@ fn start_parameter(state: Field) -> Option<Field> {
 
 /// The parameter field named `name` in [`PARAM_NAMES`].
 fn physical(deps: &[bool]) -> Vec<Field> {
-    let by_name = |n: &str| match n {
-        "h" => Field::H,
-        "d" => Field::D,
-        "r" => Field::R,
-        "M_p" => Field::MP,
-        "I_p" => Field::IP,
-        "m_w" => Field::MW,
-        "I_wx" => Field::IWx,
-        "I_wz" => Field::IWz,
-        "m_l" => Field::ML,
-        "I_l" => Field::IL,
-        "e_l" => Field::EL,
-        other => panic!("generated parameter {other} has no FMU field"),
+    let by_name = |n: &str| {
+        let i = PARAMS.iter().position(|p| p.name == n);
+        Field::Phys(i.unwrap_or_else(|| panic!("generated parameter {n} is not in PARAMS")))
     };
     PARAM_NAMES.iter().zip(deps).filter(|(_, &d)| d).map(|(n, _)| by_name(n)).collect()
 }
@@ -287,7 +277,8 @@ mod tests {
         assert!(has(Field::A(2), Field::Tau(1)) && has(Field::A(2), Field::VRef(0)) && has(Field::A(2), Field::EInt(2)));
         assert_eq!(runtime(Field::X).unwrap(), vec![(Field::X, Kind::Constant)]);
         let init = |f: Field| initial(f).into_iter().map(|d| d.0).collect::<Vec<_>>();
-        assert!(init(Field::ThetaXDot(1)).contains(&Field::R) && !init(Field::ThetaXDot(1)).contains(&Field::D));
+        let phys = |n: &str| Field::Phys(PARAMS.iter().position(|p| p.name == n).unwrap());
+        assert!(init(Field::ThetaXDot(1)).contains(&phys("r")) && !init(Field::ThetaXDot(1)).contains(&phys("d")));
         assert!(init(Field::DerEInt(0)).contains(&Field::Mode));
         assert!(!init(Field::A(0)).contains(&Field::Ki), "the integrator starts at zero");
         assert_eq!(initial(Field::X), vec![(Field::X0, Kind::Constant)]);

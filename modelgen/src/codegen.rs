@@ -394,7 +394,8 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
         .zip(&values)
         .map(|(p, v)| {
             let (name, unit, about) = (&p.name, &p.unit, &p.description);
-            quote!(ParamInfo { name: #name, unit: #unit, default: #v, description: #about })
+            let [lo, hi] = p.admissible().map(emit::float_literal);
+            quote!(ParamInfo { name: #name, unit: #unit, default: #v, min: #lo, max: #hi, description: #about })
         })
         .collect();
     let n_params = proc_macro2::Literal::usize_unsuffixed(physical.len());
@@ -465,6 +466,10 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
             pub unit: &'static str,
             /// The value in [`Params::DEFAULT`].
             pub default: f64,
+            /// The admissible closed interval (the description's `range`; without one, the
+            /// positive doubles).
+            pub min: f64,
+            pub max: f64,
             pub description: &'static str,
         }
 

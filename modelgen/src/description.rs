@@ -32,6 +32,12 @@ impl Param {
     pub fn field(&self) -> String {
         self.name.to_lowercase()
     }
+
+    /// The admissible closed interval: `range`, or without one the positive doubles
+    /// (`[f64::MIN_POSITIVE, f64::MAX]`).
+    pub fn admissible(&self) -> [f64; 2] {
+        self.range.unwrap_or([f64::MIN_POSITIVE, f64::MAX])
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -185,11 +191,14 @@ mod tests {
     #[test]
     fn errors_name_the_key_and_the_problem() {
         let bad = GOOD.replace(
-            "value = 0.04,   unit = \"m\",     description = \"caster",
-            "value = -0.04, unit = \"m\", description = \"caster",
+            "value = 0.04,   unit = \"m\",     range = [1.0e-4, 10.0], description = \"caster",
+            "value = -0.04, unit = \"m\", range = [1.0e-4, 10.0], description = \"caster",
         );
         let e = Description::parse(&bad).unwrap_err();
-        assert!(e.contains("parameters.physical.d") && e.contains("> 0"), "{e}");
+        assert!(e.contains("parameters.physical.d") && e.contains("[0.0001, 10]"), "{e}");
+        let bad = GOOD.replace("abs_tol  = { value = 1.0e-10", "abs_tol  = { value = -1.0e-10");
+        let e = Description::parse(&bad).unwrap_err();
+        assert!(e.contains("parameters.runtime.abs_tol") && e.contains("> 0"), "{e}");
         let bad = GOOD.replace("value = 0.5,    unit = \"1\"", "value = 1.5, unit = \"1\"");
         let e = Description::parse(&bad).unwrap_err();
         assert!(e.contains("e_l") && e.contains("[0, 1]"), "{e}");
@@ -197,7 +206,7 @@ mod tests {
         let e = Description::parse(&bad).unwrap_err();
         assert!(e.contains("m_w"), "{e}");
         let bad =
-            GOOD.replace("unit = \"kg.m2\", description = \"wheel spin", "unit = \"kg.m2\", about = \"wheel spin");
+            GOOD.replace("range = [1.0e-10, 1.0e3], description = \"wheel spin", "range = [1.0e-10, 1.0e3], about = \"wheel spin");
         let e = Description::parse(&bad).unwrap_err();
         assert!(e.contains("I_wx") && e.contains("about"), "{e}");
         let bad = GOOD.replace(

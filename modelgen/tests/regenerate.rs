@@ -111,6 +111,6 @@ fn a_parameter_added_to_the_description_reaches_the_generated_code() {
     let report = modelgen::run(&path).unwrap();
     assert_eq!(report.generated.model_hash, c3p_generated::MODEL_HASH, "an unused parameter changes no equation");
     let desc = Description::parse(&text).unwrap();
-    let extra = "    assert_eq!(N_PARAMS, 12);\n    assert_eq!(Params::DEFAULT.k_bump, 7.5);\n    assert_eq!(PARAMS[11], ParamInfo { name: \"K_bump\", unit: \"N/m\", default: 7.5, description: \"bumper stiffness\" });\n    assert_eq!(PARAM_NAMES[11], \"K_bump\");\n    assert_eq!(Params::from_array(Params::DEFAULT.to_array()), Params::DEFAULT);\n    assert!(!PARAM_DEPS.m_r[11] && PARAM_DEPS.m_r[3]);\n";
+    let extra = "    assert_eq!(N_PARAMS, 12);\n    assert_eq!(Params::DEFAULT.k_bump, 7.5);\n    assert_eq!(PARAMS[11], ParamInfo { name: \"K_bump\", unit: \"N/m\", default: 7.5, min: f64::MIN_POSITIVE, max: f64::MAX, description: \"bumper stiffness\" });\n    assert_eq!(PARAM_NAMES[11], \"K_bump\");\n    assert_eq!(Params::from_array(Params::DEFAULT.to_array()), Params::DEFAULT);\n    assert!(!PARAM_DEPS.m_r[11] && PARAM_DEPS.m_r[3]);\n";
     build_and_check(&report.generated.source, &desc, "added-param", extra);
 }

@@ -264,8 +264,7 @@ range; check them)",
                 }
                 Field::ARef(k) => self.core.inputs.a_ref[k] = val,
                 f => {
-                    if let Some(p) = variables::real_param_mut(&mut self.core.params, f) {
-                        *p = val;
+                    if variables::set_real_param(&mut self.core.params, f, val) {
                         params_changed = true;
                     }
                 }

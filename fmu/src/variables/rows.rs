@@ -1,0 +1,221 @@
+//! The rows of the variable table, declared once, in value-reference order. A row is one
+//! variable, or one per caster (`name[i]`), or one per platform axis X, Y, φ (`name[k]`); in a
+//! description `{i}` is the caster, `{axis}` the world axis (X, Y, phi) and `{body}` the
+//! platform-frame axis (x, y, phi). Start values of parameters are those of
+//! [`ModelParams::default`]; the physical parameters are the rows of the generated `PARAMS`
+//! (the robot description), placed where [`Row::physical`] stands.
+
+use super::units::display_of;
+use super::{derivative_of, param_range, real_param, Causality, Field, Type, Variability, Variable};
+use crate::model::ModelParams;
+use c3p_generated::{N_CASTERS as N, PARAMS};
+
+/// How many variables a row declares, and the fields they are bound to.
+#[derive(Clone, Copy)]
+enum Shape {
+    One(Field),
+    PerCaster(fn(usize) -> Field),
+    PerAxis(fn(usize) -> Field),
+    /// The physical parameters of the robot description.
+    Physical,
+}
+
+/// The unit of a row: one for all its variables, or one per platform axis.
+#[derive(Clone, Copy)]
+enum Unit {
+    None,
+    All(&'static str),
+    Axes([&'static str; 3]),
+}
+
+#[derive(Clone, Copy)]
+enum Start {
+    /// Calculated (outputs, locals).
+    None,
+    /// The parameter's default ([`ModelParams::default`]) or constant.
+    Default,
+    /// Inputs start at zero.
+    Zero,
+}
+
+#[derive(Clone, Copy)]
+pub struct Row {
+    name: &'static str,
+    ty: Type,
+    causality: Causality,
+    variability: Variability,
+    unit: Unit,
+    /// Write the unit's display unit (degrees for angles)?
+    display: bool,
+    start: Start,
+    shape: Shape,
+    description: &'static str,
+}
+
+const V: Unit = Unit::Axes(["m/s", "m/s", "rad/s"]);
+const A: Unit = Unit::Axes(["m/s2", "m/s2", "rad/s2"]);
+const POSE: Unit = Unit::Axes(["m", "m", "rad"]);
+
+impl Row {
+    const fn new(name: &'static str, causality: Causality, unit: Unit, shape: Shape, description: &'static str) -> Row {
+        let (variability, start, display) = match causality {
+            Causality::Parameter => (Variability::Fixed, Start::Default, true),
+            Causality::Input => (Variability::Continuous, Start::Zero, false),
+            Causality::Output => (Variability::Continuous, Start::None, true),
+            Causality::Local | Causality::Independent => (Variability::Continuous, Start::None, false),
+        };
+        Row { name, ty: Type::Real, causality, variability, unit, display, start, shape, description }
+    }
+    const fn param(name: &'static str, unit: Unit, shape: Shape, description: &'static str) -> Row {
+        Row::new(name, Causality::Parameter, unit, shape, description)
+    }
+    const fn int_param(name: &'static str, field: Field, description: &'static str) -> Row {
+        let r = Row::new(name, Causality::Parameter, Unit::None, Shape::One(field), description);
+        Row { ty: Type::Integer, display: false, ..r }
+    }
+    const fn physical() -> Row {
+        Row::param("", Unit::None, Shape::Physical, "")
+    }
+    const fn constant(name: &'static str, unit: Unit, shape: Shape, description: &'static str) -> Row {
+        let r = Row::new(name, Causality::Local, unit, shape, description);
+        Row { variability: Variability::Constant, start: Start::Default, display: true, ..r }
+    }
+    const fn input(name: &'static str, unit: Unit, shape: Shape, description: &'static str) -> Row {
+        Row::new(name, Causality::Input, unit, shape, description)
+    }
+    const fn output(name: &'static str, unit: Unit, shape: Shape, description: &'static str) -> Row {
+        Row::new(name, Causality::Output, unit, shape, description)
+    }
+    const fn local(name: &'static str, unit: Unit, shape: Shape, description: &'static str) -> Row {
+        Row::new(name, Causality::Local, unit, shape, description)
+    }
+}
+
+use Shape::{One, PerAxis, PerCaster};
+const fn u(s: &'static str) -> Unit {
+    Unit::All(s)
+}
+
+/// The table, in value-reference order (appended rows keep earlier value references).
+#[rustfmt::skip]
+const ROWS: &[Row] = &[
+    Row::int_param("mode", Field::Mode, "0 = torque input (plant only); 1 = velocity control loop of [P] Fig. 4 inside the FMU"),
+    Row::physical(),
+    Row::param("K_p", u("1/s"), One(Field::Kp), "PI velocity controller, proportional gain (all three axes)"),
+    Row::param("K_i", u("1/s2"), One(Field::Ki), "PI velocity controller, integral gain (all three axes)"),
+    Row::param("lambda2", u("1/(kg.m2)"), One(Field::Lambda2), "damping of the inverse dynamics (spec section 6)"),
+    Row::param("X_0", u("m"), One(Field::X0), "initial X position"),
+    Row::param("Y_0", u("m"), One(Field::Y0), "initial Y position"),
+    Row::param("phi_0", u("rad"), One(Field::Phi0), "initial yaw angle"),
+    Row::param("theta_s_0", u("rad"), PerCaster(Field::ThetaS0), "initial steering angle of caster {i}"),
+    Row::param("theta_x_0", u("rad"), PerCaster(Field::ThetaX0), "initial wheel angle of caster {i}"),
+    Row::param("v_0", V, PerAxis(Field::V0), "initial platform velocity d{axis}/dt (world frame)"),
+    Row::param("rel_tol", u("1"), One(Field::RelTol), "internal solver relative tolerance"),
+    Row::param("abs_tol", u("1"), One(Field::AbsTol), "internal solver absolute tolerance"),
+    Row::param("max_step", u("s"), One(Field::MaxStep), "largest internal step (the communication step bounds it too)"),
+    Row::int_param("max_internal_steps", Field::MaxInternalSteps, "largest number of internal solver steps per communication step (then fmi2Discard)"),
+    Row::constant("alpha", u("rad"), PerCaster(Field::Alpha), "hip angle of caster {i} (structural, from robots/c3p.toml)"),
+    Row::input("tau", u("N.m"), PerCaster(Field::Tau), "wheel torque of caster {i} (mode 0)"),
+    Row::input("v_ref", V, PerAxis(Field::VRef), "reference platform velocity d{axis}/dt (mode 1, world frame)"),
+    Row::input("a_ref", A, PerAxis(Field::ARef), "reference platform acceleration d2{axis}/dt2 (mode 1, world frame)"),
+    Row::output("X", u("m"), One(Field::X), "platform position X (world frame)"),
+    Row::output("Y", u("m"), One(Field::Y), "platform position Y (world frame)"),
+    Row::output("phi", u("rad"), One(Field::Phi), "platform yaw angle"),
+    Row::output("v", V, PerAxis(Field::V), "platform velocity d{axis}/dt, world frame"),
+    Row::output("v_body", V, PerAxis(Field::VBody), "platform velocity, platform frame ({body} component)"),
+    Row::output("a", A, PerAxis(Field::A), "platform acceleration d2{axis}/dt2, world frame"),
+    Row::output("theta_s", u("rad"), PerCaster(Field::ThetaS), "steering angle (continuous, not wrapped) of caster {i}"),
+    Row::output("theta_s_dot", u("rad/s"), PerCaster(Field::ThetaSDot), "steering rate of caster {i}"),
+    Row::output("theta_s_ddot", u("rad/s2"), PerCaster(Field::ThetaSDdot), "steering acceleration (eq. 7) of caster {i}"),
+    Row::output("theta_x", u("rad"), PerCaster(Field::ThetaX), "wheel angle of caster {i}"),
+    Row::output("theta_x_dot", u("rad/s"), PerCaster(Field::ThetaXDot), "wheel rate of caster {i}"),
+    Row::output("theta_x_ddot", u("rad/s2"), PerCaster(Field::ThetaXDdot), "wheel acceleration (eq. 7) of caster {i}"),
+    Row::output("tau_applied", u("N.m"), PerCaster(Field::TauApplied), "torque acting on the wheel (mode 0: input, mode 1: controller) of caster {i}"),
+    Row::output("det_J_inx", u("1/m2"), One(Field::DetJInx), "det J_inx of eq. (2) (with other than 3 casters: sqrt(det(J_inxᵀ J_inx))); zero at singular configurations"),
+    Row::output("kinetic_energy", u("J"), One(Field::KineticEnergy), "kinetic energy T"),
+    Row::output("power", u("W"), One(Field::Power), "tau . theta_x_dot, the power the wheels put in"),
+    Row::local("v_ref_eff", V, PerAxis(Field::VRefEff), "reference velocity in effect, v_ref + a_ref (t - t_set), d{axis}/dt"),
+    Row::local("e_int", POSE, PerAxis(Field::EInt), "PI integrator state, integral of the {axis} velocity error (mode 1)"),
+    Row::local("der(e_int[{k}])", V, PerAxis(Field::DerEInt), "derivative of e_int[{k}]: the {axis} velocity error v_ref - v in mode 1, 0 in mode 0"),
+    Row::param("e_int_max", POSE, PerAxis(Field::EIntMax), "anti-windup bound of the PI integrator e_int[{k}] (mode 1): |e_int| <= e_int_max; the default (the largest double) means no limit, as in [P]"),
+];
+
+const AXIS: [&str; 3] = ["X", "Y", "phi"];
+const BODY: [&str; 3] = ["x", "y", "phi"];
+
+/// Fills the placeholders of a name or description for element `k` (0-based).
+fn fill(text: &str, k: usize) -> String {
+    text.replace("{i}", &(k + 1).to_string())
+        .replace("{k}", &(k + 1).to_string())
+        .replace("{axis}", AXIS[k.min(2)])
+        .replace("{body}", BODY[k.min(2)])
+}
+
+/// Builds the table. The writers of the XML and the docs use the shared [`super::table`]; the
+/// FMU binary never touches that process-wide copy (it would outlive a dlclose): each instance
+/// owns the table it builds, see `Instance::create`.
+pub fn build() -> Vec<Variable> {
+    let defaults = ModelParams::default();
+    let mut vars: Vec<Variable> = Vec::new();
+    let mut push = |name: String, row: &Row, unit: Option<&'static str>, field: Field, description: String| {
+        let start = match row.start {
+            Start::None => None,
+            Start::Zero => Some(0.0),
+            Start::Default => match field {
+                Field::Mode => Some(defaults.mode as f64),
+                Field::MaxInternalSteps => Some(defaults.max_internal_steps as f64),
+                f => real_param(&defaults, f),
+            },
+        };
+        let (min, max) = match field {
+            Field::Mode => (Some(0.0), Some(1.0)),
+            Field::MaxInternalSteps => (Some(1.0), None),
+            f if row.causality == Causality::Parameter => {
+                let r = param_range(f);
+                debug_assert!(r.is_some(), "Real parameter {name} has no range in param_range");
+                (r.map(|r| r.0), r.map(|r| r.1))
+            }
+            _ => (None, None),
+        };
+        vars.push(Variable {
+            name,
+            vr: vars.len() as u32,
+            ty: row.ty,
+            causality: row.causality,
+            variability: row.variability,
+            start,
+            min,
+            max,
+            unit,
+            display_unit: if row.display { unit.and_then(display_of) } else { None },
+            description,
+            field,
+            derivative_of: derivative_of(field),
+        });
+    };
+    for row in ROWS {
+        let unit = |k: usize| match row.unit {
+            Unit::None => None,
+            Unit::All(u) => Some(u),
+            Unit::Axes(us) => Some(us[k]),
+        };
+        let indexed = |k: usize| {
+            if row.name.contains("{k}") {
+                fill(row.name, k)
+            } else {
+                format!("{}[{}]", row.name, k + 1)
+            }
+        };
+        match row.shape {
+            Shape::One(f) => push(row.name.into(), row, unit(0), f, row.description.into()),
+            Shape::PerCaster(f) => (0..N).for_each(|i| push(indexed(i), row, unit(0), f(i), fill(row.description, i))),
+            Shape::PerAxis(f) => (0..3).for_each(|k| push(indexed(k), row, unit(k), f(k), fill(row.description, k))),
+            Shape::Physical => {
+                for (i, p) in PARAMS.iter().enumerate() {
+                    push(p.name.into(), row, Some(p.unit), Field::Phys(i), p.description.into());
+                }
+            }
+        }
+    }
+    vars
+}
