@@ -1,4 +1,4 @@
-//! Loads the built cdylib (`libc3p_fmu.so` next to this test binary, with libloading) and drives it
+//! Loads the built cdylib (`libc3p_fmu.so` next to this test binary, with `c3p_loader`) and drives it
 //! through its C symbols only, as an importer would: instantiate with a logger, set, step, get,
 //! FMU state, and the error paths (messages passed as data, never as a format string).
 // dlopen of libc3p_fmu.so: unix only (the Windows build is checked by the platform tests of
@@ -7,37 +7,14 @@
 
 use c3p_fmu::fmi2_types::*;
 use c3p_fmu::variables::table;
+use c3p_loader::fmi2::Api;
 use std::ffi::{c_void, CStr, CString};
 use std::os::raw::c_char;
-use std::path::PathBuf;
 use std::sync::Mutex;
 
-fn library_path() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let deps = exe.parent().unwrap();
-    for dir in [deps, deps.parent().unwrap()] {
-        let p = dir.join("libc3p_fmu.so");
-        if p.exists() {
-            return p;
-        }
-    }
-    panic!("libc3p_fmu.so not found next to {}", exe.display());
-}
-
-struct Lib(libloading::Library);
-
-impl Lib {
-    fn open() -> Lib {
-        let p = library_path();
-        // SAFETY: the cdylib of this crate; its initialisers are Rust's std only.
-        Lib(unsafe { libloading::Library::new(&p) }.unwrap_or_else(|e| panic!("dlopen {}: {e}", p.display())))
-    }
-
-    fn sym<T: Copy>(&self, name: &str) -> T {
-        assert_eq!(std::mem::size_of::<T>(), std::mem::size_of::<*mut c_void>());
-        // SAFETY: T is the fmi2 function type of `name` at every call site.
-        unsafe { *self.0.get::<T>(name.as_bytes()).unwrap_or_else(|e| panic!("missing symbol {name}: {e}")) }
-    }
+fn open() -> Api {
+    let p = c3p_loader::built_cdylib().expect("libc3p_fmu.so next to the test binary");
+    Api::load(&p).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Collected log lines: (status, category, format, message).
@@ -63,30 +40,9 @@ fn vr(name: &str) -> u32 {
     table().iter().find(|v| v.name == name).unwrap().vr
 }
 
-type Instantiate = unsafe extern "C" fn(
-    fmi2String,
-    fmi2Type,
-    fmi2String,
-    fmi2String,
-    *const fmi2CallbackFunctions,
-    fmi2Boolean,
-    fmi2Boolean,
-) -> fmi2Component;
-type C0 = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
-type Setup = unsafe extern "C" fn(fmi2Component, fmi2Boolean, f64, f64, fmi2Boolean, f64) -> fmi2Status;
-type GetR = unsafe extern "C" fn(fmi2Component, *const u32, usize, *mut f64) -> fmi2Status;
-type SetR = unsafe extern "C" fn(fmi2Component, *const u32, usize, *const f64) -> fmi2Status;
-type SetI = unsafe extern "C" fn(fmi2Component, *const u32, usize, *const i32) -> fmi2Status;
-type DoStep = unsafe extern "C" fn(fmi2Component, f64, f64, fmi2Boolean) -> fmi2Status;
-type GetState = unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status;
-type SetState = unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status;
-type RealStatus = unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut f64) -> fmi2Status;
-type Free = unsafe extern "C" fn(fmi2Component);
-type Str = unsafe extern "C" fn() -> *const c_char;
-
 #[test]
 fn drive_the_cdylib_through_its_c_symbols() {
-    let lib = Lib::open();
+    let api = open();
     let log: Box<Log> = Box::new(Mutex::new(Vec::new()));
     let cb = fmi2CallbackFunctions {
         // SAFETY: see `logger`; the FMU calls it with exactly (env, name, status, cat, "%s", msg).
@@ -97,12 +53,10 @@ fn drive_the_cdylib_through_its_c_symbols() {
         component_environment: &*log as *const Log as *mut c_void,
     };
     unsafe {
-        let version: Str = lib.sym("fmi2GetVersion");
-        assert_eq!(CStr::from_ptr(version()).to_str().unwrap(), "2.0");
-        let platform: Str = lib.sym("fmi2GetTypesPlatform");
-        assert_eq!(CStr::from_ptr(platform()).to_str().unwrap(), "default");
+        assert_eq!(CStr::from_ptr((api.get_version)()).to_str().unwrap(), "2.0");
+        assert_eq!(CStr::from_ptr((api.get_types_platform)()).to_str().unwrap(), "default");
 
-        let instantiate: Instantiate = lib.sym("fmi2Instantiate");
+        let instantiate = api.instantiate;
         // a wrong GUID full of printf directives: refused, logged verbatim as data
         let evil = c"{%s%n%x%s}";
         let c = instantiate(c"smoke".as_ptr(), FMI2_CO_SIMULATION, evil.as_ptr(), std::ptr::null(), &cb, 0, 0);
@@ -120,22 +74,13 @@ fn drive_the_cdylib_through_its_c_symbols() {
         assert!(instantiate(c"smoke".as_ptr(), 7, guid.as_ptr(), std::ptr::null(), &cb, 0, 0).is_null());
         let me = instantiate(c"smoke".as_ptr(), FMI2_MODEL_EXCHANGE, guid.as_ptr(), std::ptr::null(), &cb, 0, 0);
         assert!(!me.is_null());
-        let free_me: Free = lib.sym("fmi2FreeInstance");
-        free_me(me);
+        (api.free_instance)(me);
 
         let c = instantiate(c"smoke".as_ptr(), FMI2_CO_SIMULATION, guid.as_ptr(), std::ptr::null(), &cb, 0, 0);
         assert!(!c.is_null());
-        let setup: Setup = lib.sym("fmi2SetupExperiment");
-        let enter: C0 = lib.sym("fmi2EnterInitializationMode");
-        let exit: C0 = lib.sym("fmi2ExitInitializationMode");
-        let get_real: GetR = lib.sym("fmi2GetReal");
-        let set_real: SetR = lib.sym("fmi2SetReal");
-        let set_int: SetI = lib.sym("fmi2SetInteger");
-        let do_step: DoStep = lib.sym("fmi2DoStep");
-        let get_state: GetState = lib.sym("fmi2GetFMUstate");
-        let set_state: SetState = lib.sym("fmi2SetFMUstate");
-        let real_status: RealStatus = lib.sym("fmi2GetRealStatus");
-        let free: Free = lib.sym("fmi2FreeInstance");
+        let Api { setup_experiment: setup, enter_initialization_mode: enter, exit_initialization_mode: exit, .. } = api;
+        let Api { get_real, set_real, set_integer: set_int, do_step, get_real_status: real_status, .. } = api;
+        let Api { get_fmu_state: get_state, set_fmu_state: set_state, free_fmu_state: free_state, .. } = api;
 
         assert_eq!(setup(c, 0, 0.0, 0.0, 0, 0.0), FMI2_OK);
         assert_eq!(set_int(c, [vr("mode")].as_ptr(), 1, [1].as_ptr()), FMI2_OK);
@@ -179,10 +124,8 @@ fn drive_the_cdylib_through_its_c_symbols() {
         assert_eq!(out.map(f64::to_bits), again.map(f64::to_bits));
         assert!(at_half[1] < out[1]);
 
-        let free_state: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status =
-            lib.sym("fmi2FreeFMUstate");
         assert_eq!(free_state(c, &mut state), FMI2_OK);
-        free(c);
+        (api.free_instance)(c);
 
         // every error above was logged through the callback with the "%s" format
         let l = log.lock().unwrap();

@@ -2,7 +2,7 @@
 //! themselves with the generated kinematics (`c3p_generated::j_ins`, `j_inx`,
 //! `kinetic_energy`): the steering and rolling constraints, power, body-frame velocity.
 
-use crate::api::Api;
+use c3p_loader::fmi2::Api;
 use crate::harness::{vr, Fmu};
 use c3p_fmu::fmi2_types::{fmi2Component, FMI2_OK};
 use c3p_fmu::variables::{table, Causality, Type};

@@ -21,7 +21,7 @@
 //! kind) rather than aborting, and the instance concerned is replaced, so one bug does not
 //! mask the others.
 
-use crate::api::{Api, FUNCTION_NAMES};
+use c3p_loader::fmi2::{Api, FUNCTION_NAMES};
 use crate::check::{residuals, snapshot_of};
 use crate::harness::{callbacks, guid, status_name, LogSink, Message};
 use crate::rng::Rng;

@@ -12,14 +12,13 @@
 //!   (bin `long_run`, test `tests/long_run.rs`);
 //! * extreme but valid inputs (`tests/extreme.rs`).
 //!
-//! All drivers go through [`api::Api`], a table of the 34 C function pointers taken from the
-//! linked `c3p_fmu` rlib or from a built shared library (`dlopen`).
+//! All drivers go through [`c3p_loader::fmi2::Api`], a table of the 34 C function pointers
+//! taken from the linked `c3p_fmu` rlib or from a built shared library (`dlopen`).
 
 // The harness hands opaque FMU pointers (components, states) on to the C functions, which
 // check them; it never dereferences them itself.
 #![allow(clippy::not_unsafe_ptr_arg_deref)]
 
-pub mod api;
 pub mod check;
 pub mod fuzz;
 pub mod harness;

@@ -3,7 +3,8 @@
 //! another seed. Long runs: `cargo run --release -p c3p-stress --bin fuzz -- --calls 1000000`.
 
 use c3p_fmu::fmi2_types::*;
-use c3p_stress::api::{built_cdylib, Api, FUNCTION_NAMES};
+use c3p_loader::built_cdylib;
+use c3p_loader::fmi2::{Api, FUNCTION_NAMES};
 use c3p_stress::fuzz::{fuzz, Report};
 
 fn assert_clean(r: &Report, min_calls: u64) {

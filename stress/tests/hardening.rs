@@ -7,7 +7,8 @@
 //! itself again with `C3P_HARDENING_CHILD=<test name>` and checks the child's exit and output.
 
 use c3p_fmu::fmi2_types::*;
-use c3p_stress::api::{built_cdylib, Api};
+use c3p_loader::built_cdylib;
+use c3p_loader::fmi2::Api;
 use c3p_stress::harness::{callbacks, guid, vr, vrs, Fmu, LogSink};
 use std::os::raw::{c_char, c_void};
 use std::process::Command;

@@ -3,7 +3,8 @@
 //! cdylib; the 10 000-cycle figure comes from the release bin, see stress/README.md), and
 //! in-process (statuses only) always.
 
-use c3p_stress::api::{built_cdylib, Api};
+use c3p_loader::built_cdylib;
+use c3p_loader::fmi2::Api;
 use c3p_stress::scenarios::leak_cycles;
 use std::process::Command;
 

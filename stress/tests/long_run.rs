@@ -2,7 +2,7 @@
 //! `cargo run --release -p c3p-stress --bin long_run`). Every step OK, time exact, energy
 //! balance and constraint residuals bounded, outputs finite.
 
-use c3p_stress::api::Api;
+use c3p_loader::fmi2::Api;
 use c3p_stress::scenarios::{long_run, LongMotion};
 
 #[test]

@@ -1,7 +1,7 @@
 //! Issue 7 part 3: 8 threads, each driving its own instance, give results bitwise identical
 //! to serial runs (every output after every step, and the final serialized FMU state).
 
-use c3p_stress::api::Api;
+use c3p_loader::fmi2::Api;
 use c3p_stress::scenarios::run_recorded;
 use std::sync::Barrier;
 
@@ -44,7 +44,7 @@ fn eight_threads_match_serial_runs_bitwise() {
 
 #[test]
 fn threads_through_the_cdylib_match_the_linked_functions() {
-    let Some(lib) = c3p_stress::api::built_cdylib() else {
+    let Some(lib) = c3p_loader::built_cdylib() else {
         eprintln!("no libc3p_fmu.so next to the test binary: skipped");
         return;
     };

@@ -3,7 +3,7 @@
 //! Prints progress and a summary (calls per function, statuses, findings); exit status 1 if
 //! there are findings.
 
-use c3p_stress::api::Api;
+use c3p_loader::fmi2::Api;
 use c3p_stress::fuzz::fuzz;
 use std::time::Instant;
 

@@ -3,7 +3,7 @@
 //! (`--lib path/to/C3P.so` drives a built shared library instead of the linked rlib;
 //! `--keep-last-state` leaves one FMU state unfreed; the library releases it when it goes).
 
-use c3p_stress::api::Api;
+use c3p_loader::fmi2::Api;
 use c3p_stress::scenarios::leak_cycles;
 
 fn main() {

@@ -2,7 +2,7 @@
 //! [--h 0.001] [--window 10] [--omega 0.02] [--motion both|fig9p|torque]`.
 //! Prints the energy balance, constraint residuals and time per step at the start and the end.
 
-use c3p_stress::api::Api;
+use c3p_loader::fmi2::Api;
 use c3p_stress::scenarios::{long_run, LongMotion};
 
 fn main() {

@@ -8,79 +8,46 @@
 //! the leak checker and the test that reads it can fail).
 
 use c3p_fmu::fmi2_types::*;
+use c3p_loader::fmi2::Api;
 use c3p_stress::harness::{callbacks, guid, vr, LogSink};
 use std::ffi::CString;
-use std::os::raw::{c_char, c_int, c_void};
 use std::ptr::null_mut;
-
-extern "C" {
-    fn dlopen(filename: *const c_char, flag: c_int) -> *mut c_void;
-    fn dlsym(handle: *mut c_void, symbol: *const c_char) -> *mut c_void;
-    fn dlclose(handle: *mut c_void) -> c_int;
-}
-const RTLD_NOW: c_int = 2;
-const RTLD_NOLOAD: c_int = 4;
 
 fn rss_kb() -> u64 {
     let s = std::fs::read_to_string("/proc/self/statm").unwrap_or_default();
     s.split_whitespace().nth(1).and_then(|p| p.parse::<u64>().ok()).unwrap_or(0) * 4
 }
 
-unsafe fn sym<T: Copy>(h: *mut c_void, name: &str) -> T {
-    let n = CString::new(name).unwrap();
-    let p = dlsym(h, n.as_ptr());
-    assert!(!p.is_null(), "symbol {name} not exported");
-    std::mem::transmute_copy::<*mut c_void, T>(&p)
-}
-
-type CompFn = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
-
 /// One cycle; Err on an unexpected status.
-unsafe fn cycle(path: &CString, g: &CString, k: u64) -> Result<(), String> {
-    let h = dlopen(path.as_ptr(), RTLD_NOW);
-    if h.is_null() {
-        return Err(format!("cycle {k}: dlopen failed"));
-    }
-    let instantiate: c3p_stress::api::fmi2InstantiateTYPE = sym(h, "fmi2Instantiate");
-    let free_instance: unsafe extern "C" fn(fmi2Component) = sym(h, "fmi2FreeInstance");
-    let setup: c3p_stress::api::fmi2SetupExperimentTYPE = sym(h, "fmi2SetupExperiment");
-    let enter: CompFn = sym(h, "fmi2EnterInitializationMode");
-    let exit: CompFn = sym(h, "fmi2ExitInitializationMode");
-    let set_real: c3p_stress::api::fmi2SetRealTYPE = sym(h, "fmi2SetReal");
-    let get_real: c3p_stress::api::fmi2GetRealTYPE = sym(h, "fmi2GetReal");
-    let do_step: c3p_stress::api::fmi2DoStepTYPE = sym(h, "fmi2DoStep");
-    let get_state: c3p_stress::api::fmi2GetFMUstateTYPE = sym(h, "fmi2GetFMUstate");
-    let free_state: c3p_stress::api::fmi2FreeFMUstateTYPE = sym(h, "fmi2FreeFMUstate");
+unsafe fn cycle(path: &str, g: &CString, k: u64) -> Result<(), String> {
+    let lib = c3p_loader::open(path).map_err(|e| format!("cycle {k}: {e}"))?;
+    let api = Api::from_library(&lib, "reload_cycles").map_err(|e| format!("cycle {k}: {e}"))?;
     let sink = LogSink::new();
     let cb = callbacks(&sink);
-    let c = instantiate(c"reload".as_ptr(), FMI2_CO_SIMULATION, g.as_ptr(), std::ptr::null(), &cb, 0, 0);
+    let c = (api.instantiate)(c"reload".as_ptr(), FMI2_CO_SIMULATION, g.as_ptr(), std::ptr::null(), &cb, 0, 0);
     if c.is_null() {
         return Err(format!("cycle {k}: fmi2Instantiate returned NULL"));
     }
     let ck = |s: fmi2Status, what: &str| if s == FMI2_OK { Ok(()) } else { Err(format!("cycle {k}: {what}: {s}")) };
-    ck(setup(c, 0, 0.0, 0.0, 0, 0.0), "fmi2SetupExperiment")?;
-    ck(enter(c), "fmi2EnterInitializationMode")?;
-    ck(exit(c), "fmi2ExitInitializationMode")?;
+    ck((api.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0), "fmi2SetupExperiment")?;
+    ck((api.enter_initialization_mode)(c), "fmi2EnterInitializationMode")?;
+    ck((api.exit_initialization_mode)(c), "fmi2ExitInitializationMode")?;
     let tau = [vr("tau[1]"), vr("tau[2]"), vr("tau[3]")];
-    ck(set_real(c, tau.as_ptr(), 3, [0.1, -0.05, 0.02].as_ptr()), "fmi2SetReal")?;
+    ck((api.set_real)(c, tau.as_ptr(), 3, [0.1, -0.05, 0.02].as_ptr()), "fmi2SetReal")?;
     for s in 0..3 {
-        ck(do_step(c, s as f64 * 1e-3, 1e-3, 1), "fmi2DoStep")?;
+        ck((api.do_step)(c, s as f64 * 1e-3, 1e-3, 1), "fmi2DoStep")?;
     }
     let mut x = [0.0; 2];
-    ck(get_real(c, [vr("X"), vr("kinetic_energy")].as_ptr(), 2, x.as_mut_ptr()), "fmi2GetReal")?;
+    ck((api.get_real)(c, [vr("X"), vr("kinetic_energy")].as_ptr(), 2, x.as_mut_ptr()), "fmi2GetReal")?;
     let mut st: fmi2FMUstate = null_mut();
-    ck(get_state(c, &mut st), "fmi2GetFMUstate")?;
-    ck(free_state(c, &mut st), "fmi2FreeFMUstate")?;
-    if get_real(c, [u32::MAX].as_ptr(), 1, x.as_mut_ptr()) != FMI2_ERROR {
+    ck((api.get_fmu_state)(c, &mut st), "fmi2GetFMUstate")?;
+    ck((api.free_fmu_state)(c, &mut st), "fmi2FreeFMUstate")?;
+    if (api.get_real)(c, [u32::MAX].as_ptr(), 1, x.as_mut_ptr()) != FMI2_ERROR {
         return Err(format!("cycle {k}: unknown value reference accepted"));
     }
-    free_instance(c);
-    if dlclose(h) != 0 {
-        return Err(format!("cycle {k}: dlclose failed"));
-    }
-    let again = dlopen(path.as_ptr(), RTLD_NOW | RTLD_NOLOAD);
-    if !again.is_null() {
-        dlclose(again);
+    (api.free_instance)(c);
+    lib.close().map_err(|e| format!("cycle {k}: dlclose: {e}"))?;
+    if c3p_loader::is_loaded(path) {
         return Err(format!("cycle {k}: the library is still loaded after dlclose (nothing would be unloaded)"));
     }
     Ok(())
@@ -88,7 +55,7 @@ unsafe fn cycle(path: &CString, g: &CString, k: u64) -> Result<(), String> {
 
 fn main() {
     let mut cycles: u64 = 500;
-    let mut lib = c3p_stress::api::built_cdylib();
+    let mut lib = c3p_loader::built_cdylib();
     let mut leak_probe = false;
     let mut guid_arg: Option<String> = None;
     let mut args = std::env::args().skip(1);
@@ -107,11 +74,10 @@ fn main() {
         eprintln!("reload_cycles: no shared library (build the cdylib, or pass --lib)");
         std::process::exit(2);
     };
-    let path = CString::new(lib.clone()).unwrap();
     let g = guid_arg.map(|s| CString::new(s).unwrap()).unwrap_or_else(guid);
     let mut first = 0;
     for k in 0..cycles {
-        if let Err(e) = unsafe { cycle(&path, &g, k) } {
+        if let Err(e) = unsafe { cycle(&lib, &g, k) } {
             eprintln!("reload_cycles: {e}");
             std::process::exit(2);
         }

@@ -1,8 +1,9 @@
-//! The 34 fmi2 functions of FMI 2.0 Co-Simulation as a table of C function pointers, taken
-//! either from the linked `c3p_fmu` rlib ([`Api::linked`]) or from a built shared library
-//! opened with `libloading` ([`Api::load`], e.g. `target/release/libc3p_fmu.so` or the
-//! `binaries/linux64/C3P.so` of an unpacked `C3P.fmu`). Every driver in this crate goes through
-//! this table, so the same code exercises the Rust functions and the real exported symbols.
+//! FMI 2.0: the function prototypes of `fmi2FunctionTypes.h` and [`Api`], the 34 Co-Simulation
+//! functions as a table of C function pointers, taken either from the linked `c3p_fmu` rlib
+//! ([`Api::linked`]) or from a built shared library ([`Api::load`], e.g.
+//! `target/release/libc3p_fmu.so` or the `binaries/linux64/C3P.so` of an unpacked `C3P.fmu`).
+//! Callers go through this table, so the same code exercises the Rust functions and the real
+//! exported symbols.
 #![allow(non_camel_case_types)]
 
 use c3p_fmu::fmi2_types::*;
@@ -101,23 +102,28 @@ macro_rules! api_struct {
             /// The functions exported by a shared library (kept loaded for the life of the
             /// process).
             pub fn load(path: &str) -> Result<Api, String> {
-                use libloading::os::unix::{Library, RTLD_LOCAL, RTLD_NOW};
                 // SAFETY: loading runs the library's initialisers (Rust std only for the FMU);
                 // the handle is never closed (forgotten below: it is a plain dlopen handle, no
-                // heap), so the function pointers stay valid; each symbol is read as its fmi2
-                // prototype.
+                // heap), so the function pointers stay valid.
                 unsafe {
-                    let lib = Library::open(Some(path), RTLD_NOW | RTLD_LOCAL)
-                        .map_err(|e| format!("dlopen({path}): {e}"))?;
-                    $(
-                        let $field: $ty = *lib
-                            .get::<$ty>(stringify!($sym).as_bytes())
-                            .map_err(|_| format!("{path}: symbol {} not exported", stringify!($sym)))?;
-                    )*
+                    let lib = crate::open(path)?;
+                    let api = Api::from_library(&lib, remember(path))?;
                     std::mem::forget(lib);
-                    let origin = remember(path);
-                    Ok(Api { $($field,)* origin })
+                    Ok(api)
                 }
+            }
+
+            /// The functions exported by `lib`, each read as its fmi2 prototype.
+            ///
+            /// # Safety
+            /// The pointers are valid only while `lib` stays loaded.
+            pub unsafe fn from_library(lib: &libloading::Library, origin: &'static str) -> Result<Api, String> {
+                $(
+                    let $field: $ty = *lib
+                        .get::<$ty>(stringify!($sym).as_bytes())
+                        .map_err(|_| format!("{origin}: symbol {} not exported", stringify!($sym)))?;
+                )*
+                Ok(Api { $($field,)* origin })
             }
         }
     };
@@ -171,17 +177,6 @@ fn remember(path: &str) -> &'static str {
     let p: &'static str = Box::leak(path.to_string().into_boxed_str());
     g.push(p);
     p
-}
-
-/// The cdylib cargo built next to the running executable (`target/<profile>/deps/libc3p_fmu.so`
-/// for test binaries, `target/<profile>/libc3p_fmu.so` or `deps/` for bins), if there is one.
-pub fn built_cdylib() -> Option<String> {
-    let exe = std::env::current_exe().ok()?;
-    let dir = exe.parent()?;
-    [dir.join("libc3p_fmu.so"), dir.join("deps").join("libc3p_fmu.so")]
-        .into_iter()
-        .find(|p| p.exists())
-        .map(|p| p.to_string_lossy().into_owned())
 }
 
 #[cfg(test)]
