@@ -10,48 +10,10 @@ use c3p_fmu::model::{evaluate, outputs, Inputs, ModelParams, NS};
 use c3p_fmu::state_bytes;
 use c3p_fmu::variables::table;
 use c3p_generated::{self as gen, N_Q};
+use c3p_testkit::{section8, TestState};
 
 fn deg(d: f64) -> f64 {
     d * std::f64::consts::PI / 180.0
-}
-
-struct Ts {
-    q: [f64; N_Q],
-    pdot: [f64; 3],
-    pdd_fwd: [f64; 3],
-    tau_inv: [f64; 3],
-    pdd_inv: [f64; 3],
-    t: f64,
-}
-
-/// Spec §8 test states and their reference values.
-fn test_states() -> Vec<Ts> {
-    vec![
-        Ts {
-            q: [0.0; N_Q],
-            pdot: [0.0, 0.5, 0.0],
-            pdd_fwd: [2.947998946162e-18, 3.305785123967e-01, 1.486979979008e+00],
-            tau_inv: [1.613249139175e-01, -1.760483000330e-05, 8.065365454371e-02],
-            pdd_inv: [5.945469690484e-19, 1.999677385382e-01, 2.998913689252e-01],
-            t: 3.781250000000e+00,
-        },
-        Ts {
-            q: [0.1, -0.2, 0.3, deg(45.0), deg(-45.0), deg(90.0), 0.0, 0.0, 0.0],
-            pdot: [0.2, -0.1, 0.3],
-            pdd_fwd: [-6.723029704912e-01, -1.057466422454e-01, 1.387653340145e+00],
-            tau_inv: [9.985407618762e-02, 2.038643021532e-01, -1.420444776752e-01],
-            pdd_inv: [9.998216948751e-02, 1.999045636718e-01, 2.999662382261e-01],
-            t: 9.091828185495e-01,
-        },
-        Ts {
-            q: [1.0, 2.0, -0.7, deg(135.0), deg(20.0), deg(-100.0), 1.0, 2.0, 3.0],
-            pdot: [-0.4, 0.3, -0.5],
-            pdd_fwd: [-4.448702360794e-01, -4.324620812120e-01, 8.765981686503e-01],
-            tau_inv: [7.014919819060e-01, 9.963560015419e-01, 8.038375731273e-01],
-            pdd_inv: [1.023228269806e-01, 1.945711201995e-01, 2.823068041347e-01],
-            t: 4.233645770592e+00,
-        },
-    ]
 }
 
 fn close(a: &[f64], b: &[f64], rel: f64) {
@@ -61,7 +23,7 @@ fn close(a: &[f64], b: &[f64], rel: f64) {
     }
 }
 
-fn state_of(ts: &Ts) -> [f64; NS] {
+fn state_of(ts: &TestState) -> [f64; NS] {
     let mut y = [0.0; NS];
     y[..N_Q].copy_from_slice(&ts.q);
     y[N_Q..N_Q + 3].copy_from_slice(&ts.pdot);
@@ -71,30 +33,31 @@ fn state_of(ts: &Ts) -> [f64; NS] {
 #[test]
 fn spec_reference_values_forward_inverse_energy() {
     let p = ModelParams::default();
-    for ts in test_states() {
-        let y = state_of(&ts);
+    let s8 = section8();
+    for ts in &s8.states {
+        let y = state_of(ts);
         let mut inp = Inputs::new(0.0);
-        inp.tau = [0.5, -0.3, 0.2];
+        inp.tau = s8.tau;
         let ev = evaluate(&p, &inp, 0.0, &y);
-        close(&ev.pdd, &ts.pdd_fwd, 1e-10);
+        close(&ev.pdd, &ts.vector("pdd_fwd"), 1e-10);
         let o = outputs(&p, &inp, 0.0, &y);
-        assert!((o.kinetic_energy - ts.t).abs() < 1e-10 * ts.t);
+        assert!((o.kinetic_energy - ts.scalar("T")).abs() < 1e-10 * ts.scalar("T"));
 
         let (m, h) = gen::mr_hr(&p.phys, &ts.q, &ts.pdot);
         let jx = gen::j_inx(&p.phys, &ts.q);
         let chol = Cholesky::new(&m).unwrap();
-        let tau = dls_torque(&jx, &chol, &h, &[0.1, 0.2, 0.3], 1e-2);
-        close(&tau, &ts.tau_inv, 1e-9);
+        let tau = dls_torque(&jx, &chol, &h, &s8.pdd_des, s8.lambda2);
+        close(&tau, &ts.vector("tau_dls"), 1e-9);
         let achieved = gen::rhs(&p.phys, &ts.q, &ts.pdot, &tau).pdd;
-        close(&achieved, &ts.pdd_inv, 1e-9);
+        close(&achieved, &ts.vector("pdd_achieved"), 1e-9);
     }
 }
 
 #[test]
 fn mode1_acceleration_equals_generated_rhs_with_controller_torque() {
     let p = ModelParams { mode: 1, ..ModelParams::default() };
-    for ts in test_states() {
-        let mut y = state_of(&ts);
+    for ts in &section8().states {
+        let mut y = state_of(ts);
         y[NS - 3..].copy_from_slice(&[0.01, -0.02, 0.03]);
         let mut inp = Inputs::new(0.0);
         inp.v_ref = [0.3, 0.1, -0.2];

@@ -7,21 +7,11 @@
 
 use c3p_generated::*;
 
-/// xorshift64*, reproducible.
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let u = (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64;
-        lo + (hi - lo) * u
-    }
-}
+use c3p_testkit::Rng;
 
 fn random_case(rng: &mut Rng) -> (Params, [f64; N_Q], [f64; 3], [f64; N_CASTERS]) {
     let base = Params::DEFAULT;
-    let s = |rng: &mut Rng, v: f64| v * rng.uniform(0.7, 1.3);
+    let s = |rng: &mut Rng, v: f64| v * rng.range(0.7, 1.3);
     let p = Params {
         h: s(rng, base.h),
         d: s(rng, base.d),
@@ -33,16 +23,16 @@ fn random_case(rng: &mut Rng) -> (Params, [f64; N_Q], [f64; 3], [f64; N_CASTERS]
         i_wz: s(rng, base.i_wz),
         m_l: s(rng, base.m_l),
         i_l: s(rng, base.i_l),
-        e_l: rng.uniform(0.1, 0.9),
+        e_l: rng.range(0.1, 0.9),
     };
     let mut q = [0.0; N_Q];
     for v in q.iter_mut() {
-        *v = rng.uniform(-4.0, 4.0);
+        *v = rng.range(-4.0, 4.0);
     }
-    let pdot = [rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0), rng.uniform(-2.0, 2.0)];
+    let pdot = [rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-2.0, 2.0)];
     let mut tau = [0.0; N_CASTERS];
     for v in tau.iter_mut() {
-        *v = rng.uniform(-1.0, 1.0);
+        *v = rng.range(-1.0, 1.0);
     }
     (p, q, pdot, tau)
 }
@@ -71,7 +61,7 @@ fn rhs_flat(p: &Params, q: &[f64; N_Q], pdot: &[f64; 3], tau: &[f64; N_CASTERS])
 
 #[test]
 fn rhs_jacobian_matches_differences_of_rhs() {
-    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let mut rng = Rng::new(0x9e37_79b9_7f4a_7c15);
     for _ in 0..40 {
         let (p, q, pdot, tau) = random_case(&mut rng);
         let (r, j) = rhs_jacobian(&p, &q, &pdot, &tau);
@@ -120,7 +110,7 @@ fn terms_flat(p: &Params, q: &[f64; N_Q], pdot: &[f64; 3]) -> Vec<f64> {
 
 #[test]
 fn terms_jacobian_matches_differences_of_the_terms() {
-    let mut rng = Rng(0x1234_5678_9abc_def1);
+    let mut rng = Rng::new(0x1234_5678_9abc_def1);
     let n = N_CASTERS;
     for _ in 0..40 {
         let (p, q, pdot, _) = random_case(&mut rng);
@@ -165,7 +155,7 @@ fn terms_jacobian_matches_differences_of_the_terms() {
 
 #[test]
 fn entries_the_patterns_call_zero_are_zero() {
-    let mut rng = Rng(42);
+    let mut rng = Rng::new(42);
     for _ in 0..20 {
         let (p, q, pdot, tau) = random_case(&mut rng);
         let (_, j) = rhs_jacobian(&p, &q, &pdot, &tau);

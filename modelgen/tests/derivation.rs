@@ -59,7 +59,7 @@ fn generated_code_matches_the_unsimplified_derivation_at_100_random_states() {
     let ts = m.robot.theta_s.clone();
     let gcs = m.g_cs_expanded();
     let t_red = m.expand_intermediates(m.t);
-    let mut rng = Rng(0x5eed_c3b0);
+    let mut rng = Rng::new(0x5eed_c3b0);
     let mut worst = 0.0f64;
     for k in 0..100 {
         let s = sample(&mut rng, 3, k % 2 == 1, &desc);
@@ -124,7 +124,7 @@ fn generated_code_matches_the_unsimplified_derivation_at_100_random_states() {
 fn reduced_mass_matrix_is_symmetric_positive_definite() {
     use c3p_generated as g;
     let desc = c3p();
-    let mut rng = Rng(42);
+    let mut rng = Rng::new(42);
     for _ in 0..200 {
         let s = sample(&mut rng, 3, false, &desc);
         let q: [f64; 9] = s.q.clone().try_into().unwrap();

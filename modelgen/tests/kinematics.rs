@@ -22,7 +22,7 @@ fn det_scale() -> f64 {
 #[test]
 fn equal_steering_angles_mod_180_are_singular() {
     let p = g::Params::DEFAULT;
-    let mut rng = Rng(7);
+    let mut rng = Rng::new(7);
     for _ in 0..200 {
         let th = rng.range(-7.0, 7.0);
         let phi = rng.range(-3.0, 3.0);
@@ -38,7 +38,7 @@ fn equal_steering_angles_mod_180_are_singular() {
 fn concurrent_rolling_lines_are_singular() {
     // Choose θs_i so that every rolling line (through H_i along w_i) passes through P.
     let p = g::Params::DEFAULT;
-    let mut rng = Rng(11);
+    let mut rng = Rng::new(11);
     for _ in 0..200 {
         let px = rng.range(-2.0, 2.0);
         let py = rng.range(-2.0, 2.0);
@@ -47,7 +47,7 @@ fn concurrent_rolling_lines_are_singular() {
             let (hx, hy) = (p.h * g::ALPHA[i].cos(), p.h * g::ALPHA[i].sin());
             let (dx, dy) = (px - hx, py - hy);
             // w = (−sin θ, cos θ) ∥ (dx, dy)  (body frame, φ = 0)
-            ts[i] = (-dx).atan2(dy) + if rng.next_f64() < 0.5 { std::f64::consts::PI } else { 0.0 };
+            ts[i] = (-dx).atan2(dy) + if rng.unit() < 0.5 { std::f64::consts::PI } else { 0.0 };
         }
         let d = det3(&g::j_inx(&p, &q_with(0.0, ts)));
         assert!(d.abs() < 1e-9 * det_scale(), "det {d} for concurrency point ({px}, {py})");
@@ -69,7 +69,7 @@ fn generic_configurations_are_regular() {
 #[test]
 fn stacked_jacobian_has_full_rank_everywhere_sampled() {
     let p = g::Params::DEFAULT;
-    let mut rng = Rng(13);
+    let mut rng = Rng::new(13);
     let mut worst = f64::INFINITY;
     for _ in 0..20_000 {
         let q = q_with(rng.range(-3.2, 3.2), [rng.range(-3.2, 3.2), rng.range(-3.2, 3.2), rng.range(-3.2, 3.2)]);

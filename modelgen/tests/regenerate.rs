@@ -22,7 +22,7 @@ fn self_check_source(desc: &Description) -> String {
     let tx = m.robot.theta_x.clone();
     let ts = m.robot.theta_s.clone();
     let gcs = m.g_cs_expanded();
-    let mut rng = Rng(99 + n as u64);
+    let mut rng = Rng::new(99 + n as u64);
     let mut src = String::from("use c3p_generated::*;\n\nfn dev(g: &[f64], w: &[f64]) -> f64 {\n    let s = w.iter().fold(1e-300f64, |m, x| m.max(x.abs()));\n    g.iter().zip(w).fold(0.0, |m, (a, b)| m.max((a - b).abs() / s))\n}\n\n#[test]\nfn matches_the_derivation() {\n");
     for k in 0..5 {
         let s = sample(&mut rng, n, k % 2 == 1, desc);

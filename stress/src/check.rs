@@ -2,11 +2,12 @@
 //! themselves with the generated kinematics (`c3p_generated::j_ins`, `j_inx`,
 //! `kinetic_energy`): the steering and rolling constraints, power, body-frame velocity.
 
-use c3p_loader::fmi2::Api;
 use crate::harness::{vr, Fmu};
 use c3p_fmu::fmi2_types::{fmi2Component, FMI2_OK};
 use c3p_fmu::variables::{table, Causality, Type};
 use c3p_generated::{self as gen, Params, N_CASTERS as N, N_Q};
+use c3p_loader::fmi2::Api;
+use c3p_testkit::det3;
 use std::sync::OnceLock;
 
 /// Everything readable at one instant.
@@ -138,11 +139,6 @@ fn row_res(j: &[[f64; 3]; N], v: &[f64; 3], out: &[f64; N]) -> (f64, f64) {
         rel = rel.max(r / scale);
     }
     (rel, abs)
-}
-
-fn det3(m: &[[f64; 3]; 3]) -> f64 {
-    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
 }
 
 pub fn residuals(p: &Params, s: &Snapshot) -> Residuals {

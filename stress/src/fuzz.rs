@@ -22,9 +22,9 @@
 //! mask the others.
 
 use c3p_loader::fmi2::{Api, FUNCTION_NAMES};
+use c3p_testkit::Rng;
 use crate::check::{residuals, snapshot_of};
 use crate::harness::{callbacks, guid, status_name, LogSink, Message};
-use crate::rng::Rng;
 use c3p_fmu::fmi2_types::*;
 use c3p_fmu::variables::{table, Causality, Type};
 use c3p_generated::Params;

@@ -1,9 +1,9 @@
 //! A minimal importer on top of [`Api`]: a logger callback that collects messages per
 //! instance, value references by name, and a small safe-ish wrapper around one instance.
 
-use c3p_loader::fmi2::Api;
 use c3p_fmu::fmi2_types::*;
 use c3p_fmu::variables::{table, Causality, Type};
+use c3p_loader::fmi2::Api;
 use std::ffi::{CStr, CString};
 use std::os::raw::{c_char, c_void};
 use std::sync::Mutex;

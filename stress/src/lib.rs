@@ -22,5 +22,4 @@
 pub mod check;
 pub mod fuzz;
 pub mod harness;
-pub mod rng;
 pub mod scenarios;

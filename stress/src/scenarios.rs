@@ -1,10 +1,10 @@
 //! Deterministic scenarios: leak cycles (issue 7 part 2), recorded runs for the thread test
 //! (part 3), the long run with energy and constraint drift (part 4).
 
-use c3p_loader::fmi2::Api;
 use crate::check::{params_of, residuals, snapshot, Snapshot};
 use crate::harness::{deg, vr, vrs, Fmu};
 use c3p_fmu::fmi2_types::*;
+use c3p_loader::fmi2::Api;
 use std::ptr::null_mut;
 use std::time::Instant;
 

@@ -5,20 +5,9 @@ use modelgen::description::{Description, PHYSICAL};
 use modelgen::expr::ExprId;
 use modelgen::model::Model;
 
-/// Deterministic pseudo-random numbers (xorshift64*), so failures reproduce.
-pub struct Rng(pub u64);
-
-impl Rng {
-    pub fn next_f64(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next_f64()
-    }
-}
+/// Deterministic pseudo-random numbers, so failures reproduce; and det of a 3×3 matrix.
+#[allow(unused_imports)] // each test binary uses its own part of this module
+pub use c3p_testkit::{det3, Rng};
 
 pub fn c3p() -> Description {
     Description::parse(include_str!("../../../robots/c3p.toml")).unwrap()
@@ -121,9 +110,4 @@ pub fn min_eig3(mut a: [[f64; 3]; 3]) -> f64 {
         }
     }
     a[0][0].min(a[1][1]).min(a[2][2])
-}
-
-pub fn det3(m: &[[f64; 3]; 3]) -> f64 {
-    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
 }

@@ -1,4 +1,4 @@
-//! A small seeded generator (SplitMix64 seeding xoshiro256**): reproducible runs without
+//! The seeded generator (SplitMix64 seeding xoshiro256**): reproducible runs without
 //! external crates.
 
 #[derive(Clone, Debug)]
