@@ -27,7 +27,7 @@ const TARGET_MR_HR_OPS: usize = 400;
 const TARGET_RHS_RATIO: f64 = 0.5;
 const TARGET_GENERATOR_S: f64 = 1.0;
 const TARGET_NATIVE_RTF: f64 = 10_000.0;
-/// Length of the scenario behind the real-time factors [s].
+/// Length of the scenario behind the real-time factors (s).
 const SCENARIO_S: f64 = 10.0;
 
 fn usage() -> ! {

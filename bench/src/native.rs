@@ -17,7 +17,7 @@ pub struct NativeRun {
     pub steps: u64,
     /// Right-hand-side evaluations of the one-go run.
     pub evaluations: u64,
-    /// Final steering angles [deg], a sanity check that the run is fig9p (flips to ≈ -45°).
+    /// Final steering angles (deg), a sanity check that the run is fig9p (flips to ≈ -45°).
     pub final_theta_s_deg: Vec<f64>,
 }
 

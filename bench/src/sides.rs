@@ -63,7 +63,7 @@ fn build_casadi_script(
     Ok(CasadiBuild { so, info })
 }
 
-/// Hip angles [deg] of a robot description (the `alpha_deg = …` lines of its `[[casters]]`).
+/// Hip angles (deg) of a robot description (the `alpha_deg = …` lines of its `[[casters]]`).
 pub fn robot_alpha_deg(path: &Path) -> Result<Vec<f64>, String> {
     let text = String::from_utf8_lossy(&read(path)?).into_owned();
     let v: Vec<f64> = text

@@ -1,4 +1,4 @@
-//! The velocity loop of [P] Fig. 4: sensed forward kinematics (eq. 5), PI on the platform
+//! The velocity loop of \[P\] Fig. 4: sensed forward kinematics (eq. 5), PI on the platform
 //! velocity, and the dynamically consistent damped-least-squares inverse dynamics of spec §6.
 
 use crate::linalg::{from_na, to_na, Cholesky};

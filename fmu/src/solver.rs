@@ -10,7 +10,7 @@
 pub struct Settings {
     pub rel_tol: f64,
     pub abs_tol: f64,
-    /// Largest internal step [s].
+    /// Largest internal step (s).
     pub max_step: f64,
     /// Largest number of attempted steps (accepted + rejected) per call of [`integrate`].
     pub max_steps: u64,

@@ -23,7 +23,7 @@
 pub const N_CASTERS: usize = 3;
 /// Number of generalized coordinates `(X, Y, φ, θs_1..N, θx_1..N)`.
 pub const N_Q: usize = 9;
-/// Hip angles `α_i` [rad] in the platform frame, baked in from the description.
+/// Hip angles `α_i` (rad) in the platform frame, baked in from the description.
 pub const ALPHA: [f64; N_CASTERS] = [
     0.5235987755982988,
     2.6179938779914944,
@@ -34,7 +34,7 @@ pub const ROBOT_NAME: &str = "C3P";
 /// SHA-256 of the robot description this file was generated from.
 pub const DESCRIPTION_HASH: &str = "e251126f744ae6e4e7faca887b2073b961a470dbd234c65d7c111778ed7e534b";
 /// SHA-256 of the emitted equations (changes when the model changes).
-pub const MODEL_HASH: &str = "565b0ee2ccca15fb7ece972f193fe22ebc41d6abcb21c10b40bf13cb75fc50ed";
+pub const MODEL_HASH: &str = "c2bdb63a7f094abd15ea9a1e50437a713b1354ea50d6a19fee075cd17ec029f7";
 /// Floating-point operations of `mr_hr` after CSE.
 pub const MR_HR_OPS: usize = 300;
 /// Floating-point operations of `rhs` after CSE.
@@ -48,27 +48,27 @@ pub const LOOP_JACOBIAN_OPS: usize = 3503;
 /// Physical parameters (runtime values; SI units).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Params {
-    ///`h` [m]
+    ///`h` (m)
     pub h: f64,
-    ///`d` [m]
+    ///`d` (m)
     pub d: f64,
-    ///`r` [m]
+    ///`r` (m)
     pub r: f64,
-    ///`M_p` [kg]
+    ///`M_p` (kg)
     pub m_p: f64,
-    ///`I_p` [kg.m2]
+    ///`I_p` (kg.m2)
     pub i_p: f64,
-    ///`m_w` [kg]
+    ///`m_w` (kg)
     pub m_w: f64,
-    ///`I_wx` [kg.m2]
+    ///`I_wx` (kg.m2)
     pub i_wx: f64,
-    ///`I_wz` [kg.m2]
+    ///`I_wz` (kg.m2)
     pub i_wz: f64,
-    ///`m_l` [kg]
+    ///`m_l` (kg)
     pub m_l: f64,
-    ///`I_l` [kg.m2]
+    ///`I_l` (kg.m2)
     pub i_l: f64,
-    ///`e_l` [1]
+    ///`e_l` (1)
     pub e_l: f64,
 }
 impl Params {
@@ -9129,7 +9129,7 @@ pub fn loop_jacobian(
         ],
     }
 }
-/// Kinetic energy `T` [J] on the constraint manifold (`q̇ = S(q) ṗ`).
+/// Kinetic energy `T` (J) on the constraint manifold (`q̇ = S(q) ṗ`).
 pub fn kinetic_energy(p: &Params, q: &[f64; N_Q], pdot: &[f64; 3]) -> f64 {
     let t0: f64 = p.m_l * p.e_l;
     let t1: f64 = p.m_w + t0;

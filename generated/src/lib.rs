@@ -1,4 +1,20 @@
-//! c3p-generated: the model emitted by modelgen (see `c3p.rs`).
+//! # c3p-generated — the C3P's equations, emitted by modelgen
+//!
+//! Straight-line `f64` code over fixed-size arrays, no dependencies: `src/c3p.rs` is written by
+//! `cargo xtask regen` from `robots/c3p.toml` (never edited by hand). The reduced dynamics
+//! `M_r p̈ + h_r = J_inxᵀ τ` solved for `p̈`, the constraint Jacobians, the energy:
+//!
+//! ```
+//! use c3p_generated::{j_inx, kinetic_energy, rhs, Params, N_Q};
+//! let p = Params::DEFAULT;
+//! let q = [0.0; N_Q]; // pose 0, every caster steered to 0 (spec §8, TS1)
+//! let pdot = [0.0, 0.5, 0.0]; // 0.5 m/s along Y
+//! assert!((kinetic_energy(&p, &q, &pdot) - 3.78125).abs() < 1e-12);
+//! let r = rhs(&p, &q, &pdot, &[0.5, -0.3, 0.2]); // wheel torques (N·m)
+//! assert!((r.pdd[1] - 0.3305785123967).abs() < 1e-12);
+//! assert!(r.theta_x_dot.iter().all(|w| (w - 12.5).abs() < 1e-12)); // rolling, no slip
+//! assert!(j_inx(&p, &q).iter().all(|row| row[0] == 0.0)); // no wheel pushes along X: singular
+//! ```
 
 mod c3p;
 pub use c3p::*;

@@ -295,7 +295,7 @@ fn kinetic_energy(model: &Model) -> Func {
     let (stmts, ret, ops) = finish(&lw, &[t], |r| r(t));
     Func {
         tokens: quote! {
-            /// Kinetic energy `T` [J] on the constraint manifold (`q̇ = S(q) ṗ`).
+            /// Kinetic energy `T` (J) on the constraint manifold (`q̇ = S(q) ṗ`).
             pub fn kinetic_energy(p: &Params, q: &[f64; N_Q], pdot: &[f64; 3]) -> f64 { #(#stmts)* #ret }
         },
         ops,
@@ -382,7 +382,7 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
         .iter()
         .map(|(f, fmu, unit)| {
             let id = format_ident!("{}", f);
-            let doc = format!("`{fmu}` [{unit}]");
+            let doc = format!("`{fmu}` ({unit})");
             quote!(#[doc = #doc] pub #id: f64,)
         })
         .collect();
@@ -411,7 +411,7 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
         pub const N_CASTERS: usize = #n_lit;
         /// Number of generalized coordinates `(X, Y, φ, θs_1..N, θx_1..N)`.
         pub const N_Q: usize = #n_q;
-        /// Hip angles `α_i` [rad] in the platform frame, baked in from the description.
+        /// Hip angles `α_i` (rad) in the platform frame, baked in from the description.
         pub const ALPHA: [f64; N_CASTERS] = [#(#alpha),*];
         /// Name of the robot description.
         pub const ROBOT_NAME: &str = #name;

@@ -39,7 +39,7 @@ pub struct Parameters {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Caster {
-    /// Hip angle in the platform frame [deg].
+    /// Hip angle in the platform frame (deg).
     pub alpha_deg: f64,
 }
 

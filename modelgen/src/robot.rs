@@ -18,7 +18,7 @@ pub struct Robot {
     pub system: System,
     /// Parameter symbols by Rust field name.
     pub params: BTreeMap<&'static str, SymId>,
-    /// Hip angles [rad].
+    /// Hip angles (rad).
     pub alpha: Vec<f64>,
     /// Coordinate indices: X, Y, φ, then θs_1..N, then θx_1..N.
     pub theta_s: Vec<usize>,

@@ -207,15 +207,15 @@ pub struct LongRunReport {
     pub h: f64,
     pub steps: u64,
     pub final_time: f64,
-    /// T(end) − T(0) [J].
+    /// T(end) − T(0) (J).
     pub delta_t: f64,
-    /// ∫ power dt by the trapezoid rule over the communication points [J].
+    /// ∫ power dt by the trapezoid rule over the communication points (J).
     pub work_trapezoid: f64,
-    /// Σ τ_k·Δθx_k (mode 0 only: exact for held torques) [J].
+    /// Σ τ_k·Δθx_k (mode 0 only: exact for held torques) (J).
     pub work_exact: f64,
-    /// max over the run of |T(t) − T(0) − W(t)| with the trapezoid W [J].
+    /// max over the run of |T(t) − T(0) − W(t)| with the trapezoid W (J).
     pub max_drift_trapezoid: f64,
-    /// the same with the exact work (mode 0) [J].
+    /// the same with the exact work (mode 0) (J).
     pub max_drift_exact: f64,
     pub max_kinetic_energy: f64,
     pub max_steer_residual: f64,

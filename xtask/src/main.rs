@@ -8,7 +8,9 @@
 //! * `cargo xtask regen [--check]` — regenerate (or check) `generated/src/c3p.rs`.
 //! * `cargo xtask platforms [--packages]` — the three-platform FMU and only the platform tests
 //!   (`--packages`: print the Debian packages they need).
-//! * `cargo xtask test`  — cargo test --workspace, regen --check, set up `tests/.venv` from
+//! * `cargo xtask lint` — `cargo doc --workspace --no-deps` and `cargo clippy --workspace
+//!   --all-targets`, warnings denied.
+//! * `cargo xtask test`  — cargo test --workspace, regen --check, lint, set up `tests/.venv` from
 //!   `tests/requirements.txt` (and `examples/requirements.txt`), build and validate the FMU, run
 //!   the Python suite; with the cross tools installed (`platforms::PLATFORM_PACKAGES`) the FMU
 //!   has all three platforms and the platform stage runs win64 under wine, aarch64 under qemu.
@@ -157,6 +159,8 @@ fn task_test() -> Result<(), String> {
     stage("regen --check: generated/src/c3p.rs is what modelgen emits from robots/c3p.toml");
     regen::run(&["--check".to_string()])?;
 
+    task_lint()?;
+
     let venv = root.join("tests/.venv");
     let py = venv.join("bin/python");
     if !py.exists() {
@@ -209,6 +213,21 @@ fn task_test() -> Result<(), String> {
     Ok(())
 }
 
+/// `cargo xtask lint`: rustdoc and clippy over the whole workspace, warnings denied (so they stay
+/// at zero). Rustdoc's usual one: a unit in brackets such as `[kg]` is read as a link; write
+/// `(kg)`, or `\[P\]` for a citation.
+fn task_lint() -> Result<(), String> {
+    let root = workspace_root();
+    stage("cargo doc --workspace --no-deps, warnings denied (RUSTDOCFLAGS=-D warnings)");
+    run(Command::new(cargo())
+        .current_dir(&root)
+        .args(["doc", "--workspace", "--no-deps"])
+        .env("RUSTDOCFLAGS", "-D warnings"))?;
+    stage("cargo clippy --workspace --all-targets -- -D warnings");
+    let clippy = ["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"];
+    run(Command::new(cargo()).current_dir(&root).args(clippy))
+}
+
 /// `cargo xtask bench [--smoke]`: the c3p-bench binary (table + target/bench/summary.json).
 fn task_bench(args: &[String]) -> Result<(), String> {
     let root = workspace_root();
@@ -217,7 +236,7 @@ fn task_bench(args: &[String]) -> Result<(), String> {
 }
 
 fn usage() -> String {
-    "usage: cargo xtask <fmu [--all-platforms] | regen [--check] [--robot FILE] | test | platforms [--packages] | bench [--smoke]>".into()
+    "usage: cargo xtask <fmu [--all-platforms] | regen [--check] [--robot FILE] | test | lint | platforms [--packages] | bench [--smoke]>".into()
 }
 
 fn main() -> ExitCode {
@@ -226,6 +245,7 @@ fn main() -> ExitCode {
         Some("fmu") => task_fmu(args[1..].iter().any(|a| a == "--all-platforms")).map(|_| ()),
         Some("regen") => regen::run(&args[1..]),
         Some("test") => task_test(),
+        Some("lint") => task_lint(),
         Some("platforms") if args.get(1).map(String::as_str) == Some("--packages") => {
             println!("{}", platforms::PLATFORM_PACKAGES.join(" "));
             Ok(())

@@ -397,7 +397,8 @@ pub fn pe_imports_exports(dll: &Path) -> Result<(Vec<String>, Vec<String>), Stri
 fn check_binary_file(b: &Binary) -> Result<(), String> {
     let exports = if b.platform == Platform::Win64 { pe_imports_exports(&b.path)?.1 } else { elf_exports(&b.path)? };
     let extra: Vec<_> = exports.iter().filter(|e| !e.starts_with("fmi2")).collect();
-    let missing: Vec<_> = c3p_loader::fmi2::FUNCTION_NAMES.iter().filter(|w| !exports.iter().any(|e| e == *w)).collect();
+    let missing: Vec<_> =
+        c3p_loader::fmi2::FUNCTION_NAMES.iter().filter(|w| !exports.iter().any(|e| e == *w)).collect();
     if !extra.is_empty() || !missing.is_empty() {
         return Err(format!(
             "{}: must export only fmi2* symbols, all 34 CS functions among them; extra {extra:?}, missing {missing:?}",
