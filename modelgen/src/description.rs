@@ -57,7 +57,7 @@ impl Parameters {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Caster {
-    /// Hip angle in the platform frame, in degrees.
+    /// Hip angle in the platform frame (deg).
     pub alpha_deg: f64,
 }
 

@@ -76,7 +76,7 @@ fn close(a: f64, b: f64) -> bool {
 fn positions_are_the_closed_forms_of_the_spec() {
     let p = lengths();
     let g = Geometry { h: p.h, d: p.d, r: p.r, e_l: p.e_l };
-    let mut rng = Rng(3);
+    let mut rng = Rng::new(3);
     for _ in 0..100 {
         let (x, y, phi, alpha, ts) = (
             rng.range(-2.0, 2.0),
@@ -102,7 +102,7 @@ fn positions_are_the_closed_forms_of_the_spec() {
 fn the_spec_jacobians_satisfy_the_no_slip_constraints_of_the_description() {
     let p = lengths();
     let g = Geometry { h: c(p.h), d: c(p.d), r: c(p.r), e_l: c(p.e_l) };
-    let mut rng = Rng(5);
+    let mut rng = Rng::new(5);
     for _ in 0..200 {
         let (x, y, phi) = (rng.range(-2.0, 2.0), rng.range(-2.0, 2.0), rng.range(-4.0, 4.0));
         let pdot = [rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.5, 1.5)];
