@@ -57,7 +57,7 @@ pub struct Robot {
     pub system: System,
     /// The physical parameters of the description, in its order, with their symbols.
     pub params: Vec<(Param, SymId)>,
-    /// Hip angles, in radians.
+    /// Hip angles (rad).
     pub alpha: Vec<f64>,
     /// Coordinate indices: X, Y, φ, then θs_1..N, then θx_1..N.
     pub theta_s: Vec<usize>,

@@ -1,10 +1,10 @@
 //! Deterministic scenarios: leak cycles (issue 7 part 2), recorded runs for the thread test
 //! (part 3), the long run with energy and constraint drift (part 4).
 
-use crate::api::Api;
 use crate::check::{params_of, residuals, snapshot, Snapshot};
 use crate::harness::{deg, vr, vrs, Fmu};
 use c3p_fmu::fmi2_types::*;
+use c3p_loader::fmi2::Api;
 use std::ptr::null_mut;
 use std::time::Instant;
 
@@ -207,15 +207,15 @@ pub struct LongRunReport {
     pub h: f64,
     pub steps: u64,
     pub final_time: f64,
-    /// T(end) − T(0) [J].
+    /// T(end) − T(0) (J).
     pub delta_t: f64,
-    /// ∫ power dt by the trapezoid rule over the communication points [J].
+    /// ∫ power dt by the trapezoid rule over the communication points (J).
     pub work_trapezoid: f64,
-    /// Σ τ_k·Δθx_k (mode 0 only: exact for held torques) [J].
+    /// Σ τ_k·Δθx_k (mode 0 only: exact for held torques) (J).
     pub work_exact: f64,
-    /// max over the run of |T(t) − T(0) − W(t)| with the trapezoid W [J].
+    /// max over the run of |T(t) − T(0) − W(t)| with the trapezoid W (J).
     pub max_drift_trapezoid: f64,
-    /// the same with the exact work (mode 0) [J].
+    /// the same with the exact work (mode 0) (J).
     pub max_drift_exact: f64,
     pub max_kinetic_energy: f64,
     pub max_steer_residual: f64,

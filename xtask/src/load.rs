@@ -1,14 +1,14 @@
-//! Loads the built library (`libloading`) and checks that it exports the functions of the FMI
+//! Loads the built library (`c3p_loader`) and checks that it exports the functions of the FMI
 //! function table and accepts the GUID of C3P.fmu's and the instantiationToken of C3P3.fmu's
 //! modelDescription.xml (and refuses others).
 
-use c3p_fmu::fmi2_types::{fmi2CallbackFunctions, fmi2Component, fmi2String, FMI2_CO_SIMULATION};
+use c3p_fmu::fmi2_types::{fmi2CallbackFunctions, FMI2_CO_SIMULATION};
 use c3p_fmu::fmi3_types::{
     fmi3Instance, fmi3InstanceEnvironment, fmi3IntermediateUpdateCallback, fmi3LogMessageCallback, fmi3String,
 };
+use c3p_loader::fmi2::Api;
 use libloading::{Library, Symbol};
 use std::ffi::CString;
-use std::os::raw::c_int;
 use std::path::Path;
 
 /// The functions the library must export: the FMI function table of `c3p_fmu::func`.
@@ -17,37 +17,17 @@ pub fn exported_functions() -> Vec<&'static str> {
     Func::exported(Version::Fmi2).chain(Func::exported(Version::Fmi3)).collect()
 }
 
-type Instantiate = unsafe extern "C" fn(
-    fmi2String,
-    c_int,
-    fmi2String,
-    fmi2String,
-    *const fmi2CallbackFunctions,
-    c_int,
-    c_int,
-) -> fmi2Component;
-type Free = unsafe extern "C" fn(fmi2Component);
-
 pub fn check_binary(so: &Path, guid: &str, token: &str) -> Result<(), String> {
-    use libloading::os::unix::{Library as UnixLibrary, RTLD_LOCAL, RTLD_NOW};
     // SAFETY: loading runs the library's initialisers; C3P.so has none beyond Rust's std.
-    // RTLD_NOW: an unresolved symbol fails here, not at the first call.
-    let lib: Library = unsafe { UnixLibrary::open(Some(so), RTLD_NOW | RTLD_LOCAL) }
-        .map_err(|e| format!("dlopen {}: {e}", so.display()))?
-        .into();
+    let lib = unsafe { c3p_loader::open(so)? };
     for f in exported_functions() {
         // SAFETY: only the presence of the symbol is checked; it is not called.
         if unsafe { lib.get::<*const ()>(f.as_bytes()) }.is_err() {
             return Err(format!("{} does not export {f}", so.display()));
         }
     }
-    // SAFETY: the function types are those of fmi2FunctionTypes.h.
-    let (inst, free): (Symbol<Instantiate>, Symbol<Free>) = unsafe {
-        (
-            lib.get(b"fmi2Instantiate").map_err(|e| e.to_string())?,
-            lib.get(b"fmi2FreeInstance").map_err(|e| e.to_string())?,
-        )
-    };
+    // SAFETY: `lib` stays loaded while `api` is used (to the end of this function).
+    let api = unsafe { Api::from_library(&lib, "C3P.so") }.map_err(|e| format!("{}: {e}", so.display()))?;
     let cb = fmi2CallbackFunctions {
         logger: None,
         allocate_memory: None,
@@ -58,14 +38,22 @@ pub fn check_binary(so: &Path, guid: &str, token: &str) -> Result<(), String> {
     let g = CString::new(guid).unwrap();
     // SAFETY: valid C strings and callbacks that outlive the instances, each freed once.
     unsafe {
-        let c = inst(c"xtask".as_ptr(), FMI2_CO_SIMULATION, g.as_ptr(), std::ptr::null(), &cb, 0, 0);
+        let c = (api.instantiate)(c"xtask".as_ptr(), FMI2_CO_SIMULATION, g.as_ptr(), std::ptr::null(), &cb, 0, 0);
         if c.is_null() {
             return Err(format!("the built library refuses the GUID {guid} of modelDescription.xml"));
         }
-        free(c);
-        let c = inst(c"xtask".as_ptr(), FMI2_CO_SIMULATION, c"{not-the-guid}".as_ptr(), std::ptr::null(), &cb, 0, 0);
+        (api.free_instance)(c);
+        let c = (api.instantiate)(
+            c"xtask".as_ptr(),
+            FMI2_CO_SIMULATION,
+            c"{not-the-guid}".as_ptr(),
+            std::ptr::null(),
+            &cb,
+            0,
+            0,
+        );
         if !c.is_null() {
-            free(c);
+            (api.free_instance)(c);
             return Err("the built library accepts a wrong GUID".into());
         }
     }
