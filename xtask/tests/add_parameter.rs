@@ -25,6 +25,14 @@ fn copy_dir(from: &Path, to: &Path) {
     }
 }
 
+/// `crate/Cargo.toml` without its dev-dependencies (the repository's test helpers; the copy runs
+/// only its own test).
+fn copy_manifest(root: &Path, tmp: &Path, krate: &str) {
+    let manifest = std::fs::read_to_string(root.join(krate).join("Cargo.toml")).unwrap();
+    let manifest = manifest.split("[dev-dependencies]").next().unwrap();
+    std::fs::write(tmp.join(krate).join("Cargo.toml"), manifest).unwrap();
+}
+
 /// The test that runs inside the copy, against the copied FMU crate.
 const INNER_TEST: &str = r#"
 use c3p_fmu::instance::{Instance, Interface};
@@ -83,15 +91,14 @@ fn a_parameter_added_to_the_description_reaches_both_fmus_without_other_edits() 
     // it is in the repository.
     copy_dir(&root.join("generated/src"), &tmp.join("generated/src"));
     std::fs::write(tmp.join("generated/src/c3p.rs"), &report.generated.source).unwrap();
-    std::fs::copy(root.join("generated/Cargo.toml"), tmp.join("generated/Cargo.toml")).unwrap();
+    copy_manifest(&root, &tmp, "generated");
     copy_dir(&root.join("fmu/src"), &tmp.join("fmu/src"));
-    std::fs::copy(root.join("fmu/Cargo.toml"), tmp.join("fmu/Cargo.toml")).unwrap();
+    copy_manifest(&root, &tmp, "fmu");
     std::fs::create_dir_all(tmp.join("fmu/tests")).unwrap();
     std::fs::write(tmp.join("fmu/tests/k_bump.rs"), INNER_TEST).unwrap();
-    let workspace = std::fs::read_to_string(root.join("Cargo.toml"))
-        .unwrap()
-        .replace(r#"members = ["modelgen", "generated", "fmu", "xtask", "bench", "stress"]"#, r#"members = ["generated", "fmu"]"#);
-    assert!(workspace.contains(r#"members = ["generated", "fmu"]"#), "the workspace members changed; update this test");
+    let workspace = std::fs::read_to_string(root.join("Cargo.toml")).unwrap();
+    let members = workspace.lines().find(|l| l.starts_with("members = [")).expect("a members line").to_string();
+    let workspace = workspace.replace(&members, r#"members = ["generated", "fmu"]"#);
     std::fs::write(tmp.join("Cargo.toml"), workspace).unwrap();
     // The lock file of the repository: the same versions of the crates, nothing fetched anew.
     std::fs::copy(root.join("Cargo.lock"), tmp.join("Cargo.lock")).unwrap();
