@@ -1,7 +1,8 @@
 """Shared fixtures of the C3P test suite.
 
-The FMU is taken from $C3P_FMU, else <repo>/target/fmu/C3P.fmu (repo = parent of tests/).
-If it is missing, every FMU test *fails* (never skips) with a message to build it.
+The FMU is taken from $C3P_FMU, else <repo>/target/fmu/C3P.fmu (repo = parent of tests/); the
+FMI 3.0 FMU from $C3P3_FMU, else <repo>/target/fmu/C3P3.fmu.
+If one is missing, every test using it *fails* (never skips) with a message to build it.
 """
 from __future__ import annotations
 
@@ -34,6 +35,33 @@ def fmu_file() -> str:
     return str(p)
 
 
+def fmu3_path() -> pathlib.Path:
+    env = os.environ.get("C3P3_FMU")
+    return pathlib.Path(env).resolve() if env else REPO_ROOT / "target" / "fmu" / "C3P3.fmu"
+
+
+@pytest.fixture(scope="session")
+def fmu3_file() -> str:
+    p = fmu3_path()
+    if not p.is_file():
+        pytest.fail(
+            f"C3P3.fmu not found at {p}. Build it first with `cargo xtask fmu` "
+            "(or point $C3P3_FMU at an FMU).",
+            pytrace=False,
+        )
+    return str(p)
+
+
+@pytest.fixture(scope="session")
+def fmu3(fmu3_file):
+    """A session-wide unzipped C3P3.fmu (see fmi3_helpers.Fmu3)."""
+    from fmi3_helpers import Fmu3
+
+    f = Fmu3(fmu3_file)
+    yield f
+    f.cleanup()
+
+
 @pytest.fixture(scope="session")
 def fmu(fmu_file):
     """A session-wide unzipped FMU (see fmu_helpers.Fmu)."""
@@ -45,10 +73,11 @@ def fmu(fmu_file):
 
 
 def pytest_terminal_summary(terminalreporter):
-    """Print the largest deviations collected by test_model_exchange.py, if it ran."""
-    mod = sys.modules.get("me_helpers")
-    devs = getattr(mod, "MAX_DEV", None) if mod else None
-    if devs:
-        terminalreporter.section("largest deviations (test_model_exchange.py)")
-        for k, v in sorted(devs.items()):
-            terminalreporter.write_line(f"{k}: {v:.3e}")
+    """Print the largest deviations collected by test_model_exchange.py and test_fmi3.py."""
+    for modname, label in (("me_helpers", "test_model_exchange.py"), ("test_fmi3", "test_fmi3.py")):
+        mod = sys.modules.get(modname)
+        devs = getattr(mod, "MAX_DEV", None) if mod else None
+        if devs:
+            terminalreporter.section(f"largest deviations ({label})")
+            for k, v in sorted(devs.items()):
+                terminalreporter.write_line(f"{k}: {v:.3e}")
