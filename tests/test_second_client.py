@@ -12,6 +12,11 @@ The client also runs C3P.fmu as Model Exchange (`--interface me`): it is then th
 itself (classical RK4, 1 ms steps) and must agree with fmpy's Co-Simulation run to the
 accuracy of the two integrators.
 
+The same binary runs C3P3.fmu (FMI 3.0, the crate's `fmi3` importer; the FMI version is read from
+the FMU) with FMI 3.0 names (arrays as `NAME` or `NAME[i]`): its CS run agrees with fmpy's runs of
+C3P3.fmu and of C3P.fmu, its ME run with its own ME run of C3P.fmu.  The crate's FMI 3.0 API has
+no FMU state and no directional/adjoint derivatives (fmi 0.8.0), so those are not driven here.
+
 Building needs cargo and, for fmi-sys's bindgen, libclang (Debian: libclang-dev).
 """
 from __future__ import annotations
@@ -178,3 +183,108 @@ def test_rust_fmi_sees_the_fmus_refusals(rust_client, fmu_file):
         assert r.returncode == 1, (args, r.returncode, r.stderr)
         log = [line for line in r.stderr.splitlines() if line.startswith("[ERROR")]
         assert any(where in line and what in line for line in log), (args, r.stderr)
+
+
+# ====================================================================== FMI 3.0 (C3P3.fmu)
+def col3(name2: str) -> str:
+    """The client's FMI 3.0 column for an FMI 2.0 scalar name (fmu-interface.md mapping)."""
+    from fmi3_helpers import to3
+    n3, i = to3(name2)
+    return n3 if i is None else f"{n3}[{i + 1}]"
+
+
+# whole arrays and single elements, as the client takes them
+OUTPUTS3_ARG = ["X", "Y", "phi", "X_dot", "Y_dot", "phi_dot", "theta_s",
+                "tau_applied[1]", "tau_applied[2]", "tau_applied[3]"]
+
+
+def client_args3(name) -> list[str]:
+    params, inputs, t_end, h = SCENARIOS[name]
+    args = ["--t-end", repr(t_end), "--step", repr(h), "--outputs", ",".join(OUTPUTS3_ARG)]
+    for k, v in params.items():
+        args += ["--param", f"{col3(k)}={v!r}"]
+    for k, v in inputs.items():
+        args += ["--input", f"{col3(k)}={v!r}"]
+    return args
+
+
+def run_fmpy3(fmu3, name) -> np.ndarray:
+    """The client's calls through fmpy's FMU3Slave: parameters, fmi3EnterInitializationMode,
+    inputs, exit, then fmi3DoStep(k*h, h); outputs as the FMI 2.0 OUTPUTS (mapped)."""
+    params, inputs, t_end, h = SCENARIOS[name]
+    inst = fmu3.instance("c3p3-fmpy")
+    try:
+        inst.initialize(params, inputs)
+        n = round(t_end / h)
+        rows = [[0.0, *inst.get(OUTPUTS)]]
+        for k in range(n):
+            inst.s.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
+            rows.append([(k + 1) * h, *inst.get(OUTPUTS)])
+    finally:
+        inst.free()
+    return np.array(rows)
+
+
+@pytest.mark.parametrize("name", sorted(SCENARIOS))
+def test_rust_fmi3_agrees_with_fmpy_fmi3_and_fmi2(rust_client, fmu3_file, fmu3, fmu, name):
+    data, header, stderr = run_client(rust_client, fmu3_file, client_args3(name))
+    assert header == ["time", *[col3(n) for n in OUTPUTS]], header
+    assert "loaded C3P (FMI 3.0, instantiationToken " + fmu3.md.instantiationToken in stderr, stderr
+    _, _, t_end, h = SCENARIOS[name]
+    assert data.shape == (round(t_end / h) + 1, len(OUTPUTS) + 1)
+    assert np.all(np.isfinite(data))
+    for label, ref in (("fmpy C3P3.fmu", run_fmpy3(fmu3, name)), ("fmpy C3P.fmu", run_fmpy(fmu, name))):
+        rel, n_diff = compare(data, ref)
+        print(f"{name}: rust-fmi fmi3 vs {label}: {data.size} values, {n_diff} not bit-identical, "
+              f"max rel diff {rel:.3g}")
+        assert rel <= RTOL, f"{name}: rust-fmi (FMI 3.0) vs {label}: max relative difference {rel:.3g}"
+    assert math.hypot(data[-1, 1], data[-1, 2]) > 0.1
+
+
+@pytest.mark.parametrize("name", sorted(SCENARIOS))
+def test_rust_fmi3_model_exchange_agrees_with_fmi2_model_exchange(rust_client, fmu3_file, fmu_file,
+                                                                  fmu, name):
+    """ME through the crate's fmi3 importer (the client's RK4, 1 ms): the same numbers as its ME
+    run of C3P.fmu (same solver, same derivatives), and fmpy's CS run to the integrators' accuracy."""
+    d3, _, stderr = run_client(rust_client, fmu3_file,
+                               [*client_args3(name), "--interface", "me", "--substeps", "10"])
+    assert "(FMI 3.0) as Model Exchange, 15 states" in stderr, stderr
+    d2, _, _ = run_client(rust_client, fmu_file,
+                          [*client_args(name), "--interface", "me", "--substeps", "10"])
+    rel, n_diff = compare(d3, d2)
+    print(f"{name}: rust-fmi ME FMI 3.0 vs FMI 2.0: {n_diff} not bit-identical, max rel {rel:.3g}")
+    assert rel <= RTOL, f"{name}: ME FMI 3.0 vs FMI 2.0 through rust-fmi: {rel:.3g}"
+    ref = run_fmpy(fmu, name)
+    for j, out in enumerate(OUTPUTS, start=1):
+        err = float(np.max(np.abs(d3[:, j] - ref[:, j])))
+        assert err <= ME_ATOL[out.split("[")[0]], (name, out, err)
+
+
+@pytest.mark.parametrize("name", sorted(SCENARIOS))
+def test_rust_fmi3_presets_are_the_scenarios(rust_client, fmu3_file, name):
+    preset, h1, _ = run_client(rust_client, fmu3_file,
+                               ["--scenario", name, "--outputs", ",".join(OUTPUTS3_ARG)])
+    explicit, h2, _ = run_client(rust_client, fmu3_file, client_args3(name))
+    assert h1 == h2
+    rel, _ = compare(preset, explicit)
+    assert rel <= RTOL, f"{name}: FMI 3.0 preset differs from the explicit scenario by {rel:.3g}"
+
+
+def test_rust_fmi3_sees_the_fmus_refusals(rust_client, fmu3_file):
+    """Through the crate's fmi3 importer: mode = 7 refused by fmi3SetInt32, d = -1 at
+    fmi3ExitInitializationMode, and a theta_s_0 set element-wise goes in as the whole array."""
+    for args, where, what in (
+        (["--param", "mode=7"], "fmi3SetInt32", "mode"),
+        (["--param", "d=-1"], "fmi3ExitInitializationMode", "d"),
+    ):
+        r = subprocess.run([str(rust_client), fmu3_file, "--scenario", "torque", *args],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 1, (args, r.returncode, r.stderr)
+        log = [line for line in r.stderr.splitlines() if line.startswith("[ERROR")]
+        assert any(where in line and what in line for line in log), (args, r.stderr)
+    data, header, _ = run_client(rust_client, fmu3_file,
+                                 ["--param", "theta_s_0[2]=0.5", "--t-end", "0", "--outputs",
+                                  "theta_s,theta_s_0"])
+    assert header == ["time", *[f"theta_s[{i}]" for i in (1, 2, 3)],
+                      *[f"theta_s_0[{i}]" for i in (1, 2, 3)]]
+    assert data[0, 1:].tolist() == [0.0, 0.5, 0.0, 0.0, 0.5, 0.0]

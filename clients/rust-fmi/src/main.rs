@@ -1,7 +1,9 @@
-//! A second FMI 2.0 master for C3P.fmu that we did not write the importer of:
-//! the FMU is unzipped, its `modelDescription.xml` parsed and `C3P.so` loaded by the crates.io
-//! `fmi` crate (rust-fmi).  This program only chooses the values, steps the FMU with a fixed
-//! communication step and prints CSV.
+//! A second FMI 2.0 and FMI 3.0 master for C3P.fmu and C3P3.fmu that we did not write the
+//! importer of: the FMU is unzipped, its `modelDescription.xml` parsed and `C3P.so` loaded by the
+//! crates.io `fmi` crate (rust-fmi, features `fmi2` and `fmi3`).  This program only chooses the
+//! values, steps the FMU with a fixed communication step and prints CSV.  The FMI version is read
+//! from the FMU (`fmi::import::peek_descr_path`); for FMI 3.0 see `fmi3.rs` (names `NAME` and
+//! `NAME[i]` of arrays).
 //!
 //! ```text
 //! c3p-rust-fmi-client FMU [--scenario torque|fig9p] [--param NAME=VALUE]... [--input NAME=VALUE]...
@@ -15,10 +17,12 @@
 //!
 //! * `--scenario` presets (applied first, the other options override them):
 //!   `torque`: mode 0, theta_s_0 = (45, -45, 90) deg, tau = (0.5, -0.3, 0.2) N m;
-//!   `fig9p`: mode 1, theta_s_0 = (135, 135.5, 134.5) deg, v_ref = (0.5, 0.5, 0).
+//!   `fig9p`: mode 1, theta_s_0 = (135, 135.5, 134.5) deg, v_ref = (0.5, 0.5, 0)
+//!   (FMI 3.0: X_dot_ref, Y_dot_ref, phi_dot_ref).
 //!   Both run 2 s with 10 ms steps.
 //! * `--param`: set after `fmi2SetupExperiment`, before `fmi2EnterInitializationMode`
 //!   (Integer variables such as `mode` through `fmi2SetInteger`, the rest through `fmi2SetReal`).
+//!   FMI 3.0: before `fmi3EnterInitializationMode`, Int32 through `fmi3SetInt32`.
 //! * `--input`: set in initialization mode and then held (never re-set).
 //! * Steps: `fmi2DoStep(k*h, h)` for k = 0..n-1 with n = round(t_end / h).
 //! * Output: a header `time,<outputs>` and one row after initialization and after every step,
@@ -28,6 +32,8 @@
 //! stderr.  Exit code 0 on success, 1 on any FMI error (message on stderr).
 
 use std::process::ExitCode;
+
+mod fmi3;
 
 use fmi::fmi2::import::Fmi2Import;
 use fmi::EventFlags;
@@ -65,6 +71,20 @@ impl log::Log for StderrLogger {
 
 static LOGGER: StderrLogger = StderrLogger;
 
+/// The command line as given; [`Args::config`] applies the preset for the FMU's FMI version.
+#[derive(Debug, Default)]
+struct Args {
+    fmu: String,
+    scenario: Option<String>,
+    params: Vec<(String, f64)>,
+    inputs: Vec<(String, f64)>,
+    t_end: Option<f64>,
+    step: Option<f64>,
+    outputs: Option<Vec<String>>,
+    model_exchange: bool,
+    substeps: u32,
+}
+
 #[derive(Debug, Default)]
 struct Config {
     fmu: String,
@@ -82,19 +102,16 @@ fn set_kv(list: &mut Vec<(String, f64)>, name: &str, value: f64) {
     list.push((name.to_owned(), value));
 }
 
-fn preset(cfg: &mut Config, name: &str) -> Result<(), String> {
+fn preset(cfg: &mut Config, name: &str, fmi3: bool) -> Result<(), String> {
     let deg = |x: f64| x.to_radians();
+    let v_ref = if fmi3 { ["X_dot_ref", "Y_dot_ref", "phi_dot_ref"] } else { ["v_ref[1]", "v_ref[2]", "v_ref[3]"] };
     let (mode, th, inputs): (f64, [f64; 3], Vec<(&str, f64)>) = match name {
         "torque" => (
             0.0,
             [deg(45.0), deg(-45.0), deg(90.0)],
             vec![("tau[1]", 0.5), ("tau[2]", -0.3), ("tau[3]", 0.2)],
         ),
-        "fig9p" => (
-            1.0,
-            [deg(135.0), deg(135.5), deg(134.5)],
-            vec![("v_ref[1]", 0.5), ("v_ref[2]", 0.5), ("v_ref[3]", 0.0)],
-        ),
+        "fig9p" => (1.0, [deg(135.0), deg(135.5), deg(134.5)], vec![(v_ref[0], 0.5), (v_ref[1], 0.5), (v_ref[2], 0.0)]),
         other => return Err(format!("unknown scenario {other:?} (torque, fig9p)")),
     };
     set_kv(&mut cfg.params, "mode", mode);
@@ -120,20 +137,54 @@ fn parse_kv(s: &str) -> Result<(String, f64), String> {
     Ok((n.trim().to_owned(), v))
 }
 
-fn parse_args() -> Result<Config, String> {
-    let mut cfg = Config {
-        t_end: 2.0,
-        step: 0.01,
-        outputs: DEFAULT_OUTPUTS.iter().map(|s| s.to_string()).collect(),
-        substeps: 10,
-        ..Default::default()
-    };
+impl Args {
+    /// The run: defaults, then the preset (with the FMU's names), then the options given.
+    fn config(&self, fmi3: bool) -> Result<Config, String> {
+        let defaults = if fmi3 { fmi3::DEFAULT_OUTPUTS } else { DEFAULT_OUTPUTS };
+        let mut cfg = Config {
+            fmu: self.fmu.clone(),
+            t_end: 2.0,
+            step: 0.01,
+            outputs: defaults.iter().map(|s| s.to_string()).collect(),
+            model_exchange: self.model_exchange,
+            substeps: self.substeps,
+            ..Default::default()
+        };
+        if let Some(sc) = &self.scenario {
+            preset(&mut cfg, sc, fmi3)?;
+        }
+        for (n, v) in &self.params {
+            set_kv(&mut cfg.params, n, *v);
+        }
+        for (n, v) in &self.inputs {
+            set_kv(&mut cfg.inputs, n, *v);
+        }
+        cfg.t_end = self.t_end.unwrap_or(cfg.t_end);
+        cfg.step = self.step.unwrap_or(cfg.step);
+        if let Some(o) = &self.outputs {
+            cfg.outputs = o.clone();
+        }
+        if !(cfg.step > 0.0 && cfg.step.is_finite() && cfg.t_end >= 0.0 && cfg.t_end.is_finite()) {
+            return Err("need --step > 0 and --t-end >= 0".into());
+        }
+        Ok(cfg)
+    }
+}
+
+fn parse_args() -> Result<Args, String> {
+    let mut cfg = Args { substeps: 10, ..Default::default() };
     let mut args = std::env::args().skip(1);
     let mut fmu = None;
     while let Some(a) = args.next() {
         let mut val = || args.next().ok_or_else(|| format!("{a} needs a value"));
         match a.as_str() {
-            "--scenario" => preset(&mut cfg, &val()?)?,
+            "--scenario" => {
+                let name = val()?;
+                if !matches!(name.as_str(), "torque" | "fig9p") {
+                    return Err(format!("unknown scenario {name:?} (torque, fig9p)"));
+                }
+                cfg.scenario = Some(name);
+            }
             "--param" => {
                 let (n, v) = parse_kv(&val()?)?;
                 set_kv(&mut cfg.params, &n, v);
@@ -142,8 +193,8 @@ fn parse_args() -> Result<Config, String> {
                 let (n, v) = parse_kv(&val()?)?;
                 set_kv(&mut cfg.inputs, &n, v);
             }
-            "--t-end" => cfg.t_end = val()?.parse().map_err(|e| format!("--t-end: {e}"))?,
-            "--step" => cfg.step = val()?.parse().map_err(|e| format!("--step: {e}"))?,
+            "--t-end" => cfg.t_end = Some(val()?.parse().map_err(|e| format!("--t-end: {e}"))?),
+            "--step" => cfg.step = Some(val()?.parse().map_err(|e| format!("--step: {e}"))?),
             "--interface" => {
                 cfg.model_exchange = match val()?.as_str() {
                     "cs" => false,
@@ -158,7 +209,7 @@ fn parse_args() -> Result<Config, String> {
                 }
             }
             "--outputs" => {
-                cfg.outputs = val()?.split(',').map(|s| s.trim().to_owned()).collect();
+                cfg.outputs = Some(val()?.split(',').map(|s| s.trim().to_owned()).collect());
             }
             "-h" | "--help" => {
                 return Err("usage: c3p-rust-fmi-client FMU [--scenario torque|fig9p] \
@@ -175,9 +226,6 @@ fn parse_args() -> Result<Config, String> {
         }
     }
     cfg.fmu = fmu.ok_or("no FMU given")?;
-    if !(cfg.step > 0.0 && cfg.step.is_finite() && cfg.t_end >= 0.0 && cfg.t_end.is_finite()) {
-        return Err("need --step > 0 and --t-end >= 0".into());
-    }
     Ok(cfg)
 }
 
@@ -324,7 +372,18 @@ fn run_me(cfg: &Config, import: &Fmi2Import) -> Result<(), String> {
     Ok(())
 }
 
-fn run(cfg: &Config) -> Result<(), String> {
+fn run(args: &Args) -> Result<(), String> {
+    let version = fmi::import::peek_descr_path(&args.fmu)
+        .map_err(|e| format!("read {}: {e}", args.fmu))?
+        .fmi_version;
+    match version.split('.').next() {
+        Some("3") => fmi3::run(&args.config(true)?),
+        Some("2") => run_fmi2(&args.config(false)?),
+        _ => Err(format!("{}: fmiVersion {version:?} (2.0 or 3.0 supported)", args.fmu)),
+    }
+}
+
+fn run_fmi2(cfg: &Config) -> Result<(), String> {
     let import: Fmi2Import =
         fmi::import::from_path(&cfg.fmu).map_err(|e| format!("import {}: {e}", cfg.fmu))?;
     if cfg.model_exchange {
