@@ -16,9 +16,7 @@
 
 use fmi::EventFlags;
 use fmi::fmi3::import::Fmi3Import;
-use fmi::fmi3::schema::{
-    AbstractVariableTrait, ArrayableVariableTrait, InitializableVariableTrait, VariableType,
-};
+use fmi::fmi3::schema::{AbstractVariableTrait, ArrayableVariableTrait, InitializableVariableTrait, VariableType};
 use fmi::fmi3::{CoSimulation, Common, Fmi3Model, GetSet, ModelExchange};
 use fmi::traits::FmiImport;
 
@@ -179,7 +177,12 @@ impl Table {
         Ok(Table { vrs, offsets, cols, n_values, vals: vec![0.0; n_values], text })
     }
 
-    fn row<Tag>(&mut self, inst: &mut fmi::fmi3::instance::Instance<Tag>, import: &Fmi3Import, t: f64) -> Result<(), String>
+    fn row<Tag>(
+        &mut self,
+        inst: &mut fmi::fmi3::instance::Instance<Tag>,
+        import: &Fmi3Import,
+        t: f64,
+    ) -> Result<(), String>
     where
         fmi::fmi3::instance::Instance<Tag>: Common,
     {
@@ -188,8 +191,7 @@ impl Table {
         if n != self.n_values {
             return Err(format!("get_variable_dimensions = {n}, this client counted {}", self.n_values));
         }
-        inst.get_float64(&self.vrs, &mut self.vals)
-            .map_err(|e| format!("fmi3GetFloat64 at t = {t}: {e}"))?;
+        inst.get_float64(&self.vrs, &mut self.vals).map_err(|e| format!("fmi3GetFloat64 at t = {t}: {e}"))?;
         self.text.push_str(&format!("{t:?}"));
         for &(k, i) in &self.cols {
             self.text.push_str(&format!(",{:?}", self.vals[self.offsets[k] + i]));
@@ -236,7 +238,9 @@ pub fn run(cfg: &Config) -> Result<(), String> {
         inst.do_step(t, cfg.step, true, &mut event, &mut terminate, &mut early, &mut last)
             .map_err(|e| format!("fmi3DoStep({t}, {}): {e} (last successful time {last})", cfg.step))?;
         if event || terminate || early {
-            return Err(format!("fmi3DoStep({t}): event {event}, terminate {terminate}, early return {early}; C3P has none"));
+            return Err(format!(
+                "fmi3DoStep({t}): event {event}, terminate {terminate}, early return {early}; C3P has none"
+            ));
         }
         table.row(&mut inst, &import, (k + 1) as f64 * cfg.step)?;
     }
@@ -248,9 +252,8 @@ pub fn run(cfg: &Config) -> Result<(), String> {
 /// Model Exchange: RK4 over the FMU's derivatives, as the FMI 2.0 path.
 fn run_me(cfg: &Config, import: &Fmi3Import) -> Result<(), String> {
     let mut table = Table::new(import, &cfg.outputs)?;
-    let mut inst = import
-        .instantiate_me("c3p-rust-fmi", false, true)
-        .map_err(|e| format!("fmi3InstantiateModelExchange: {e}"))?;
+    let mut inst =
+        import.instantiate_me("c3p-rust-fmi", false, true).map_err(|e| format!("fmi3InstantiateModelExchange: {e}"))?;
     set_values(&mut inst, import, &cfg.params, "parameter")?;
     Common::enter_initialization_mode(&mut inst, None, 0.0, None)
         .map_err(|e| format!("fmi3EnterInitializationMode: {e}"))?;
@@ -281,7 +284,8 @@ fn run_me(cfg: &Config, import: &Fmi3Import) -> Result<(), String> {
     type Me = fmi::fmi3::instance::InstanceME;
     let f = |inst: &mut Me, t: f64, x: &[f64]| -> Result<Vec<f64>, String> {
         ModelExchange::set_time(inst, t).map_err(|e| format!("fmi3SetTime({t}): {e}"))?;
-        ModelExchange::set_continuous_states(inst, x).map_err(|e| format!("fmi3SetContinuousStates at t = {t}: {e}"))?;
+        ModelExchange::set_continuous_states(inst, x)
+            .map_err(|e| format!("fmi3SetContinuousStates at t = {t}: {e}"))?;
         let mut dx = vec![0.0; x.len()];
         ModelExchange::get_continuous_state_derivatives(inst, &mut dx)
             .map_err(|e| format!("fmi3GetContinuousStateDerivatives at t = {t}: {e}"))?;
