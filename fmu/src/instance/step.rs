@@ -44,9 +44,11 @@ the state stays at t = {t:?}"
         // lets masters that add up step sizes land "on" stopTime.
         if let Some(stop) = self.core.stop_time {
             if past_stop_time(t_end, stop) {
+                // fmi2SetupExperiment or fmi3EnterInitializationMode, as this instance calls it
+                let setup = self.name(Func::SetupExperiment);
                 return self.error(format!(
                     "{f}: the step from t = {t:?} by communicationStepSize = {step:?} would end at {t_end:?}, past \
-stopTime = {stop:?} set by fmi2SetupExperiment (tolerance 1e-9*max(1,|stopTime|)); the state stays at t = {t:?}"
+stopTime = {stop:?} set by {setup} (tolerance 1e-9*max(1,|stopTime|)); the state stays at t = {t:?}"
                 ));
             }
         }
