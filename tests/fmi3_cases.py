@@ -35,6 +35,8 @@ def expect_error(inst: Instance3, fn_name: str, call, *values):
     assert errs, f"{fn_name}: no log line with status fmi3Error; log {inst.log}"
     ok = [m for m in errs if fn_name in m and all(mentions(m, v) for v in values)]
     assert ok, f"{fn_name}: no error log line naming the function and {values}: {errs}"
+    fmi2 = [m for m in errs if "fmi2" in m]
+    assert not fmi2, f"{fn_name}: an FMI 3.0 refusal explained with FMI 2.0 names: {fmi2}"
 
 
 def pair(fmu, init=True, params=None, kind="cs"):
@@ -392,6 +394,24 @@ def case_bad_steps(fmu):
     st, last = inst.do_step_status(0.0, 0.1)
     assert st == ERROR and last == 0.1, (st, last)
     same_as_twin(inst, twin)
+
+
+def case_step_past_stop_time(fmu):
+    """fmi3EnterInitializationMode(stopTimeDefined): a step past stopTime is refused, state kept."""
+    inst, twin = pair(fmu, init=False)
+    for i in (inst, twin):
+        i.set(dict(PARAMS))
+        i.s.enterInitializationMode(startTime=0.0, stopTime=0.5)
+        i.set(INPUTS)
+        i.s.exitInitializationMode()
+        i.step(0.3, 0.0)
+    expect_error(inst, "fmi3DoStep", do_step(inst, 0.3, 0.3), 0.5)
+    st, last = inst.do_step_status(0.3, 0.2)          # onto stopTime exactly is fine
+    assert st == OK and last == 0.5, (st, last)
+    twin.step(0.2, 0.3)
+    inst.t = 0.5
+    a, b = values(inst), values(twin)
+    assert np.array_equal(a[0], b[0])
 
 
 def case_null_pointers(fmu):
