@@ -1,6 +1,7 @@
 //! Writers of `modelDescription.xml` and `documentation/index.html`, both from the variable
 //! table, and the GUID (a hash of the table and of the generated equations).
 
+use crate::func::Version;
 use crate::structure;
 use crate::variables::{index_in, states, table, Causality, Field, Type, Variable, LOG_CATEGORIES, UNITS};
 use c3p_generated::{DESCRIPTION_HASH, MODEL_HASH, N_CASTERS};
@@ -301,20 +302,32 @@ fn fill(fragment: &str) -> String {
 }
 
 /// `documentation/index.html`: the model, the conventions, the variable table, the errata of
-/// [P] and the FMI behaviour, one self-contained file (inline CSS, no scripts).
+/// \[P\] and the FMI behaviour, one self-contained file (inline CSS, no scripts).
 pub fn documentation_html() -> String {
+    documentation_html_for(Version::Fmi2)
+}
+
+/// The documentation page of `C3P.fmu` (FMI 2.0) or `C3P3.fmu` (FMI 3.0): the same text, the
+/// title and identification of that FMU, and in both the table of FMI 2.0 and FMI 3.0 names.
+pub fn documentation_html_for(version: Version) -> String {
+    let (title, id) = match version {
+        Version::Fmi2 => ("C3P.fmu &mdash; FMI 2.0 Co-Simulation and Model Exchange", format!("guid <code>{}</code>", guid())),
+        Version::Fmi3 => (
+            "C3P3.fmu &mdash; FMI 3.0 Co-Simulation and Model Exchange",
+            format!("instantiationToken <code>{}</code>", crate::description3::instantiation_token()),
+        ),
+    };
     let mut o = String::new();
     o.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>C3P FMU</title>\n");
     let _ = writeln!(o, "<style>\n{CSS}</style>");
-    o.push_str("</head>\n<body>\n<h1>C3P &mdash; FMI 2.0 Co-Simulation FMU</h1>\n");
+    let _ = writeln!(o, "</head>\n<body>\n<h1>{title}</h1>");
     let _ = writeln!(
         o,
         "<p>Holonomic platform with {N_CASTERS} actively driven off-centred caster wheels, after El-Shenawy, \
 Wagner, Badreddin, <i>Kinematics and dynamics analysis for a holonomic wheeled mobile robot</i>, ICINCO 2007 \
 (<b>[P]</b>). Mode 0: wheel torques in; mode 1: the PI velocity loop with damped inverse dynamics inside the FMU.</p>\n\
-<p class=\"meta\">modelIdentifier <code>{MODEL_IDENTIFIER}</code>, version {VERSION}, guid <code>{}</code>, \
+<p class=\"meta\">modelIdentifier <code>{MODEL_IDENTIFIER}</code>, version {VERSION}, {id}, \
 generated equations <code>{}</code>, robot description <code>{}</code>.</p>",
-        guid(),
         esc(MODEL_HASH),
         esc(DESCRIPTION_HASH)
     );
@@ -322,7 +335,7 @@ generated equations <code>{}</code>, robot description <code>{}</code>.</p>",
         "<nav><b>Contents</b><ol>\
 <li><a href=\"#model\">The model</a></li>\
 <li><a href=\"#conventions\">Conventions</a></li>\
-<li><a href=\"#variables\">Variables</a></li>\
+<li><a href=\"#variables\">Variables</a> (<a href=\"#fmi3-names\">FMI 2.0 and FMI 3.0 names</a>)</li>\
 <li><a href=\"#errata\">Errata and gaps of [P]</a></li>\
 <li><a href=\"#fmi\">FMI behaviour</a></li>\
 <li><a href=\"#log\">Log categories</a></li>\
@@ -353,6 +366,7 @@ generated equations <code>{}</code>, robot description <code>{}</code>.</p>",
         );
     }
     o.push_str("</table>\n");
+    o.push_str(&fmi3_names_html());
     o.push_str(&fill(ERRATA_HTML));
     o.push_str(&fill(FMI_HTML));
     o.push_str("<h2 id=\"log\">6. Log categories</h2>\n<ul>\n");
@@ -360,6 +374,34 @@ generated equations <code>{}</code>, robot description <code>{}</code>.</p>",
         let _ = writeln!(o, "<li><code>{}</code>: {}</li>", esc(n), esc(d));
     }
     o.push_str("</ul>\n</body>\n</html>\n");
+    o
+}
+
+/// The table FMI 2.0 name ↔ FMI 3.0 name (`C3P.fmu` ↔ `C3P3.fmu`), from the FMI 3.0 view of the
+/// table ([`crate::variables3`]).
+fn fmi3_names_html() -> String {
+    let t = crate::variables3::build();
+    let mut o = String::from(
+        "<h3 id=\"fmi3-names\">FMI 2.0 and FMI 3.0 names</h3>\n<p><code>C3P3.fmu</code> (FMI 3.0) has the same \
+variables as <code>C3P.fmu</code>, with other names: an FMI 3.0 array has one unit, so the per-caster groups are \
+<code>Float64</code> arrays of dimension N and the platform quantities, which mix m and rad, are scalars named by \
+component. Value reference 0 of C3P3.fmu is <code>time</code>; <code>v_body[3]</code> is <code>phi_dot</code>.</p>\n\
+<table>\n<tr><th>FMI 3.0 name</th><th>vr (FMI 3.0)</th><th>type</th><th>dimension</th><th>FMI 2.0 name(s)</th></tr>\n",
+    );
+    for v in &t.vars {
+        let e = v.first(&t);
+        let dim = v.dimension.map(|n| n.to_string()).unwrap_or_default();
+        let fmi2: Vec<String> = v.fmi2_names.iter().filter(|n| !n.is_empty()).map(|n| format!("<code>{}</code>", esc(n))).collect();
+        let _ = writeln!(
+            o,
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{dim}</td><td>{}</td></tr>",
+            esc(&v.name),
+            v.vr,
+            e.ty.name(Version::Fmi3),
+            if fmi2.is_empty() { "(none)".to_string() } else { fmi2.join(", ") }
+        );
+    }
+    o.push_str("</table>\n");
     o
 }
 

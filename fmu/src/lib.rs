@@ -57,4 +57,4 @@ pub mod structure;
 pub mod variables;
 pub mod variables3;
 
-pub use description::{documentation_html, guid, model_description_xml};
+pub use description::{documentation_html, documentation_html_for, guid, model_description_xml};

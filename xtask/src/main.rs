@@ -118,6 +118,7 @@ fn task_fmu(all_platforms: bool) -> Result<(PathBuf, Vec<platforms::Binary>), St
     let xml = c3p_fmu::model_description_xml();
     let xml3 = c3p_fmu::description3::model_description_xml();
     let html = c3p_fmu::documentation_html();
+    let html3 = c3p_fmu::documentation_html_for(c3p_fmu::func::Version::Fmi3);
     let guid = c3p_fmu::guid();
     let token = c3p_fmu::description3::instantiation_token();
 
@@ -141,18 +142,19 @@ fn task_fmu(all_platforms: bool) -> Result<(PathBuf, Vec<platforms::Binary>), St
         e.extend(paths.iter().zip(&binaries).map(|(p, (_, b))| (p.as_str(), b.as_slice())));
         e
     };
-    let (xml, xml3, html) = (leak(xml), leak(xml3), leak(html));
+    let (xml, xml3, html, html3) = (leak(xml), leak(xml3), leak(html), leak(html3));
     let (paths2, paths3): (&'static [String], &'static [String]) = (paths2.leak(), paths3.leak());
     let mut e2 = entries(xml, paths2);
     e2.push(("documentation/index.html", html.as_bytes()));
     let mut e3 = entries(xml3, paths3);
-    e3.push(("documentation/index.html", html.as_bytes()));
+    e3.push(("documentation/index.html", html3.as_bytes()));
     let (fmu, size) = package_fmu(&out_dir, "C3P.fmu", &e2)?;
     let (fmu3, size3) = package_fmu(&out_dir, "C3P3.fmu", &e3)?;
     // Unpacked copies next to them, for reading.
     let _ = std::fs::write(out_dir.join("modelDescription.xml"), xml);
     let _ = std::fs::write(out_dir.join("modelDescription3.xml"), xml3);
     let _ = std::fs::write(out_dir.join("index.html"), html);
+    let _ = std::fs::write(out_dir.join("index3.html"), html3);
 
     let validation = validate(&root, &fmu)?;
     let validation3 = validate(&root, &fmu3)?;

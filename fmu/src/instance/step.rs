@@ -153,11 +153,16 @@ successful time {:?}",
             if !self.singular_episode {
                 self.singular_episode = true;
                 let axis = ["X", "Y", "phi"][worst];
+                // the names of the integrator and its bound in the instance's FMI version
+                let (e_int, e_int_max) = match self.version {
+                    crate::func::Version::Fmi2 => ("e_int", "e_int_max"),
+                    crate::func::Version::Fmi3 => ("(e_int_X, e_int_Y, e_int_phi)", "(e_int_max_X, e_int_max_Y, e_int_max_phi)"),
+                };
                 let msg = format!(
                     "{}: mode 1 cannot follow the reference at t = {:?}: the configuration is singular \
 (det J_inx = {:.3e}, normalised {:.3e}; steering angles theta_s = {:?} rad), so the wheels cannot drive the \
-platform along {axis}: velocity error {:.3e} on {axis}, PI integrator e_int = {:?}. The integrator winds up \
-unless e_int_max bounds it (e_int_max = {:?}). Logged once per episode.",
+platform along {axis}: velocity error {:.3e} on {axis}, PI integrator {e_int} = {:?}. The integrator winds up \
+unless {e_int_max} bounds it ({e_int_max} = {:?}). Logged once per episode.",
                     self.name(Func::DoStep),
                     self.core.t,
                     o.det_j_inx,
