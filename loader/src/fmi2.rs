@@ -80,56 +80,9 @@ pub type fmi2GetIntegerStatusTYPE = unsafe extern "C" fn(fmi2Component, fmi2Stat
 pub type fmi2GetBooleanStatusTYPE = unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Boolean) -> fmi2Status;
 pub type fmi2GetStringStatusTYPE = unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2String) -> fmi2Status;
 
-macro_rules! api_struct {
-    ($($field:ident : $ty:ty = $sym:ident),* $(,)?) => {
-        /// The 34 functions. `Copy`: a table of plain function pointers.
-        #[derive(Clone, Copy)]
-        pub struct Api {
-            $(pub $field: $ty,)*
-            /// Where the functions come from (for reports).
-            pub origin: &'static str,
-        }
-
-        /// The C names, in the order of the table.
-        pub const FUNCTION_NAMES: &[&str] = &[$(stringify!($sym)),*];
-
-        impl Api {
-            /// The functions of the linked `c3p_fmu` rlib.
-            pub fn linked() -> Api {
-                Api { $($field: c3p_fmu::ffi::$sym,)* origin: "linked rlib" }
-            }
-
-            /// The functions exported by a shared library (kept loaded for the life of the
-            /// process).
-            pub fn load(path: &str) -> Result<Api, String> {
-                // SAFETY: loading runs the library's initialisers (Rust std only for the FMU);
-                // the handle is never closed (forgotten below: it is a plain dlopen handle, no
-                // heap), so the function pointers stay valid.
-                unsafe {
-                    let lib = crate::open(path)?;
-                    let api = Api::from_library(&lib, remember(path))?;
-                    std::mem::forget(lib);
-                    Ok(api)
-                }
-            }
-
-            /// The functions exported by `lib`, each read as its fmi2 prototype.
-            ///
-            /// # Safety
-            /// The pointers are valid only while `lib` stays loaded.
-            pub unsafe fn from_library(lib: &libloading::Library, origin: &'static str) -> Result<Api, String> {
-                $(
-                    let $field: $ty = *lib
-                        .get::<$ty>(stringify!($sym).as_bytes())
-                        .map_err(|_| format!("{origin}: symbol {} not exported", stringify!($sym)))?;
-                )*
-                Ok(Api { $($field,)* origin })
-            }
-        }
-    };
-}
-
-api_struct! {
+crate::api_table! {
+    /// The 34 functions. `Copy`: a table of plain function pointers.
+    Api from c3p_fmu::ffi;
     get_types_platform: fmi2GetTypesPlatformTYPE = fmi2GetTypesPlatform,
     get_version: fmi2GetVersionTYPE = fmi2GetVersion,
     set_debug_logging: fmi2SetDebugLoggingTYPE = fmi2SetDebugLogging,
@@ -166,22 +119,23 @@ api_struct! {
     get_string_status: fmi2GetStringStatusTYPE = fmi2GetStringStatus,
 }
 
-/// A `'static` copy of a library path, kept in a static list (so a leak checker sees it as
-/// reachable, like the library itself).
-fn remember(path: &str) -> &'static str {
-    static PATHS: std::sync::Mutex<Vec<&'static str>> = std::sync::Mutex::new(Vec::new());
-    let mut g = PATHS.lock().unwrap();
-    if let Some(p) = g.iter().find(|p| **p == path) {
-        return p;
-    }
-    let p: &'static str = Box::leak(path.to_string().into_boxed_str());
-    g.push(p);
-    p
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_table_is_the_co_simulation_part_of_the_fmus_function_table() {
+        use c3p_fmu::func::{Func, Version};
+        let fmu: Vec<&str> = Func::exported(Version::Fmi2).collect();
+        assert!(FUNCTION_NAMES.iter().all(|n| fmu.contains(n)), "a name the FMU's table does not have");
+        let model_exchange: Vec<&str> = Func::ALL
+            .iter()
+            .filter(|f| f.interface() == Some(c3p_fmu::instance::Interface::ModelExchange))
+            .map(|f| f.c_names().0)
+            .filter(|n| !n.is_empty())
+            .collect();
+        assert_eq!(FUNCTION_NAMES.len() + model_exchange.len(), fmu.len(), "the rest are Model Exchange's");
+    }
 
     #[test]
     fn all_34_functions() {

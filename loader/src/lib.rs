@@ -7,6 +7,7 @@
 //! * [`fmi2`]: the prototypes of `fmi2FunctionTypes.h` (`fmi2DoStepTYPE`, …) and [`fmi2::Api`],
 //!   the table of the 34 Co-Simulation functions with their C names, taken from a loaded
 //!   library or from the linked `c3p_fmu` rlib;
+//! * [`fmi3`]: the same for the 75 functions of `fmi3FunctionTypes.h` ([`fmi3::Api3`]);
 //! * [`open`]: `dlopen` through `libloading`, with the flags every caller wants
 //!   (`RTLD_NOW | RTLD_LOCAL`: an unresolved symbol fails at load, not at the first call).
 //!
@@ -18,9 +19,79 @@
 //! assert_eq!(FUNCTION_NAMES.len(), 34);
 //! ```
 
+/// A table of C function pointers with their C names: `Api::linked()` (the functions of the
+/// linked `c3p_fmu` rlib module given), `Api::load(path)` and `Api::from_library(lib)` (the
+/// symbols a shared library exports). Used by [`fmi2`] and [`fmi3`].
+#[macro_export]
+macro_rules! api_table {
+    ($(#[$doc:meta])* $api:ident from $krate:ident::$module:ident; $($field:ident : $ty:ty = $sym:ident),* $(,)?) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy)]
+        pub struct $api {
+            $(pub $field: $ty,)*
+            /// Where the functions come from (for reports).
+            pub origin: &'static str,
+        }
+
+        /// The C names, in the order of the table.
+        pub const FUNCTION_NAMES: &[&str] = &[$(stringify!($sym)),*];
+
+        impl $api {
+            /// The functions of the linked `c3p_fmu` rlib.
+            pub fn linked() -> $api {
+                $api { $($field: $krate::$module::$sym,)* origin: "linked rlib" }
+            }
+
+            /// The functions exported by a shared library (kept loaded for the life of the
+            /// process).
+            pub fn load(path: &str) -> Result<$api, String> {
+                // SAFETY: loading runs the library's initialisers (Rust std only for the FMU);
+                // the handle is never closed (forgotten below: it is a plain dlopen handle, no
+                // heap), so the function pointers stay valid.
+                unsafe {
+                    let lib = $crate::open(path)?;
+                    let api = $api::from_library(&lib, $crate::remember(path))?;
+                    std::mem::forget(lib);
+                    Ok(api)
+                }
+            }
+
+            /// The functions exported by `lib`, each read as its prototype.
+            ///
+            /// # Safety
+            /// The pointers are valid only while `lib` stays loaded.
+            pub unsafe fn from_library(lib: &$crate::Library, origin: &'static str) -> Result<$api, String> {
+                $(
+                    let $field: $ty = *lib
+                        .get::<$ty>(stringify!($sym).as_bytes())
+                        .map_err(|_| format!("{origin}: symbol {} not exported", stringify!($sym)))?;
+                )*
+                Ok($api { $($field,)* origin })
+            }
+        }
+    };
+}
+
 pub mod fmi2;
+pub mod fmi3;
+
+/// A `'static` copy of a library path, kept in a static list (so a leak checker sees it as
+/// reachable, like the library itself).
+#[doc(hidden)]
+pub fn remember(path: &str) -> &'static str {
+    static PATHS: std::sync::Mutex<Vec<&'static str>> = std::sync::Mutex::new(Vec::new());
+    let mut g = PATHS.lock().unwrap();
+    if let Some(p) = g.iter().find(|p| **p == path) {
+        return p;
+    }
+    let p: &'static str = Box::leak(path.to_string().into_boxed_str());
+    g.push(p);
+    p
+}
 
 use std::path::Path;
+
+pub use libloading::Library;
 
 /// Opens the shared library at `path` (`RTLD_NOW | RTLD_LOCAL` on unix).
 ///

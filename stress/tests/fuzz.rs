@@ -97,3 +97,55 @@ fn fuzz_catches_faulty_fmus() {
         r.summary()
     );
 }
+
+/// The FMI 3.0 functions, driven against the FMI 2.0 ones on the same library: the same status
+/// and the same values bit for bit for every translated call, fmi3Error with an fmi3 log line
+/// for every FMI 3.0-only call, and nothing changed by a refusal.
+#[test]
+fn fmi3_table_agrees_with_fmi2_6000_operations() {
+    use c3p_loader::fmi3::Api3;
+    let r = c3p_stress::fuzz::fmi3::differential(Api::linked(), Api3::linked(), 2026_12_16, 6_000);
+    println!("{} calls, {} steps OK, {} instances; statuses: {:?}", r.calls, r.steps_ok, r.instances, r.statuses);
+    assert!(r.findings.is_empty(), "{:#?}", r.findings);
+    assert!(r.steps_ok > 100, "the run must get past initialization and step: {} steps", r.steps_ok);
+    assert!(r.status_count("Error") > 100 && r.status_count("OK") > 1000);
+}
+
+/// The same through the symbols the built cdylib exports.
+#[test]
+fn fmi3_table_of_the_cdylib_agrees_with_fmi2_3000_operations() {
+    use c3p_loader::fmi3::Api3;
+    let Some(lib) = built_cdylib() else {
+        eprintln!("no libc3p_fmu.so next to the test binary: skipped");
+        return;
+    };
+    let (api2, api3) = (Api::load(&lib).expect("dlopen"), Api3::load(&lib).expect("dlopen"));
+    let r = c3p_stress::fuzz::fmi3::differential(api2, api3, 99, 3_000);
+    assert!(r.findings.is_empty(), "{:#?}", r.findings);
+}
+
+/// The differential driver finds an FMI 3.0 layer that answers other values than FMI 2.0, and
+/// one that accepts an FMI 3.0-only call it must refuse.
+#[test]
+fn fmi3_differential_catches_faulty_layers() {
+    use c3p_fmu::fmi3_types::*;
+    use c3p_loader::fmi3::Api3;
+    unsafe extern "C" fn off_by_one_ulp(c: fmi3Instance, vr: *const u32, n: usize, v: *mut f64, nv: usize) -> fmi3Status {
+        let s = c3p_fmu::fmi3::fmi3GetFloat64(c, vr, n, v, nv);
+        if nv > 0 {
+            *v = f64::from_bits((*v).to_bits() ^ 1);
+        }
+        s
+    }
+    unsafe extern "C" fn accepts(_: fmi3Instance) -> fmi3Status {
+        0
+    }
+    let mut api3 = Api3::linked();
+    api3.get_float64 = off_by_one_ulp;
+    let r = c3p_stress::fuzz::fmi3::differential(Api::linked(), api3, 1, 2_000);
+    assert!(r.findings.contains_key("values differ"), "{:#?}", r.findings);
+    let mut api3 = Api3::linked();
+    api3.enter_configuration_mode = accepts;
+    let r = c3p_stress::fuzz::fmi3::differential(Api::linked(), api3, 1, 2_000);
+    assert!(r.findings.contains_key("an FMI 3.0-only call not refused"), "{:#?}", r.findings);
+}

@@ -21,12 +21,13 @@
 //! kind) rather than aborting, and the instance concerned is replaced, so one bug does not
 //! mask the others.
 //!
-//! Files: `calls.rs` holds the table of the functions driven (name, weight, how a call is made;
-//! another FMI version adds a table of its own) and the calls on an instance, `shadow.rs` the
+//! Files: `calls.rs` holds the table of the functions driven (name, weight, how a call is made),
+//! `fmi3.rs` drives the FMI 3.0 table against it (differentially, same library) and the calls on an instance, `shadow.rs` the
 //! model of the instance state, `values.rs`, `states.rs` and `step.rs` the calls that need most
 //! arguments, `report.rs` what a run found.
 
 mod calls;
+pub mod fmi3;
 mod report;
 mod shadow;
 mod states;
