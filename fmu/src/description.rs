@@ -311,7 +311,9 @@ pub fn documentation_html() -> String {
 /// title and identification of that FMU, and in both the table of FMI 2.0 and FMI 3.0 names.
 pub fn documentation_html_for(version: Version) -> String {
     let (title, id) = match version {
-        Version::Fmi2 => ("C3P.fmu &mdash; FMI 2.0 Co-Simulation and Model Exchange", format!("guid <code>{}</code>", guid())),
+        Version::Fmi2 => {
+            ("C3P.fmu &mdash; FMI 2.0 Co-Simulation and Model Exchange", format!("guid <code>{}</code>", guid()))
+        }
         Version::Fmi3 => (
             "C3P3.fmu &mdash; FMI 3.0 Co-Simulation and Model Exchange",
             format!("instantiationToken <code>{}</code>", crate::description3::instantiation_token()),
@@ -391,7 +393,8 @@ component. Value reference 0 of C3P3.fmu is <code>time</code>; <code>v_body[3]</
     for v in &t.vars {
         let e = v.first(&t);
         let dim = v.dimension.map(|n| n.to_string()).unwrap_or_default();
-        let fmi2: Vec<String> = v.fmi2_names.iter().filter(|n| !n.is_empty()).map(|n| format!("<code>{}</code>", esc(n))).collect();
+        let fmi2: Vec<String> =
+            v.fmi2_names.iter().filter(|n| !n.is_empty()).map(|n| format!("<code>{}</code>", esc(n))).collect();
         let _ = writeln!(
             o,
             "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{dim}</td><td>{}</td></tr>",

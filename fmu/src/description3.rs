@@ -96,7 +96,7 @@ fn unknown_xml(t: &Table3, o: &mut String, tag: &str, v: &Var3, deps_of: impl Fn
 }
 
 /// The variables holding `fields`, each once, in the order of first appearance.
-fn vars_of<'t>(t: &'t Table3, fields: impl IntoIterator<Item = Field>) -> Vec<&'t Var3> {
+fn vars_of(t: &Table3, fields: impl IntoIterator<Item = Field>) -> Vec<&Var3> {
     let mut out: Vec<&Var3> = Vec::new();
     for f in fields {
         let v = t.var_of(f).expect("in the table");

@@ -1,6 +1,6 @@
 //! The one table of the FMI functions: for each operation its C name in FMI 2.0 and in FMI 3.0,
 //! the phases it is allowed in, and the interface it belongs to. The state machine
-//! ([`crate::instance::Instance::require`]) reads the phases from here, the messages name the
+//! (`Instance::require`) reads the phases from here, the messages name the
 //! function by the caller's version, and the loaders and tests read the exported names
 //! ([`Func::exported`]) from here (after the Modelica Reference-FMUs' `MASK_fmi2SetReal`).
 
@@ -42,7 +42,7 @@ macro_rules! funcs {
                 match self { $(Func::$f => ($fmi2, $fmi3),)* }
             }
 
-            /// Where the function may be called ([`NEVER`]: a capability the FMU does not have).
+            /// Where the function may be called (none: a capability the FMU does not have).
             pub const fn allowed(self) -> &'static [Phase] {
                 match self { $(Func::$f => $phases,)* }
             }
@@ -179,11 +179,13 @@ impl Func {
 
     /// The C symbols the library exports for `version`.
     pub fn exported(version: Version) -> impl Iterator<Item = &'static str> {
-        Func::ALL.iter().map(move |f| match version {
-            Version::Fmi2 => f.c_names().0,
-            Version::Fmi3 => f.c_names().1,
-        })
-        .filter(|n| !n.is_empty())
+        Func::ALL
+            .iter()
+            .map(move |f| match version {
+                Version::Fmi2 => f.c_names().0,
+                Version::Fmi3 => f.c_names().1,
+            })
+            .filter(|n| !n.is_empty())
     }
 }
 

@@ -76,7 +76,8 @@ fn sub<const K: usize>(a: &[f64; K], b: &[f64; K]) -> [f64; K] {
 /// `d det[a0; a1; a2] = da0·(a1×a2) + a0·(da1×a2) + a0·(a1×da2)`: exact also where the matrix
 /// is singular.
 fn d_det3(a: &[[f64; 3]; 3], da: &[[f64; 3]; 3]) -> f64 {
-    let cross = |u: &[f64; 3], v: &[f64; 3]| [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+    let cross =
+        |u: &[f64; 3], v: &[f64; 3]| [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
     dot(&da[0], &cross(&a[1], &a[2])) + dot(&a[0], &cross(&da[1], &a[2])) + dot(&a[0], &cross(&a[1], &da[2]))
 }
 
@@ -154,7 +155,21 @@ impl Linearization {
             (None, dls)
         };
         let e_int = [y[I_EINT], y[I_EINT + 1], y[I_EINT + 2]];
-        Linearization { mp: *mp, q, e_int, a_ref: inp.a_ref, t, t_set: inp.t_set, phi: q[2], pdot, ev, terms, tj, rj, dls }
+        Linearization {
+            mp: *mp,
+            q,
+            e_int,
+            a_ref: inp.a_ref,
+            t,
+            t_set: inp.t_set,
+            phi: q[2],
+            pdot,
+            ev,
+            terms,
+            tj,
+            rj,
+            dls,
+        }
     }
 
     /// The directional derivative of `ẏ` and of the outputs along `dir`. `t − t_set` enters
@@ -184,7 +199,10 @@ impl Linearization {
 
         let (dpdd, dtau, de) = match (&self.rj, &self.dls) {
             (Some(rj), _) => {
-                let dpdd = add(&add(&mat_vec(&rj.d_pdd_dq, &dq), &mat_vec(&rj.d_pdd_dpdot, &dv)), &mat_vec(&rj.d_pdd_dtau, &dir.tau));
+                let dpdd = add(
+                    &add(&mat_vec(&rj.d_pdd_dq, &dq), &mat_vec(&rj.d_pdd_dpdot, &dv)),
+                    &mat_vec(&rj.d_pdd_dtau, &dir.tau),
+                );
                 (dpdd, dir.tau, [0.0; 3])
             }
             (None, Some(dls)) => {
@@ -294,12 +312,28 @@ impl Linearization {
     pub fn loop_state_jacobian(&self) -> ([[f64; NS]; NS], [[f64; N_INPUTS]; NS]) {
         let mp = &self.mp;
         let v_ref: [f64; 3] = std::array::from_fn(|k| self.ev.e[k] + self.pdot[k]);
-        let lj = gen::loop_jacobian(&mp.phys, &self.q, &self.pdot, &self.e_int, &v_ref, &self.a_ref, &[mp.k_p, mp.k_i, mp.lambda2]);
+        let lj = gen::loop_jacobian(
+            &mp.phys,
+            &self.q,
+            &self.pdot,
+            &self.e_int,
+            &v_ref,
+            &self.a_ref,
+            &[mp.k_p, mp.k_i, mp.lambda2],
+        );
         let gen::Terms { j_inx: jx, j_ins: js, .. } = self.terms;
         let mut a = [[0.0; NS]; NS];
         let mut b = [[0.0; N_INPUTS]; NS];
         // Loop columns: q, ṗ, e_int, then the inputs v_ref and a_ref.
-        let state_col = |c: usize| if c < N_Q { c } else if c < N_Q + 3 { I_PDOT + c - N_Q } else { I_EINT + c - N_Q - 3 };
+        let state_col = |c: usize| {
+            if c < N_Q {
+                c
+            } else if c < N_Q + 3 {
+                I_PDOT + c - N_Q
+            } else {
+                I_EINT + c - N_Q - 3
+            }
+        };
         for c in 0..N_Q + 6 {
             for k in 0..3 {
                 a[I_PDOT + k][state_col(c)] = lj.d_pdd[k][c];
@@ -312,7 +346,8 @@ impl Linearization {
             for r in 0..3 {
                 b[I_PDOT + r][N + k] = lj.d_pdd[r][N_Q + 6 + k];
                 // a_ref also moves the reference in effect by (t − t_set) in Co-Simulation.
-                b[I_PDOT + r][N + 3 + k] = lj.d_pdd[r][N_Q + 9 + k] + (self.t - self.t_set[k]) * lj.d_pdd[r][N_Q + 6 + k];
+                b[I_PDOT + r][N + 3 + k] =
+                    lj.d_pdd[r][N_Q + 9 + k] + (self.t - self.t_set[k]) * lj.d_pdd[r][N_Q + 6 + k];
             }
             b[I_EINT + k][N + 3 + k] = self.t - self.t_set[k];
         }
@@ -455,7 +490,9 @@ mod tests {
             let (a, b) = l.loop_state_jacobian();
             let (a2, b2) = l.chained_state_jacobian();
             let scale = a2.iter().flatten().chain(b2.iter().flatten()).fold(1.0f64, |m, x| m.max(x.abs()));
-            for (x, z) in a.iter().flatten().chain(b.iter().flatten()).zip(a2.iter().flatten().chain(b2.iter().flatten())) {
+            for (x, z) in
+                a.iter().flatten().chain(b.iter().flatten()).zip(a2.iter().flatten().chain(b2.iter().flatten()))
+            {
                 assert!((x - z).abs() <= 1e-11 * scale, "emitted {x:e}, chained {z:e}");
             }
         }

@@ -246,7 +246,10 @@ impl Instance {
         for (k, row) in knowns.enumerate() {
             let problem = match what(row) {
                 None => format!("{f}: unknown value reference {} among the knowns", row.unwrap_or_else(|vr| vr)),
-                Some(v) if (v.causality == Causality::Input || me) && seed_slot(&mut Direction::default(), v.field).is_some() => {
+                Some(v)
+                    if (v.causality == Causality::Input || me)
+                        && seed_slot(&mut Direction::default(), v.field).is_some() =>
+                {
                     match seed.get(k) {
                         Some(dv) if seeds_of_knowns && !dv.is_finite() => {
                             format!("{f}: seed {dv:e} for \"{}\" (vr {}) is not finite", v.name, v.vr)

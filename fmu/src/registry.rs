@@ -112,7 +112,8 @@ fn shrink<V>(m: &mut BTreeMap<usize, V>) {
 /// Registers a new instance; returns its handle.
 pub fn add_instance(inst: Instance) -> usize {
     let echo = inst.logger.echo();
-    let slot = Arc::new(Slot { busy: AtomicBool::new(false), echo, inner: UnsafeCell::new(Inner { fatal: false, inst }) });
+    let slot =
+        Arc::new(Slot { busy: AtomicBool::new(false), echo, inner: UnsafeCell::new(Inner { fatal: false, inst }) });
     let h = new_handle();
     lock(&INSTANCES).insert(h, slot);
     h

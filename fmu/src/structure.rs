@@ -8,7 +8,9 @@
 //! (InitialUnknowns) are the parameters and the inputs.
 
 use crate::variables::{states, Field};
-use c3p_generated::{DET_J_INX_NZ, PARAMS, PARAM_DEPS, PARAM_NAMES, RHS_JACOBIAN_NZ, TERMS_JACOBIAN_NZ, N_CASTERS as N, N_Q};
+use c3p_generated::{
+    DET_J_INX_NZ, N_CASTERS as N, N_Q, PARAMS, PARAM_DEPS, PARAM_NAMES, RHS_JACOBIAN_NZ, TERMS_JACOBIAN_NZ,
+};
 
 /// `dependenciesKind` of FMI 2.0.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -79,7 +81,9 @@ fn all_v() -> impl Iterator<Item = Field> {
 /// Coordinates any of `J_inx`, `M_r`, `h_r` depends on (what the velocity loop reads).
 fn loop_coords(m: usize) -> bool {
     let t = &TERMS_JACOBIAN_NZ;
-    t.d_j_inx_dq.iter().flatten().any(|c| c[m]) || t.d_m_r_dq.iter().flatten().any(|c| c[m]) || t.d_h_r_dq.iter().any(|c| c[m])
+    t.d_j_inx_dq.iter().flatten().any(|c| c[m])
+        || t.d_m_r_dq.iter().flatten().any(|c| c[m])
+        || t.d_h_r_dq.iter().any(|c| c[m])
 }
 
 /// What the velocity loop's torque depends on: the loop's coordinates, every speed, the
@@ -274,7 +278,9 @@ mod tests {
         // a caster's steering rate depends on its own angle only
         assert!(has(Field::ThetaSDot(0), Field::ThetaS(0)) && !has(Field::ThetaSDot(0), Field::ThetaS(1)));
         // torque mode: τ acts on p̈; the loop: the reference and the integrator
-        assert!(has(Field::A(2), Field::Tau(1)) && has(Field::A(2), Field::VRef(0)) && has(Field::A(2), Field::EInt(2)));
+        assert!(
+            has(Field::A(2), Field::Tau(1)) && has(Field::A(2), Field::VRef(0)) && has(Field::A(2), Field::EInt(2))
+        );
         assert_eq!(runtime(Field::X).unwrap(), vec![(Field::X, Kind::Constant)]);
         let init = |f: Field| initial(f).into_iter().map(|d| d.0).collect::<Vec<_>>();
         let phys = |n: &str| Field::Phys(PARAMS.iter().position(|p| p.name == n).unwrap());

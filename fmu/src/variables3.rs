@@ -157,7 +157,7 @@ pub fn build_from(table: &[Variable]) -> Table3 {
 }
 
 /// The FMI 3.0 view of the table (built anew: the binary's instances own theirs, see
-/// [`crate::instance::Instance::vars`]).
+/// `Instance::vars`).
 pub fn build() -> Table3 {
     build_from(&variables::build())
 }
@@ -174,18 +174,59 @@ mod tests {
         assert_eq!(var("time").vr, 0);
         assert_eq!(var("time").first(&t).causality, Causality::Independent);
         for a in [
-            "tau", "theta_s", "theta_s_dot", "theta_s_ddot", "theta_x", "theta_x_dot", "theta_x_ddot",
-            "tau_applied", "theta_s_0", "theta_x_0", "alpha",
+            "tau",
+            "theta_s",
+            "theta_s_dot",
+            "theta_s_ddot",
+            "theta_x",
+            "theta_x_dot",
+            "theta_x_ddot",
+            "tau_applied",
+            "theta_s_0",
+            "theta_x_0",
+            "alpha",
         ] {
             assert_eq!(var(a).dimension, Some(N), "{a}");
             assert_eq!(var(a).elements(&t).len(), N);
         }
         for s in [
-            "X", "Y", "phi", "X_dot", "Y_dot", "phi_dot", "v_body_x", "v_body_y", "X_ddot", "Y_ddot", "phi_ddot",
-            "X_dot_ref", "Y_dot_ref", "phi_dot_ref", "X_ddot_ref", "Y_ddot_ref", "phi_ddot_ref", "X_0", "Y_0",
-            "phi_0", "X_dot_0", "Y_dot_0", "phi_dot_0", "e_int_X", "e_int_Y", "e_int_phi", "der(e_int_X)",
-            "der(e_int_Y)", "der(e_int_phi)", "X_dot_ref_eff", "mode", "det_J_inx", "kinetic_energy", "power", "h",
-            "lambda2", "e_int_max_phi",
+            "X",
+            "Y",
+            "phi",
+            "X_dot",
+            "Y_dot",
+            "phi_dot",
+            "v_body_x",
+            "v_body_y",
+            "X_ddot",
+            "Y_ddot",
+            "phi_ddot",
+            "X_dot_ref",
+            "Y_dot_ref",
+            "phi_dot_ref",
+            "X_ddot_ref",
+            "Y_ddot_ref",
+            "phi_ddot_ref",
+            "X_0",
+            "Y_0",
+            "phi_0",
+            "X_dot_0",
+            "Y_dot_0",
+            "phi_dot_0",
+            "e_int_X",
+            "e_int_Y",
+            "e_int_phi",
+            "der(e_int_X)",
+            "der(e_int_Y)",
+            "der(e_int_phi)",
+            "X_dot_ref_eff",
+            "mode",
+            "det_J_inx",
+            "kinetic_energy",
+            "power",
+            "h",
+            "lambda2",
+            "e_int_max_phi",
         ] {
             assert_eq!(var(s).dimension, None, "{s}");
         }

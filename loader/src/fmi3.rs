@@ -95,7 +95,8 @@ pub type fmi3UpdateDiscreteStatesTYPE = unsafe extern "C" fn(
     *mut fmi3Boolean,
     *mut fmi3Float64,
 ) -> St;
-pub type fmi3CompletedIntegratorStepTYPE = unsafe extern "C" fn(Inst, fmi3Boolean, *mut fmi3Boolean, *mut fmi3Boolean) -> St;
+pub type fmi3CompletedIntegratorStepTYPE =
+    unsafe extern "C" fn(Inst, fmi3Boolean, *mut fmi3Boolean, *mut fmi3Boolean) -> St;
 pub type fmi3SetTimeTYPE = unsafe extern "C" fn(Inst, fmi3Float64) -> St;
 /// fmi3SetContinuousStates.
 pub type fmi3SetStatesTYPE = unsafe extern "C" fn(Inst, *const fmi3Float64, usize) -> St;

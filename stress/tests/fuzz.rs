@@ -104,7 +104,7 @@ fn fuzz_catches_faulty_fmus() {
 #[test]
 fn fmi3_table_agrees_with_fmi2_6000_operations() {
     use c3p_loader::fmi3::Api3;
-    let r = c3p_stress::fuzz::fmi3::differential(Api::linked(), Api3::linked(), 2026_12_16, 6_000);
+    let r = c3p_stress::fuzz::fmi3::differential(Api::linked(), Api3::linked(), 20_261_216, 6_000);
     println!("{} calls, {} steps OK, {} instances; statuses: {:?}", r.calls, r.steps_ok, r.instances, r.statuses);
     assert!(r.findings.is_empty(), "{:#?}", r.findings);
     assert!(r.steps_ok > 100, "the run must get past initialization and step: {} steps", r.steps_ok);
@@ -130,7 +130,13 @@ fn fmi3_table_of_the_cdylib_agrees_with_fmi2_3000_operations() {
 fn fmi3_differential_catches_faulty_layers() {
     use c3p_fmu::fmi3_types::*;
     use c3p_loader::fmi3::Api3;
-    unsafe extern "C" fn off_by_one_ulp(c: fmi3Instance, vr: *const u32, n: usize, v: *mut f64, nv: usize) -> fmi3Status {
+    unsafe extern "C" fn off_by_one_ulp(
+        c: fmi3Instance,
+        vr: *const u32,
+        n: usize,
+        v: *mut f64,
+        nv: usize,
+    ) -> fmi3Status {
         let s = c3p_fmu::fmi3::fmi3GetFloat64(c, vr, n, v, nv);
         if nv > 0 {
             *v = f64::from_bits((*v).to_bits() ^ 1);

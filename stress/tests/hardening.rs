@@ -86,7 +86,8 @@ fn reloading_the_library_500_times_keeps_memory_flat() {
         panic!("the cdylib libc3p_fmu.so is not built next to the test binary");
     };
     let (o, _) = reload(&["--cycles", "500", "--lib", &lib], false);
-    let field = |k: &str| -> i64 { o.split(k).nth(1).and_then(|r| r.split_whitespace().next()).unwrap().parse().unwrap() };
+    let field =
+        |k: &str| -> i64 { o.split(k).nth(1).and_then(|r| r.split_whitespace().next()).unwrap().parse().unwrap() };
     let (first, last) = (field("first="), field("last="));
     println!("{o}");
     assert!(last - first < 2048, "RSS grew by {} KB over 450 reloads: {o}", last - first);
@@ -130,7 +131,11 @@ fn declared_ranges() -> Vec<(String, Option<f64>, Option<f64>)> {
             let real = lines.next().unwrap();
             if real.contains("<Real") {
                 let n = attr(l, "name").unwrap();
-                out.push((n, attr(real, "min").map(|x| x.parse().unwrap()), attr(real, "max").map(|x| x.parse().unwrap())));
+                out.push((
+                    n,
+                    attr(real, "min").map(|x| x.parse().unwrap()),
+                    attr(real, "max").map(|x| x.parse().unwrap()),
+                ));
             }
         }
     }
@@ -423,7 +428,14 @@ fn gated_instance(
     // SAFETY: same ABI argument as harness::callbacks (x86-64 SysV).
     cb.logger = Some(unsafe {
         std::mem::transmute::<
-            unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, *const c_char),
+            unsafe extern "C" fn(
+                fmi2ComponentEnvironment,
+                fmi2String,
+                fmi2Status,
+                fmi2String,
+                fmi2String,
+                *const c_char,
+            ),
             unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
         >(gate_logger)
     });

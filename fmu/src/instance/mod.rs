@@ -368,7 +368,6 @@ impl Instance {
         o
     }
 
-
     pub fn get_real_status(&mut self, kind: StatusKind) -> Result<f64, Status> {
         const F: &str = "fmi2GetRealStatus";
         self.require(Func::GetRealStatus)?;

@@ -10,7 +10,6 @@ use crate::model::derivative;
 use crate::solver::{integrate_fsal, Settings};
 
 impl Instance {
-
     pub fn do_step(&mut self, current: f64, step: f64) -> Status {
         if let Err(s) = self.require(Func::DoStep) {
             return s;
@@ -156,7 +155,9 @@ successful time {:?}",
                 // the names of the integrator and its bound in the instance's FMI version
                 let (e_int, e_int_max) = match self.version {
                     crate::func::Version::Fmi2 => ("e_int", "e_int_max"),
-                    crate::func::Version::Fmi3 => ("(e_int_X, e_int_Y, e_int_phi)", "(e_int_max_X, e_int_max_Y, e_int_max_phi)"),
+                    crate::func::Version::Fmi3 => {
+                        ("(e_int_X, e_int_Y, e_int_phi)", "(e_int_max_X, e_int_max_Y, e_int_max_phi)")
+                    }
                 };
                 let msg = format!(
                     "{}: mode 1 cannot follow the reference at t = {:?}: the configuration is singular \

@@ -55,7 +55,12 @@ impl Instance {
             None => Err(format!("{func}: unknown value reference {}", row.unwrap_or_else(|vr| vr))),
             Some(r) if vars[r as usize].ty != ty => {
                 let (v, version) = (&vars[r as usize], self.version);
-                Err(format!("{func}: variable {} is of type {}, not {}", fmt_vr(v), v.ty.name(version), ty.name(version)))
+                Err(format!(
+                    "{func}: variable {} is of type {}, not {}",
+                    fmt_vr(v),
+                    v.ty.name(version),
+                    ty.name(version)
+                ))
             }
             Some(r) => Ok(r as usize),
         }
@@ -240,11 +245,13 @@ range; check them)",
         let vars = Arc::clone(&self.vars);
         let mut problems = 0;
         for (row, val) in rows.clone().zip(values) {
-            let p = match self.lookup(&vars, f, row, Type::Real).and_then(|r| self.settable(f, &vars[r]).map(|_| &vars[r])) {
-                Ok(v) if !val.is_finite() => format!("{f}: value {val:?} for {} is not finite", fmt_vr(v)),
-                Ok(_) => continue,
-                Err(e) => e,
-            };
+            let p =
+                match self.lookup(&vars, f, row, Type::Real).and_then(|r| self.settable(f, &vars[r]).map(|_| &vars[r]))
+                {
+                    Ok(v) if !val.is_finite() => format!("{f}: value {val:?} for {} is not finite", fmt_vr(v)),
+                    Ok(_) => continue,
+                    Err(e) => e,
+                };
             if self.problem(f, &mut problems, p) {
                 break;
             }
@@ -307,7 +314,10 @@ range; check them)",
         let vars = Arc::clone(&self.vars);
         let mut problems = 0;
         for (row, val) in rows.clone().zip(values) {
-            let p = match self.lookup(&vars, f, row, Type::Integer).and_then(|r| self.settable(f, &vars[r]).map(|_| &vars[r])) {
+            let p = match self
+                .lookup(&vars, f, row, Type::Integer)
+                .and_then(|r| self.settable(f, &vars[r]).map(|_| &vars[r]))
+            {
                 Ok(v) if v.field == Field::Mode && *val != 0 && *val != 1 => {
                     format!("{f}: mode = {val} refused (0 = torque input, 1 = velocity control)")
                 }

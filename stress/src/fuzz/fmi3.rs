@@ -4,7 +4,7 @@
 //! calls on an FMI 3.0 instance (arrays whole, platform vectors by component, `nValues` = the
 //! elements addressed). The two must answer the same status and the same values bit for bit;
 //! every fmi3Error must come with an Error log line naming an fmi3 function (never an fmi2
-//! one). The FMI 3.0-only calls ([`REFUSED`]: configuration mode, event mode in Co-Simulation,
+//! one). The FMI 3.0-only calls (`REFUSED`: configuration mode, event mode in Co-Simulation,
 //! types the FMU has no variables of, clocks, a wrong `nValues`) must be fmi3Error and change
 //! nothing: every value reads back as before.
 
@@ -26,11 +26,22 @@ use std::sync::Mutex;
 #[derive(Default)]
 struct Log3(Mutex<Vec<(fmi3Status, String, String)>>);
 
-unsafe extern "C" fn log_message(env: fmi3InstanceEnvironment, status: fmi3Status, category: fmi3String, message: fmi3String) {
+unsafe extern "C" fn log_message(
+    env: fmi3InstanceEnvironment,
+    status: fmi3Status,
+    category: fmi3String,
+    message: fmi3String,
+) {
     // SAFETY: `env` is the `Log3` the driver passed at instantiation (it outlives the instance);
     // the strings are NUL-terminated for the duration of the call.
     let sink = &*(env as *const Log3);
-    let text = |p: fmi3String| if p.is_null() { String::new() } else { std::ffi::CStr::from_ptr(p).to_string_lossy().into_owned() };
+    let text = |p: fmi3String| {
+        if p.is_null() {
+            String::new()
+        } else {
+            std::ffi::CStr::from_ptr(p).to_string_lossy().into_owned()
+        }
+    };
     sink.0.lock().unwrap().push((status, text(category), text(message)));
 }
 
@@ -114,7 +125,10 @@ impl Differential {
         *self.report.per_function.entry(what).or_default() += 1;
         *self.report.statuses.entry((what, status_name(s3))).or_default() += 1;
         if s2 != s3 {
-            self.finding("fmi2 and fmi3 disagree", format!("{what}: fmi2 {} but fmi3 {}", status_name(s2), status_name(s3)));
+            self.finding(
+                "fmi2 and fmi3 disagree",
+                format!("{what}: fmi2 {} but fmi3 {}", status_name(s2), status_name(s3)),
+            );
         }
         if s3 == FMI2_FATAL {
             self.finding("fatal", format!("{what} returned fmi3Fatal"));
@@ -129,7 +143,9 @@ impl Differential {
         if let Some((_, _, m)) = msgs.iter().find(|(_, _, m)| m.contains("fmi2")) {
             self.finding("fmi2 name in an fmi3 message", format!("{what}: {m}"));
         }
-        if s3 == FMI2_ERROR && !msgs.iter().any(|(s, c, m)| *s == FMI2_ERROR && c == "logStatusError" && m.starts_with("fmi3")) {
+        if s3 == FMI2_ERROR
+            && !msgs.iter().any(|(s, c, m)| *s == FMI2_ERROR && c == "logStatusError" && m.starts_with("fmi3"))
+        {
             self.finding("fmi3Error without a log line naming the function", format!("{what}: {msgs:?}"));
         }
     }
@@ -175,12 +191,32 @@ impl Differential {
         // instances.
         let (c2, c3) = unsafe {
             let ty = if me { FMI2_MODEL_EXCHANGE } else { FMI2_CO_SIMULATION };
-            let c2 = (self.api2.instantiate)(name.as_ptr(), ty, self.guid.as_ptr(), null(), &cb, FMI2_FALSE, FMI2_FALSE);
+            let c2 =
+                (self.api2.instantiate)(name.as_ptr(), ty, self.guid.as_ptr(), null(), &cb, FMI2_FALSE, FMI2_FALSE);
             let c3 = if me {
-                (self.api3.instantiate_model_exchange)(name.as_ptr(), self.token.as_ptr(), null(), false, false, env, Some(log_message))
+                (self.api3.instantiate_model_exchange)(
+                    name.as_ptr(),
+                    self.token.as_ptr(),
+                    null(),
+                    false,
+                    false,
+                    env,
+                    Some(log_message),
+                )
             } else {
                 (self.api3.instantiate_co_simulation)(
-                    name.as_ptr(), self.token.as_ptr(), null(), false, false, false, false, null(), 0, env, Some(log_message), None,
+                    name.as_ptr(),
+                    self.token.as_ptr(),
+                    null(),
+                    false,
+                    false,
+                    false,
+                    false,
+                    null(),
+                    0,
+                    env,
+                    Some(log_message),
+                    None,
                 )
             };
             (c2, c3)
@@ -222,7 +258,8 @@ impl Differential {
         let stop = self.rng.chance(0.3).then(|| start + *self.rng.pick(&[0.2, 1.0, -1.0]));
         // SAFETY: live instances.
         let (s2, s3) = unsafe {
-            let mut s2 = (self.api2.setup_experiment)(c2, FMI2_FALSE, 0.0, start, stop.is_some() as i32, stop.unwrap_or(0.0));
+            let mut s2 =
+                (self.api2.setup_experiment)(c2, FMI2_FALSE, 0.0, start, stop.is_some() as i32, stop.unwrap_or(0.0));
             if s2 == FMI2_OK {
                 s2 = (self.api2.enter_initialization_mode)(c2);
             }
@@ -237,7 +274,11 @@ impl Differential {
         // SAFETY: live instances.
         let (what, s2, s3) = unsafe {
             match self.rng.below(8) {
-                0..=5 => ("exit initialization", (self.api2.exit_initialization_mode)(c2), (self.api3.exit_initialization_mode)(c3)),
+                0..=5 => (
+                    "exit initialization",
+                    (self.api2.exit_initialization_mode)(c2),
+                    (self.api3.exit_initialization_mode)(c3),
+                ),
                 6 => ("terminate", (self.api2.terminate)(c2), (self.api3.terminate)(c3)),
                 _ => ("reset", (self.api2.reset)(c2), (self.api3.reset)(c3)),
             }
@@ -276,7 +317,8 @@ impl Differential {
             .map(|&vr| {
                 let start = table()[vr as usize].start.unwrap_or(0.0);
                 if self.rng.chance(0.9) {
-                    start * (1.0 + 0.1 * self.rng.range(-1.0, 1.0)) + if start == 0.0 { 0.2 * self.rng.range(-1.0, 1.0) } else { 0.0 }
+                    start * (1.0 + 0.1 * self.rng.range(-1.0, 1.0))
+                        + if start == 0.0 { 0.2 * self.rng.range(-1.0, 1.0) } else { 0.0 }
                 } else {
                     *self.rng.pick(&VALUES)
                 }
@@ -355,7 +397,8 @@ impl Differential {
     /// Every Float64 value read through both interfaces: same status, same bits.
     fn compare_all_values(&mut self, what: &'static str) {
         let (c2, c3) = self.handles();
-        let vr3: Vec<u32> = self.t3.vars.iter().filter(|v| v.first(&self.t3).ty == Type::Real && v.vr != 0).map(|v| v.vr).collect();
+        let vr3: Vec<u32> =
+            self.t3.vars.iter().filter(|v| v.first(&self.t3).ty == Type::Real && v.vr != 0).map(|v| v.vr).collect();
         let vr2: Vec<u32> = vr3
             .iter()
             .flat_map(|&vr| self.t3.vars[vr as usize].elements(&self.t3).iter().map(|e| fmi2_vr(e.field)))
@@ -382,7 +425,8 @@ impl Differential {
             0 if self.states.len() < 4 => {
                 let (mut s2, mut s3): (fmi2FMUstate, fmi3FMUState) = (null_mut(), null_mut());
                 // SAFETY: live instances, out-pointers to temporaries.
-                let (a, b) = unsafe { ((self.api2.get_fmu_state)(c2, &mut s2), (self.api3.get_fmu_state)(c3, &mut s3)) };
+                let (a, b) =
+                    unsafe { ((self.api2.get_fmu_state)(c2, &mut s2), (self.api3.get_fmu_state)(c3, &mut s3)) };
                 self.both("get FMU state", a, b);
                 if a == FMI2_OK && b == FMI2_OK {
                     self.states.push((s2, s3));
@@ -412,7 +456,10 @@ impl Differential {
                     let b = (self.api3.deserialize_fmu_state)(c3, buf.as_ptr(), cut, &mut s3);
                     self.report.calls += 3;
                     if a != FMI2_OK || (cut == size && b != FMI2_OK) || (cut < size && b != FMI2_ERROR) {
-                        self.finding("serialized state", format!("serialize {a}, deserialize of {cut}/{size} bytes {b}"));
+                        self.finding(
+                            "serialized state",
+                            format!("serialize {a}, deserialize of {cut}/{size} bytes {b}"),
+                        );
                     }
                     self.check_log("serialize FMU state", if cut < size { FMI2_ERROR } else { FMI2_OK });
                     (self.api3.free_fmu_state)(c3, &mut s3);
@@ -435,9 +482,25 @@ impl Differential {
         // SAFETY: arrays of the lengths passed.
         let (s2, s3) = unsafe {
             (
-                (self.api2.get_directional_derivative)(c2, vu2.as_ptr(), vu2.len(), vk2.as_ptr(), vk2.len(), seed.as_ptr(), d2.as_mut_ptr()),
+                (self.api2.get_directional_derivative)(
+                    c2,
+                    vu2.as_ptr(),
+                    vu2.len(),
+                    vk2.as_ptr(),
+                    vk2.len(),
+                    seed.as_ptr(),
+                    d2.as_mut_ptr(),
+                ),
                 (self.api3.get_directional_derivative)(
-                    c3, vu3.as_ptr(), vu3.len(), vk3.as_ptr(), vk3.len(), seed.as_ptr(), seed.len(), d3.as_mut_ptr(), d3.len(),
+                    c3,
+                    vu3.as_ptr(),
+                    vu3.len(),
+                    vk3.as_ptr(),
+                    vk3.len(),
+                    seed.as_ptr(),
+                    seed.len(),
+                    d3.as_mut_ptr(),
+                    d3.len(),
                 ),
             )
         };
@@ -456,7 +519,9 @@ impl Differential {
             let n: usize = vrs.iter().map(|&vr| self.t3.ranges.get(vr as usize).map_or(1, |r| r.len())).sum();
             let mut x = vec![0.0; n + 2];
             // SAFETY: the buffer holds n + 2 values, more than the count passed.
-            ("fmi3GetFloat64 (wrong nValues)", unsafe { (self.api3.get_float64)(c3, vrs.as_ptr(), vrs.len(), x.as_mut_ptr(), n + 1) })
+            ("fmi3GetFloat64 (wrong nValues)", unsafe {
+                (self.api3.get_float64)(c3, vrs.as_ptr(), vrs.len(), x.as_mut_ptr(), n + 1)
+            })
         } else {
             let (name, call) = *self.rng.pick(REFUSED);
             (name, call(&self.api3, c3, &vrs))

@@ -6,33 +6,30 @@
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::not_unsafe_ptr_arg_deref)]
 
 pub use crate::c_layer::catch_quietly;
+use crate::c_layer::guard_in;
 pub(crate) use crate::c_layer::{c_str, null_arg, slice, slice_mut};
-use crate::c_layer::{self, guard_in};
 use crate::description::guid;
 use crate::fmi2_types::*;
 use crate::func::{Func, Version};
-use crate::instance::{Instance, Interface, StatusKind};
+use crate::instance::{Instance, Interface};
 use crate::logger::{Logger, Sink};
 use crate::registry;
 use std::os::raw::c_char;
 
+mod co_simulation;
+mod state;
+mod values;
+
 // The Model Exchange functions and fmi2GetDirectionalDerivative live in `ffi_me.rs`; one path
 // for every importer of the C layer.
 pub use crate::ffi_me::*;
+pub use co_simulation::*;
+pub use state::*;
+pub use values::*;
 
 /// [`guard_in`] for FMI 2.0 handles and status codes.
 pub fn guard(c: fmi2Component, func: Func, f: impl FnOnce(&mut Instance) -> Status) -> fmi2Status {
     guard_in(Version::Fmi2, c as usize, func, f).to_c()
-}
-
-fn status_kind(k: fmi2StatusKind) -> StatusKind {
-    match k {
-        FMI2_DO_STEP_STATUS => StatusKind::DoStepStatus,
-        FMI2_PENDING_STATUS => StatusKind::PendingStatus,
-        FMI2_LAST_SUCCESSFUL_TIME => StatusKind::LastSuccessfulTime,
-        FMI2_TERMINATED => StatusKind::Terminated,
-        other => StatusKind::Unknown(other),
-    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -113,7 +110,9 @@ pub unsafe extern "C" fn fmi2Instantiate(
             other => {
                 logger.status(
                     Status::Error,
-                    &format!("fmi2Instantiate: fmuType = {other} refused (fmi2ModelExchange = 0, fmi2CoSimulation = 1)"),
+                    &format!(
+                        "fmi2Instantiate: fmuType = {other} refused (fmi2ModelExchange = 0, fmi2CoSimulation = 1)"
+                    ),
                 );
                 return std::ptr::null_mut();
             }
@@ -187,335 +186,13 @@ pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
     guard(c, Func::Reset, |i| i.reset())
 }
 
-// ---------------------------------------------------------------------------------------------
-// Getting and setting variable values
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetReal(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Real,
-) -> fmi2Status {
-    const F: &str = "fmi2GetReal";
-    guard(c, Func::GetReal, |inst| match (slice(vr, nvr), slice_mut(value, nvr)) {
-        (Some(v), Some(out)) => inst.get_real(v, out),
-        (None, _) => null_arg(inst, F, "vr"),
-        (_, None) => null_arg(inst, F, "value"),
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetInteger(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Integer,
-) -> fmi2Status {
-    const F: &str = "fmi2GetInteger";
-    guard(c, Func::GetInteger, |inst| match (slice(vr, nvr), slice_mut(value, nvr)) {
-        (Some(v), Some(out)) => inst.get_integer(v, out),
-        (None, _) => null_arg(inst, F, "vr"),
-        (_, None) => null_arg(inst, F, "value"),
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetBoolean(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Boolean,
-) -> fmi2Status {
-    const F: &str = "fmi2GetBoolean";
-    guard(c, Func::GetBoolean, |inst| match (slice(vr, nvr), slice_mut(value, nvr)) {
-        (Some(v), Some(_)) => inst.no_variables_of_type(Func::GetBoolean, v),
-        (None, _) => null_arg(inst, F, "vr"),
-        (_, None) => null_arg(inst, F, "value"),
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetString(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2String,
-) -> fmi2Status {
-    const F: &str = "fmi2GetString";
-    guard(c, Func::GetString, |inst| match (slice(vr, nvr), slice_mut(value, nvr)) {
-        (Some(v), Some(_)) => inst.no_variables_of_type(Func::GetString, v),
-        (None, _) => null_arg(inst, F, "vr"),
-        (_, None) => null_arg(inst, F, "value"),
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetReal(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2Real,
-) -> fmi2Status {
-    const F: &str = "fmi2SetReal";
-    guard(c, Func::SetReal, |inst| match (slice(vr, nvr), slice(value, nvr)) {
-        (Some(v), Some(x)) => inst.set_real(v, x),
-        (None, _) => null_arg(inst, F, "vr"),
-        (_, None) => null_arg(inst, F, "value"),
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetInteger(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2Integer,
-) -> fmi2Status {
-    const F: &str = "fmi2SetInteger";
-    guard(c, Func::SetInteger, |inst| match (slice(vr, nvr), slice(value, nvr)) {
-        (Some(v), Some(x)) => inst.set_integer(v, x),
-        (None, _) => null_arg(inst, F, "vr"),
-        (_, None) => null_arg(inst, F, "value"),
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetBoolean(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2Boolean,
-) -> fmi2Status {
-    const F: &str = "fmi2SetBoolean";
-    guard(c, Func::SetBoolean, |inst| match (slice(vr, nvr), slice(value, nvr)) {
-        (Some(v), Some(_)) => inst.no_variables_of_type(Func::SetBoolean, v),
-        (None, _) => null_arg(inst, F, "vr"),
-        (_, None) => null_arg(inst, F, "value"),
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetString(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *const fmi2String,
-) -> fmi2Status {
-    const F: &str = "fmi2SetString";
-    guard(c, Func::SetString, |inst| match (slice(vr, nvr), slice(value, nvr)) {
-        (Some(v), Some(_)) => inst.no_variables_of_type(Func::SetString, v),
-        (None, _) => null_arg(inst, F, "vr"),
-        (_, None) => null_arg(inst, F, "value"),
-    })
-}
-
-// ---------------------------------------------------------------------------------------------
-// FMU state
-
-/// The handle behind an `fmi2FMUstate*`, as a number (0: NULL).
-unsafe fn state_slot<'a>(p: *mut fmi2FMUstate) -> &'a mut usize {
-    // SAFETY: fmi2FMUstate is a pointer, which has the size and alignment of usize.
-    &mut *(p as *mut usize)
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
-    guard(c, Func::GetFMUState, |inst| {
-        if FMUstate.is_null() {
-            return null_arg(inst, "fmi2GetFMUstate", "FMUstate");
-        }
-        c_layer::get_state(inst, state_slot(FMUstate))
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
-    guard(c, Func::SetFMUState, |inst| c_layer::set_state(inst, FMUstate as usize))
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
-    guard(c, Func::FreeFMUState, |inst| {
-        if FMUstate.is_null() {
-            return null_arg(inst, "fmi2FreeFMUstate", "FMUstate");
-        }
-        c_layer::free_state(inst, state_slot(FMUstate))
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
-    c: fmi2Component,
-    FMUstate: fmi2FMUstate,
-    size: *mut usize,
-) -> fmi2Status {
-    guard(c, Func::SerializedFMUStateSize, |inst| {
-        if size.is_null() {
-            return null_arg(inst, "fmi2SerializedFMUstateSize", "size");
-        }
-        c_layer::serialized_size(inst, FMUstate as usize, &mut *size)
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SerializeFMUstate(
-    c: fmi2Component,
-    FMUstate: fmi2FMUstate,
-    serializedState: *mut fmi2Byte,
-    size: usize,
-) -> fmi2Status {
-    guard(c, Func::SerializeFMUState, |inst| c_layer::serialize(inst, FMUstate as usize, serializedState as *mut u8, size))
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
-    c: fmi2Component,
-    serializedState: *const fmi2Byte,
-    size: usize,
-    FMUstate: *mut fmi2FMUstate,
-) -> fmi2Status {
-    const F: &str = "fmi2DeSerializeFMUstate";
-    guard(c, Func::DeserializeFMUState, |inst| {
-        if FMUstate.is_null() {
-            return null_arg(inst, F, "FMUstate");
-        }
-        let Some(bytes) = slice(serializedState as *const u8, size) else {
-            return null_arg(inst, F, "serializedState");
-        };
-        c_layer::deserialize(inst, bytes, state_slot(FMUstate))
-    })
-}
-
-// ---------------------------------------------------------------------------------------------
-// Capabilities that are off
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
-    c: fmi2Component,
-    _vr: *const fmi2ValueReference,
-    _nvr: usize,
-    _order: *const fmi2Integer,
-    _value: *const fmi2Real,
-) -> fmi2Status {
-    guard(c, Func::SetRealInputDerivatives, |i| i.unsupported(Func::SetRealInputDerivatives, "canInterpolateInputs=\"false\"; in mode 1 set a_ref instead"))
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
-    c: fmi2Component,
-    _vr: *const fmi2ValueReference,
-    _nvr: usize,
-    _order: *const fmi2Integer,
-    _value: *mut fmi2Real,
-) -> fmi2Status {
-    guard(c, Func::GetOutputDerivatives, |i| i.unsupported(Func::GetOutputDerivatives, "maxOutputDerivativeOrder=\"0\""))
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-    guard(c, Func::CancelStep, |i| i.unsupported(Func::CancelStep, "canRunAsynchronuously=\"false\": fmi2DoStep never returns fmi2Pending"))
-}
-
-// ---------------------------------------------------------------------------------------------
-// Stepping and status
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2DoStep(
-    c: fmi2Component,
-    currentCommunicationPoint: fmi2Real,
-    communicationStepSize: fmi2Real,
-    _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
-) -> fmi2Status {
-    guard(c, Func::DoStep, |i| i.do_step(currentCommunicationPoint, communicationStepSize))
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Status) -> fmi2Status {
-    const F: &str = "fmi2GetStatus";
-    guard(c, Func::GetStatus, |i| {
-        if value.is_null() {
-            return null_arg(i, F, "value");
-        }
-        i.no_status(Func::GetStatus, status_kind(s))
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Real) -> fmi2Status {
-    const F: &str = "fmi2GetRealStatus";
-    guard(c, Func::GetRealStatus, |i| {
-        if value.is_null() {
-            return null_arg(i, F, "value");
-        }
-        match i.get_real_status(status_kind(s)) {
-            Ok(v) => {
-                *value = v;
-                Status::Ok
-            }
-            Err(st) => st,
-        }
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetIntegerStatus(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2Integer,
-) -> fmi2Status {
-    const F: &str = "fmi2GetIntegerStatus";
-    guard(c, Func::GetIntegerStatus, |i| {
-        if value.is_null() {
-            return null_arg(i, F, "value");
-        }
-        i.no_status(Func::GetIntegerStatus, status_kind(s))
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetBooleanStatus(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2Boolean,
-) -> fmi2Status {
-    const F: &str = "fmi2GetBooleanStatus";
-    guard(c, Func::GetBooleanStatus, |i| {
-        if value.is_null() {
-            return null_arg(i, F, "value");
-        }
-        match i.get_boolean_status(status_kind(s)) {
-            Ok(b) => {
-                *value = if b { FMI2_TRUE } else { FMI2_FALSE };
-                Status::Ok
-            }
-            Err(st) => st,
-        }
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetStringStatus(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2String,
-) -> fmi2Status {
-    const F: &str = "fmi2GetStringStatus";
-    guard(c, Func::GetStringStatus, |i| {
-        if value.is_null() {
-            return null_arg(i, F, "value");
-        }
-        i.no_status(Func::GetStringStatus, status_kind(s))
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::state_bytes;
 
     fn saved(s: fmi2FMUstate) -> Option<crate::instance::Core> {
-        c_layer::saved(s as usize)
+        crate::c_layer::saved(s as usize)
     }
 
     fn component_with_memory_logger() -> fmi2Component {
@@ -608,4 +285,3 @@ mod tests {
         }
     }
 }
-

@@ -1,0 +1,72 @@
+//! Getting and setting values: one macro for the eight getters and setters (after the
+//! Reference-FMUs' `GET_VARIABLES`); Boolean and String have no variables.
+#![allow(non_snake_case, clippy::missing_safety_doc)]
+
+use super::{guard, null_arg, slice, slice_mut};
+use crate::fmi2_types::*;
+use crate::func::Func;
+use crate::instance::Instance;
+
+macro_rules! getter {
+    ($name:ident, $ty:ty, $func:expr, $method:ident) => {
+        #[no_mangle]
+        pub unsafe extern "C" fn $name(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            nvr: usize,
+            value: *mut $ty,
+        ) -> fmi2Status {
+            let f = stringify!($name);
+            guard(c, $func, |inst| match (slice(vr, nvr), slice_mut(value, nvr)) {
+                (Some(v), Some(out)) => $method(inst, $func, v, out),
+                (None, _) => null_arg(inst, f, "vr"),
+                (_, None) => null_arg(inst, f, "value"),
+            })
+        }
+    };
+}
+
+macro_rules! setter {
+    ($name:ident, $ty:ty, $func:expr, $method:ident) => {
+        #[no_mangle]
+        pub unsafe extern "C" fn $name(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            nvr: usize,
+            value: *const $ty,
+        ) -> fmi2Status {
+            let f = stringify!($name);
+            guard(c, $func, |inst| match (slice(vr, nvr), slice(value, nvr)) {
+                (Some(v), Some(x)) => $method(inst, $func, v, x),
+                (None, _) => null_arg(inst, f, "vr"),
+                (_, None) => null_arg(inst, f, "value"),
+            })
+        }
+    };
+}
+
+fn get_real(i: &mut Instance, _: Func, v: &[u32], out: &mut [f64]) -> Status {
+    i.get_real(v, out)
+}
+fn get_integer(i: &mut Instance, _: Func, v: &[u32], out: &mut [i32]) -> Status {
+    i.get_integer(v, out)
+}
+fn set_real(i: &mut Instance, _: Func, v: &[u32], x: &[f64]) -> Status {
+    i.set_real(v, x)
+}
+fn set_integer(i: &mut Instance, _: Func, v: &[u32], x: &[i32]) -> Status {
+    i.set_integer(v, x)
+}
+/// Boolean and String: the FMU has no variables of these types.
+fn none_of_type<T>(i: &mut Instance, func: Func, v: &[u32], _: T) -> Status {
+    i.no_variables_of_type(func, v)
+}
+
+getter!(fmi2GetReal, fmi2Real, Func::GetReal, get_real);
+getter!(fmi2GetInteger, fmi2Integer, Func::GetInteger, get_integer);
+getter!(fmi2GetBoolean, fmi2Boolean, Func::GetBoolean, none_of_type);
+getter!(fmi2GetString, fmi2String, Func::GetString, none_of_type);
+setter!(fmi2SetReal, fmi2Real, Func::SetReal, set_real);
+setter!(fmi2SetInteger, fmi2Integer, Func::SetInteger, set_integer);
+setter!(fmi2SetBoolean, fmi2Boolean, Func::SetBoolean, none_of_type);
+setter!(fmi2SetString, fmi2String, Func::SetString, none_of_type);
