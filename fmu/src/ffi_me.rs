@@ -28,10 +28,13 @@ fn boolean(b: bool) -> fmi2Boolean {
     }
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
-    guard(c, Func::EnterEventMode, |i| i.enter_event_mode())
+instance_fns! {
+    guard, fmi2Component, fmi2Status;
+    fmi2EnterEventMode => EnterEventMode, enter_event_mode;
+    fmi2EnterContinuousTimeMode => EnterContinuousTimeMode, enter_continuous_time_mode;
 }
+
+completed_integrator_step_fn!(guard, fmi2Component, fmi2Status, fmi2Boolean, fmi2CompletedIntegratorStep, boolean);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2NewDiscreteStates(c: fmi2Component, eventInfo: *mut fmi2EventInfo) -> fmi2Status {
@@ -50,37 +53,6 @@ pub unsafe extern "C" fn fmi2NewDiscreteStates(c: fmi2Component, eventInfo: *mut
                     nextEventTimeDefined: boolean(e.next_event_time_defined),
                     nextEventTime: 0.0,
                 };
-                Status::Ok
-            }
-            Err(s) => s,
-        }
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
-    guard(c, Func::EnterContinuousTimeMode, |i| i.enter_continuous_time_mode())
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
-    c: fmi2Component,
-    _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
-    enterEventMode: *mut fmi2Boolean,
-    terminateSimulation: *mut fmi2Boolean,
-) -> fmi2Status {
-    const F: &str = "fmi2CompletedIntegratorStep";
-    guard(c, Func::CompletedIntegratorStep, |i| {
-        if enterEventMode.is_null() {
-            return null_arg(i, F, "enterEventMode");
-        }
-        if terminateSimulation.is_null() {
-            return null_arg(i, F, "terminateSimulation");
-        }
-        match i.completed_integrator_step() {
-            Ok((event, terminate)) => {
-                *enterEventMode = boolean(event);
-                *terminateSimulation = boolean(terminate);
                 Status::Ok
             }
             Err(s) => s,

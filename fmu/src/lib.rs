@@ -34,6 +34,8 @@
 // Index loops read like the maths in the small dense linear algebra.
 #![allow(clippy::needless_range_loop)]
 
+#[macro_use]
+mod c_macros;
 pub mod c_layer;
 pub mod control;
 pub mod description;

@@ -148,6 +148,14 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
 // ---------------------------------------------------------------------------------------------
 // Initialization, termination, reset
 
+instance_fns! {
+    guard, fmi2Component, fmi2Status;
+    fmi2EnterInitializationMode => EnterInitializationMode, enter_initialization_mode;
+    fmi2ExitInitializationMode => ExitInitializationMode, exit_initialization_mode;
+    fmi2Terminate => Terminate, terminate;
+    fmi2Reset => Reset, reset;
+}
+
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetupExperiment(
     c: fmi2Component,
@@ -164,26 +172,6 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
             (stopTimeDefined != FMI2_FALSE).then_some(stopTime),
         )
     })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
-    guard(c, Func::EnterInitializationMode, |i| i.enter_initialization_mode())
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-    guard(c, Func::ExitInitializationMode, |i| i.exit_initialization_mode())
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-    guard(c, Func::Terminate, |i| i.terminate())
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-    guard(c, Func::Reset, |i| i.reset())
 }
 
 #[cfg(test)]

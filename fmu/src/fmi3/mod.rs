@@ -245,19 +245,11 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(
     })
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi3ExitInitializationMode(c: fmi3Instance) -> fmi3Status {
-    guard(c, Func::ExitInitializationMode, |i| i.exit_initialization_mode())
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3Terminate(c: fmi3Instance) -> fmi3Status {
-    guard(c, Func::Terminate, |i| i.terminate())
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi3Reset(c: fmi3Instance) -> fmi3Status {
-    guard(c, Func::Reset, |i| i.reset())
+instance_fns! {
+    guard, fmi3Instance, fmi3Status;
+    fmi3ExitInitializationMode => ExitInitializationMode, exit_initialization_mode;
+    fmi3Terminate => Terminate, terminate;
+    fmi3Reset => Reset, reset;
 }
 
 const NO_STRUCTURAL: &str = "the FMU has no structural parameters, so there is no Configuration Mode";

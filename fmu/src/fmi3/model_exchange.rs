@@ -74,36 +74,12 @@ pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
 
 // Model Exchange
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(c: fmi3Instance) -> fmi3Status {
-    guard(c, Func::EnterContinuousTimeMode, |i| i.enter_continuous_time_mode())
+instance_fns! {
+    guard, fmi3Instance, fmi3Status;
+    fmi3EnterContinuousTimeMode => EnterContinuousTimeMode, enter_continuous_time_mode;
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
-    c: fmi3Instance,
-    _noSetFMUStatePriorToCurrentPoint: fmi3Boolean,
-    enterEventMode: *mut fmi3Boolean,
-    terminateSimulation: *mut fmi3Boolean,
-) -> fmi3Status {
-    const F: &str = "fmi3CompletedIntegratorStep";
-    guard(c, Func::CompletedIntegratorStep, |i| {
-        if enterEventMode.is_null() {
-            return null_arg(i, F, "enterEventMode");
-        }
-        if terminateSimulation.is_null() {
-            return null_arg(i, F, "terminateSimulation");
-        }
-        match i.completed_integrator_step() {
-            Ok((event, terminate)) => {
-                *enterEventMode = event;
-                *terminateSimulation = terminate;
-                Status::Ok
-            }
-            Err(s) => s,
-        }
-    })
-}
+completed_integrator_step_fn!(guard, fmi3Instance, fmi3Status, fmi3Boolean, fmi3CompletedIntegratorStep, |b: bool| b);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3SetTime(c: fmi3Instance, time: fmi3Float64) -> fmi3Status {
