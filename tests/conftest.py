@@ -73,8 +73,8 @@ def fmu(fmu_file):
 
 
 def pytest_terminal_summary(terminalreporter):
-    """Print the largest deviations collected by test_model_exchange.py and test_fmi3.py."""
-    for modname, label in (("me_helpers", "test_model_exchange.py"), ("test_fmi3", "test_fmi3.py")):
+    """Print the largest deviations collected by test_model_exchange.py and the FMI 3.0 tests."""
+    for modname, label in (("me_helpers", "test_model_exchange.py"), ("fmi3_helpers", "test_fmi3_*.py")):
         mod = sys.modules.get(modname)
         devs = getattr(mod, "MAX_DEV", None) if mod else None
         if devs:

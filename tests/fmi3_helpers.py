@@ -321,3 +321,39 @@ def raw_i32(*vals, n=None):
 
 __all__ = ["Fmu3", "Instance3", "to3", "from2", "PLATFORM", "CASTER", "STATES3", "DERIVATIVES3",
            "INPUTS3", "raw_vrs", "raw_f64", "raw_i32", "call_status", "OK", "ERROR"]
+
+
+MAX_DEV: dict = {}   # label -> largest deviation seen by the FMI 3.0 tests (conftest prints it)
+
+
+def record(label, dev):
+    """The largest deviation per label, printed in the terminal summary (conftest.py)."""
+    MAX_DEV[label] = max(MAX_DEV.get(label, 0.0), float(dev))
+
+
+def raw_md(fmu_file):
+    """The modelDescription.xml of an FMU, parsed."""
+    import xml.etree.ElementTree as ET
+    import zipfile
+    with zipfile.ZipFile(fmu_file) as z:
+        return ET.fromstring(z.read("modelDescription.xml"))
+
+
+def fig9p_start():
+    """The fig9p start in the reference's terms (state, inputs, gains)."""
+    from reference.params import DEFAULT
+    from reference.scenarios import SCENARIOS
+    x = np.zeros(15)
+    x[3:6] = SCENARIOS["fig9p"].ts0
+    u = np.array([0, 0, 0, 0.5, 0.5, 0.0, 0, 0, 0], float)
+    return dict(P=DEFAULT, x=x, u=u, K_p=4.0, K_i=4.0, lambda2=1e-2)
+
+
+def outputs3(fmu3):
+    """The FMI 3.0 names of the outputs, in description order."""
+    return [v.name for v in fmu3.md.modelVariables if v.causality == "output"]
+
+
+def unknowns3_me(fmu3):
+    outs = [n for n in outputs3(fmu3) if n not in DERIVATIVES3]
+    return DERIVATIVES3 + outs
