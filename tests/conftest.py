@@ -72,9 +72,17 @@ def fmu(fmu_file):
     f.cleanup()
 
 
+@pytest.fixture(scope="session")
+def me(fmu):
+    """The FMU, for the Model Exchange tests (test_model_exchange*.py): it must have ME."""
+    assert fmu.md.modelExchange is not None, \
+        "the FMU has no <ModelExchange> element (old Co-Simulation-only FMU?)"
+    return fmu
+
+
 def pytest_terminal_summary(terminalreporter):
-    """Print the largest deviations collected by test_model_exchange.py and test_fmi3.py."""
-    for modname, label in (("me_helpers", "test_model_exchange.py"), ("test_fmi3", "test_fmi3.py")):
+    """Print the largest deviations collected by test_model_exchange*.py and test_fmi3.py."""
+    for modname, label in (("me_helpers", "test_model_exchange*.py"), ("test_fmi3", "test_fmi3.py")):
         mod = sys.modules.get(modname)
         devs = getattr(mod, "MAX_DEV", None) if mod else None
         if devs:

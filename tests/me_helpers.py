@@ -1,6 +1,7 @@
-"""fmpy Model Exchange wrapper for the C3P tests (name-based access, capturing logger), and the
-random / singular test points shared by the ME tests.  Values come from the FMU or from
-reference/; nothing here computes model equations."""
+"""fmpy Model Exchange wrapper for the C3P tests (name-based access, capturing logger), the
+random / singular / mode-1 test points and the deviation record shared by the ME tests
+(test_model_exchange*.py).  Values come from the FMU or from reference/; nothing here computes
+model equations."""
 from __future__ import annotations
 
 import math
@@ -16,9 +17,15 @@ from fmpy.logging import addLoggerProxy
 import fmu_helpers as FH
 from fmu_helpers import expand, Fmu
 from reference.params import DEFAULT, random_params
+from reference.scenarios import SCENARIOS
 
 
-MAX_DEV: dict = {}   # label -> largest deviation seen by test_model_exchange.py (conftest prints it)
+MAX_DEV: dict = {}   # label -> largest deviation seen by test_model_exchange*.py (conftest prints it)
+
+
+def record(label, dev):
+    """Keeps the largest deviation per label for the terminal summary."""
+    MAX_DEV[label] = max(MAX_DEV.get(label, 0.0), float(dev))
 
 
 def state_names(fmu: Fmu):
@@ -158,6 +165,32 @@ def random_point(k: int, ts=None, params=True):
     ctrl = dict(K_p=float(rng.uniform(0, 10)), K_i=float(rng.uniform(0, 10)),
                 lambda2=float(10 ** rng.uniform(-3, 0)))
     return dict(P=P, x=x, u=u, **ctrl)
+
+
+F9 = SCENARIOS["fig9p"]
+F9_U = np.array([0, 0, 0, 0.5, 0.5, 0.0, 0, 0, 0], float)
+
+
+def fig9p_start():
+    """At rest at the fig9p start (c3p-model.md §7), v_ref = (0.5, 0.5, 0)."""
+    x = np.zeros(15)
+    x[3:6] = F9.ts0
+    return dict(P=DEFAULT, x=x, u=F9_U.copy(), K_p=4.0, K_i=4.0, lambda2=1e-2)
+
+
+def trailing():
+    """Moving along (1, 1)/sqrt 2 with every caster trailing (theta_s = -45 deg, singular), a
+    small lateral error and a wound-up integrator: the fig9p end state."""
+    x = np.zeros(15)
+    x[0:3] = (3.0, 3.1, 0.0)
+    x[3:6] = np.radians([-45.0, -45.02, -44.97])
+    x[6:9] = (70.0, 71.0, 69.0)
+    x[9:12] = (0.5002, 0.4996, 1e-4)
+    x[12:15] = (0.02, 0.03, -0.001)
+    return dict(P=DEFAULT, x=x, u=F9_U.copy(), K_p=4.0, K_i=4.0, lambda2=1e-2)
+
+
+MODE1_POINTS = {"fig9p_start": fig9p_start, "trailing": trailing}
 
 
 def rel_dev(actual, expected, scale):

@@ -407,7 +407,7 @@ def _check_jacobian(fmi3_full, J_ref, J_fmi2, rng, dd, adj, nk, nu, label, rowma
     over all knowns / unknowns.  Returns the largest deviations (vs ref, vs FMI 2.0, adjoint).
     Deviations are on the scale of round-off: an entry's error relative to the largest entry of
     its row (rowmax, by default over J_ref; CS passes the row over states and inputs, as
-    test_model_exchange.py does); for the adjoint seedᵀ J, relative to sum_i |w_i| rowmax_i."""
+    test_model_exchange_derivatives.py does); for the adjoint seedᵀ J, relative to sum_i |w_i| rowmax_i."""
     if rowmax is None:
         rowmax = np.max(np.abs(J_ref), axis=1)
     d_ref = _scaled_dev(fmi3_full, J_ref, rowmax[:, None])
