@@ -54,7 +54,7 @@ fn no_leaks_under_valgrind() {
 
 /// An FMU state the master never frees is released when the library goes (unload or exit):
 /// nothing is lost (before issue 12 it was reported as definitely lost). That the valgrind
-/// check itself can fail is shown by `tests/hardening.rs` (a deliberate leak in the driver).
+/// check itself can fail is shown by `tests/hardening/reload.rs` (a deliberate leak in the driver).
 #[test]
 fn an_unfreed_state_is_released_when_the_library_goes() {
     if !valgrind_available() {
