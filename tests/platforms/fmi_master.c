@@ -2,7 +2,7 @@
  *
  * It is compiled for each platform (gcc for linux64, x86_64-w64-mingw32-gcc for win64,
  * aarch64-linux-gnu-gcc for aarch64-linux) and run natively, under wine64 and under
- * qemu-aarch64 by `cargo xtask test` (xtask/src/platforms.rs), which compares the outputs
+ * qemu-aarch64 by `cargo xtask test` (xtask/src/platforms/), which compares the outputs
  * byte for byte. Values cross the text interface as IEEE-754 bit patterns (16 hex digits), so
  * no printf/strtod rounding of any C runtime takes part in the comparison.
  *

@@ -1,7 +1,7 @@
 //! Project tasks.
 //!
 //! * `cargo xtask fmu [--all-platforms]` — build the cdylib in release (linux64; with
-//!   `--all-platforms` also win64 and aarch64-linux, see `platforms.rs`), write
+//!   `--all-platforms` also win64 and aarch64-linux, see `platforms/`), write
 //!   modelDescription.xml and the documentation from the variable table, package
 //!   `<workspace>/target/fmu/C3P.fmu`, check that the binary accepts the XML's GUID, and validate
 //!   with fmpy when a python with fmpy is found.
@@ -249,7 +249,7 @@ fn task_test() -> Result<(), String> {
     stage("benchmark smoke run (cargo xtask bench --smoke); figures are not pass/fail");
     task_bench(&["--smoke".to_string()])?;
 
-    // win64 under wine, aarch64-linux under qemu: bit-identical to linux64 (platforms.rs).
+    // win64 under wine, aarch64-linux under qemu: bit-identical to linux64 (platforms/).
     platforms::test_stage(&root, &binaries, c3p_fmu::guid())?;
     progress::summary("cargo xtask test: all tests passed");
     Ok(())

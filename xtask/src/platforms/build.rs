@@ -1,0 +1,192 @@
+//! The builds of the three binaries: linux64 with the workspace toolchain (zig-linked for glibc
+//! 2.17 when the venv of `tests/platforms/requirements.txt` is there), win64 and aarch64-linux
+//! with Debian's compiler and `-Zbuild-std`; each checked against the package contract
+//! ([`super::inspect`]) as it is built.
+
+use super::inspect::{check_binary_file, max_glibc};
+use super::{
+    missing_tools, stage, which, Binary, Platform, DEB_CARGO, DEB_RUSTC, DEB_RUSTDOC, PLATFORM_PACKAGES,
+    ZIG_REQUIREMENTS,
+};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Instant;
+
+fn venv_bin(root: &Path) -> PathBuf {
+    root.join("target/platforms/venv/bin")
+}
+
+/// `cargo-zigbuild`, from PATH or from `target/platforms/venv` (with its python for ziglang).
+fn zigbuild(root: &Path) -> Option<PathBuf> {
+    let local = venv_bin(root).join("cargo-zigbuild");
+    if local.is_file() {
+        return Some(local);
+    }
+    which("cargo-zigbuild")
+}
+
+/// PATH with the venv's bin first, so that cargo-zigbuild finds `python3 -m ziglang`.
+fn path_with_venv(root: &Path) -> std::ffi::OsString {
+    let mut dirs = vec![venv_bin(root)];
+    if let Some(p) = std::env::var_os("PATH") {
+        dirs.extend(std::env::split_paths(&p));
+    }
+    std::env::join_paths(dirs).expect("PATH entries without separators")
+}
+
+/// Creates (or updates) `target/platforms/venv` with cargo-zigbuild and ziglang from PyPI.
+pub fn ensure_zig_venv(root: &Path) -> Result<(), String> {
+    let venv = root.join("target/platforms/venv");
+    let req = root.join(ZIG_REQUIREMENTS);
+    let want = std::fs::read(&req).map_err(|e| format!("cannot read {}: {e}", req.display()))?;
+    let stamp = venv.join(".requirements");
+    if venv_bin(root).join("cargo-zigbuild").is_file() && std::fs::read(&stamp).ok().as_deref() == Some(&want[..]) {
+        return Ok(());
+    }
+    if !venv_bin(root).join("python").exists() {
+        stage("creating target/platforms/venv for the glibc-2.17 linker (python3 -m venv)");
+        crate::run(Command::new("python3").args(["-m", "venv"]).arg(&venv))?;
+    }
+    stage(&format!("pip install -r {ZIG_REQUIREMENTS} (cargo-zigbuild, ziglang)"));
+    crate::run(
+        Command::new(venv_bin(root).join("python"))
+            .args(["-m", "pip", "install", "--disable-pip-version-check", "-q", "-r"])
+            .arg(&req),
+    )?;
+    let _ = std::fs::write(&stamp, &want);
+    Ok(())
+}
+
+/// Runs a cargo build whose JSON messages go to stdout, and returns the artifact ending in
+/// `suffix`.
+fn cargo_artifact(cmd: &mut Command, suffix: &str) -> Result<PathBuf, String> {
+    let shown = format!("{cmd:?}");
+    let out = cmd.stderr(Stdio::inherit()).output().map_err(|e| format!("cannot run {shown}: {e}"))?;
+    if !out.status.success() {
+        return Err(format!("{shown} failed ({})", out.status));
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    for line in text.lines().filter(|l| l.contains("\"compiler-artifact\"")) {
+        for piece in line.split('"') {
+            if piece.ends_with(suffix) {
+                return Ok(PathBuf::from(piece));
+            }
+        }
+    }
+    Err(format!("cargo did not report a {suffix} artifact"))
+}
+
+/// The linux64 binary: zig-linked for glibc 2.17 when cargo-zigbuild is there, else the host
+/// linker (with a note). Workspace toolchain, `<target>/x86_64-unknown-linux-gnu/release`.
+pub fn build_linux64(root: &Path) -> Result<Binary, String> {
+    let t0 = Instant::now();
+    let args = ["--release", "-p", "c3p-fmu", "--lib", "--message-format=json-render-diagnostics"];
+    let (path, route) = match zigbuild(root) {
+        Some(zb) => {
+            stage("building linux64 (cargo zigbuild --target x86_64-unknown-linux-gnu.2.17: glibc 2.17 baseline)");
+            let mut cmd = Command::new(zb);
+            cmd.current_dir(root)
+                .arg("zigbuild")
+                .args(args)
+                .args(["--target", "x86_64-unknown-linux-gnu.2.17"])
+                .env("PATH", path_with_venv(root));
+            (cargo_artifact(&mut cmd, "/libc3p_fmu.so")?, "workspace rustc, zig linker (glibc 2.17 stubs)".to_string())
+        }
+        None => {
+            stage("building linux64 (cargo build --release -p c3p-fmu)");
+            println!(
+                "    note: cargo-zigbuild not found (neither on PATH nor in target/platforms/venv), so the \
+                 linux64 binary is linked against this machine's glibc and will not load on older ones; \
+                 `cargo xtask fmu --all-platforms` or `cargo xtask test` sets up the glibc-2.17 linker"
+            );
+            let mut cmd = Command::new(crate::cargo());
+            cmd.current_dir(root).arg("build").args(args);
+            (cargo_artifact(&mut cmd, "/libc3p_fmu.so")?, "workspace rustc, host linker (host glibc)".to_string())
+        }
+    };
+    Ok(Binary { platform: Platform::Linux64, path, route, seconds: t0.elapsed().as_secs_f64() })
+}
+
+/// Debian's compiler with -Zbuild-std for `p` (win64 or aarch64-linux), in `target/platforms`.
+pub(super) fn cross_cargo(root: &Path, p: Platform, subcommand: &str) -> (Command, String) {
+    let zb = if p == Platform::Aarch64Linux { zigbuild(root) } else { None };
+    let mut cmd;
+    let route;
+    let target;
+    if let Some(zb) = zb {
+        cmd = Command::new(zb);
+        cmd.arg(if subcommand == "build" { "zigbuild" } else { subcommand });
+        cmd.env("PATH", path_with_venv(root)).env("CARGO", DEB_CARGO);
+        target = format!("{}.2.17", p.triple());
+        route = "Debian rustc-web + -Zbuild-std, zig linker (glibc 2.17 stubs)".to_string();
+    } else {
+        cmd = Command::new(DEB_CARGO);
+        cmd.arg(subcommand);
+        let linker = if p == Platform::Win64 { "x86_64-w64-mingw32-gcc" } else { "aarch64-linux-gnu-gcc" };
+        cmd.env(format!("CARGO_TARGET_{}_LINKER", p.env_triple()), linker);
+        target = p.triple().to_string();
+        route = format!("Debian rustc-web + -Zbuild-std, {linker}");
+    }
+    cmd.current_dir(root)
+        .env("RUSTC", DEB_RUSTC)
+        .env("RUSTDOC", DEB_RUSTDOC)
+        .env("RUSTC_BOOTSTRAP", "1")
+        .env_remove("RUSTUP_TOOLCHAIN")
+        .args(["--release", "--target", &target, "-Zbuild-std=std,panic_unwind"])
+        .arg("--target-dir")
+        .arg(root.join("target/platforms/cargo"));
+    (cmd, route)
+}
+
+pub fn build_cross(root: &Path, p: Platform) -> Result<Binary, String> {
+    let t0 = Instant::now();
+    stage(&format!("building {} ({}, Debian rustc-web with -Zbuild-std)", p.fmi_dir(), p.triple()));
+    let (mut cmd, route) = cross_cargo(root, p, "build");
+    cmd.args(["-p", "c3p-fmu", "--lib", "--message-format=json-render-diagnostics"]);
+    let path = cargo_artifact(&mut cmd, p.artifact_suffix())?;
+    Ok(Binary { platform: p, path, route, seconds: t0.elapsed().as_secs_f64() })
+}
+
+/// Builds the binaries of the FMU: linux64 always, win64 and aarch64-linux with `all`.
+pub fn build_all(root: &Path, all: bool) -> Result<Vec<Binary>, String> {
+    if all {
+        let miss = missing_tools();
+        if !miss.is_empty() {
+            return Err(format!(
+                "--all-platforms needs: {} (apt-get install {})",
+                miss.join(", "),
+                PLATFORM_PACKAGES.join(" ")
+            ));
+        }
+        ensure_zig_venv(root)?;
+    }
+    let mut out = vec![build_linux64(root)?];
+    if all {
+        out.push(build_cross(root, Platform::Win64)?);
+        out.push(build_cross(root, Platform::Aarch64Linux)?);
+    }
+    for b in &out {
+        check_binary_file(b)?;
+    }
+    Ok(out)
+}
+
+/// One summary line per binary for `cargo xtask fmu`.
+pub fn describe(b: &Binary) -> String {
+    let size = std::fs::metadata(&b.path).map(|m| m.len()).unwrap_or(0);
+    let glibc = match b.platform {
+        Platform::Win64 => String::new(),
+        _ => match max_glibc(&b.path) {
+            Ok(Some((a, c))) => format!(", needs GLIBC_{a}.{c}"),
+            _ => String::new(),
+        },
+    };
+    format!(
+        "{:<32} {} bytes ({} KiB){glibc}, {:.1} s, {}",
+        b.platform.zip_path(),
+        size,
+        size / 1024,
+        b.seconds,
+        b.route
+    )
+}
