@@ -250,7 +250,7 @@ fn task_test() -> Result<(), String> {
     task_bench(&["--smoke".to_string()])?;
 
     // win64 under wine, aarch64-linux under qemu: bit-identical to linux64 (platforms/).
-    platforms::test_stage(&root, &binaries, c3p_fmu::guid())?;
+    platforms::test_stage(&root, &binaries)?;
     progress::summary("cargo xtask test: all tests passed");
     Ok(())
 }
@@ -292,9 +292,7 @@ fn main() -> ExitCode {
             println!("{}", platforms::PLATFORM_PACKAGES.join(" "));
             Ok(())
         }
-        Some("platforms") => {
-            task_fmu(true).and_then(|(_, b)| platforms::test_stage(&workspace_root(), &b, c3p_fmu::guid()))
-        }
+        Some("platforms") => task_fmu(true).and_then(|(_, b)| platforms::test_stage(&workspace_root(), &b)),
         Some("bench") => task_bench(&args[1..]),
         _ => Err(usage()),
     };

@@ -20,18 +20,20 @@
 //! The platform tests (`cargo xtask test`, [`test_stage`]) run the foreign binaries here: the DLL
 //! under `wine64` (with a test-only `bcryptprimitives.dll` stub, which Wine 8 lacks), the aarch64
 //! library under `qemu-aarch64 -L /usr/aarch64-linux-gnu`, through `tests/platforms/fmi_master.c`
-//! compiled for each platform; outputs must be bit-identical to linux64. They also run the unit
-//! tests of `fmu/` and `generated/` on both foreign targets, and check symbol versions, exports
-//! and the DLL's imports.
+//! compiled for each platform; outputs must be bit-identical to linux64, and the same scenarios
+//! through the fmi3 functions of C3P3.fmu's copy of each binary bit-identical to the fmi2 ones.
+//! They also run the unit tests of `fmu/` and `generated/` on both foreign targets, and check
+//! symbol versions, exports, the DLL's imports and the binaries in both FMUs.
 //!
 //! Files: this one holds the platforms ([`Platform`], [`Binary`]) and the tools they need;
 //! [`build`] the builds, [`inspect`] what a built binary exports, imports and needs of glibc,
-//! [`runners`] wine and qemu, [`master`] the C master and its scenarios, [`test`](mod@test) the platform
-//! stage.
+//! [`packaged`] the binaries read back out of the FMUs, [`runners`] wine and qemu, [`master`]
+//! the C master, its scenarios and plans, [`test`](mod@test) the platform stage.
 
 mod build;
 mod inspect;
 mod master;
+mod packaged;
 mod runners;
 mod test;
 

@@ -1,10 +1,13 @@
 //! The platform stage of `cargo xtask test` (and `cargo xtask platforms`): the shipped binaries'
 //! glibc baseline and DLL imports, the Rust tests of `fmu/` and `generated/` on both foreign
-//! targets, and the scenarios through the C master on every platform, bit-identical to linux64.
+//! targets, C3P.fmu and C3P3.fmu as packaged, and the scenarios through the C master on every
+//! platform: through the fmi2 functions bit-identical to linux64, and through the fmi3 functions
+//! (C3P3.fmu's copy of the binary) bit-identical to the fmi2 run on the same platform.
 
 use super::build::cross_cargo;
 use super::inspect::check_shipped;
-use super::master::{build_master, plan_text, run_master, scenarios};
+use super::master::{build_master, first_difference3, plans, run_master, scenarios};
+use super::packaged::{unpack, validate3};
 use super::runners::{self, missing_runners, prepare_wine, wine_env};
 use super::{missing_tools, stage, Binary, Platform, PLATFORM_PACKAGES};
 use std::path::Path;
@@ -32,7 +35,7 @@ fn cross_unit_tests(root: &Path, p: Platform) -> Result<(), String> {
 /// The platform stage of `cargo xtask test`. `binaries` are the ones packaged into C3P.fmu.
 /// Returns Ok with a "skipped" note when the tools are missing outside CI; in CI (CI set) a
 /// missing tool is an error, since `cargo xtask test` installs them first (setup.rs).
-pub fn test_stage(root: &Path, binaries: &[Binary], guid: &str) -> Result<(), String> {
+pub fn test_stage(root: &Path, binaries: &[Binary]) -> Result<(), String> {
     let t0 = Instant::now();
     let mut miss = missing_tools();
     miss.extend(missing_runners());
@@ -59,7 +62,12 @@ pub fn test_stage(root: &Path, binaries: &[Binary], guid: &str) -> Result<(), St
     cross_unit_tests(root, Platform::Win64)?;
     cross_unit_tests(root, Platform::Aarch64Linux)?;
 
-    // The same scenarios through a C master on each platform: bit-identical outputs.
+    // The FMUs as packaged: the binaries the runs below use.
+    stage("C3P.fmu and C3P3.fmu as packaged; the scenarios through tests/platforms/fmi_master.c, FMI 2.0 and 3.0");
+    let packaged = unpack(root, binaries)?;
+    validate3(root)?;
+
+    // The same scenarios through the C master on each platform, FMI 2.0 and FMI 3.0.
     let work = root.join("target/platforms/runs");
     std::fs::create_dir_all(&work).map_err(|e| e.to_string())?;
     let mut masters = Vec::new();
@@ -68,67 +76,94 @@ pub fn test_stage(root: &Path, binaries: &[Binary], guid: &str) -> Result<(), St
     }
     // The win64 master loads C3P.dll, which imports bcryptprimitives.dll: the stub sits beside it.
     std::fs::copy(&stub, root.join("target/platforms/master/win64/bcryptprimitives.dll")).map_err(|e| e.to_string())?;
-    let mut passed = 0;
-    let mut failed = 0;
+    let (guid, token) = (c3p_fmu::guid(), c3p_fmu::description3::instantiation_token());
+    let mut tally = Tally::default();
     for s in scenarios() {
-        let plan = work.join(format!("{}.plan", s.name));
-        std::fs::write(&plan, plan_text(&s)?).map_err(|e| e.to_string())?;
+        let plans = plans(&s)?;
+        let (plan2, plan3) = (work.join(format!("{}.fmi2.plan", s.name)), work.join(format!("{}.fmi3.plan", s.name)));
+        std::fs::write(&plan2, &plans.fmi2).map_err(|e| e.to_string())?;
+        std::fs::write(&plan3, &plans.fmi3).map_err(|e| e.to_string())?;
+        let shared = plans.columns.iter().flatten().count();
         let mut reference: Option<String> = None;
-        for (b, m) in binaries.iter().zip(&masters) {
-            let t = Instant::now();
-            let out = run_master(root, b.platform, m, &b.path, guid, &plan)?;
-            let _ = std::fs::write(work.join(format!("{}.{}.out", s.name, b.platform.fmi_dir())), &out);
-            let lines = out.lines().count();
-            let vals = out.lines().next().map(|l| l.split_whitespace().count() - 1).unwrap_or(0);
-            if lines != s.steps as usize + 1 {
-                return Err(format!(
-                    "{} on {}: {lines} lines of output, expected {}",
-                    s.name,
-                    b.platform.fmi_dir(),
-                    s.steps + 1
-                ));
-            }
-            match &reference {
-                None => {
-                    println!(
-                        "    {:<6} {:<14} {lines} communication points x {vals} outputs ({:.1} s)",
+        for ((b, m), lib) in binaries.iter().zip(&masters).zip(&packaged) {
+            let p = b.platform;
+            let run = |version: u8, lib: &Path, id: &str, plan: &Path| -> Result<(String, f64), String> {
+                let t = Instant::now();
+                let out = run_master(root, p, m, version, lib, id, plan)?;
+                let _ = std::fs::write(work.join(format!("{}.fmi{version}.{}.out", s.name, p.fmi_dir())), &out);
+                let lines = out.lines().count();
+                if lines != s.steps as usize + 1 {
+                    return Err(format!(
+                        "{} FMI {version} on {}: {lines} lines of output, expected {}",
                         s.name,
-                        b.platform.fmi_dir(),
-                        t.elapsed().as_secs_f64()
-                    );
-                    reference = Some(out);
+                        p.fmi_dir(),
+                        s.steps + 1
+                    ));
                 }
-                Some(r) => {
-                    let first_diff = r.lines().zip(out.lines()).position(|(a, c)| a != c);
-                    match first_diff {
-                        None => {
-                            passed += 1;
-                            println!(
-                                "    {:<6} {:<14} bit-identical to linux64 ({:.1} s)",
-                                s.name,
-                                b.platform.fmi_dir(),
-                                t.elapsed().as_secs_f64()
-                            );
-                        }
-                        Some(k) => {
-                            failed += 1;
-                            println!(
-                                "    {:<6} {:<14} DIFFERS from linux64 from communication point {k} on \
-                                 (target/platforms/runs/{}.*.out)",
-                                s.name,
-                                b.platform.fmi_dir(),
-                                s.name
-                            );
-                        }
-                    }
-                }
+                Ok((out, t.elapsed().as_secs_f64()))
+            };
+            let label = |v: &str, dir: &str| format!("    {:<6} {v} {dir:<14}", s.name);
+            let (out2, dt) = run(2, &lib.fmi2, guid, &plan2)?;
+            match &reference {
+                None => println!(
+                    "{} {} communication points x {} outputs ({dt:.1} s)",
+                    label("fmi2", p.fmi_dir()),
+                    s.steps + 1,
+                    plans.outputs.len()
+                ),
+                Some(r) => tally.report(
+                    label("fmi2", p.fmi_dir()),
+                    "linux64",
+                    r.lines().zip(out2.lines()).position(|(a, c)| a != c),
+                    dt,
+                ),
+            }
+            let (out3, dt) = run(3, &lib.fmi3, token, &plan3)?;
+            tally.report(
+                label("fmi3", p.fmi3_dir()),
+                &format!("fmi2 on {} in {shared} of {} outputs", p.fmi_dir(), plans.outputs.len()),
+                first_difference3(&out2, &out3, &plans.columns),
+                dt,
+            );
+            reference.get_or_insert(out2);
+        }
+        for (name, c) in plans.outputs.iter().zip(&plans.columns) {
+            if c.is_none() {
+                println!("    ({name} has no FMI 3.0 variable of its own, see variables3::AXES: not compared)");
             }
         }
     }
-    println!("platforms: {passed} passed, {failed} failed");
+    println!("platforms: {} passed, {} failed", tally.passed, tally.failed);
     println!("    (platform stage {:.0} s)", t0.elapsed().as_secs_f64());
-    if failed > 0 {
-        return Err(format!("{failed} foreign-platform runs differ from linux64"));
+    if tally.failed > 0 {
+        return Err(format!(
+            "{} runs differ (foreign FMI 2.0 from linux64, or FMI 3.0 from FMI 2.0; target/platforms/runs/)",
+            tally.failed
+        ));
     }
     Ok(())
+}
+
+/// The comparisons of the master runs.
+#[derive(Default)]
+struct Tally {
+    passed: usize,
+    failed: usize,
+}
+
+impl Tally {
+    /// One line for a run compared with `against`: `first_diff` is the first communication
+    /// point where they differ.
+    fn report(&mut self, label: String, against: &str, first_diff: Option<usize>, seconds: f64) {
+        match first_diff {
+            None => {
+                self.passed += 1;
+                println!("{label} bit-identical to {against} ({seconds:.1} s)");
+            }
+            Some(k) => {
+                self.failed += 1;
+                println!("{label} DIFFERS from {against} from communication point {k} on (target/platforms/runs/)");
+            }
+        }
+    }
 }

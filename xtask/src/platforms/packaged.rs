@@ -1,0 +1,71 @@
+//! The binaries as packaged: read back out of `C3P.fmu` (FMI 2.0 platform directories) and
+//! `C3P3.fmu` (FMI 3.0 platform tuples), each byte-identical to the built binary and no other
+//! binary in either archive; the platform stage runs these copies. fmpy validates C3P3.fmu.
+
+use super::{Binary, Platform};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+/// One built binary as found in the two FMUs (unpacked under `target/platforms/unpacked`).
+pub(super) struct Packaged {
+    pub fmi2: PathBuf,
+    pub fmi3: PathBuf,
+}
+
+/// Unpacks the binaries of `target/fmu/C3P.fmu` and `C3P3.fmu`, in the order of `binaries`.
+pub(super) fn unpack(root: &Path, binaries: &[Binary]) -> Result<Vec<Packaged>, String> {
+    let fmi2 = unpack_one(root, "C3P.fmu", binaries, Platform::zip_path)?;
+    let fmi3 = unpack_one(root, "C3P3.fmu", binaries, Platform::zip_path3)?;
+    Ok(fmi2.into_iter().zip(fmi3).map(|(fmi2, fmi3)| Packaged { fmi2, fmi3 }).collect())
+}
+
+fn unpack_one(
+    root: &Path,
+    name: &str,
+    binaries: &[Binary],
+    zip_path: fn(Platform) -> String,
+) -> Result<Vec<PathBuf>, String> {
+    let fmu = root.join("target/fmu").join(name);
+    let file = std::fs::File::open(&fmu).map_err(|e| format!("cannot open {}: {e}", fmu.display()))?;
+    let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{}: {e}", fmu.display()))?;
+    let names: Vec<String> =
+        zip.file_names().map(|n| n.map(|n| n.into_owned())).collect::<Result<_, _>>().map_err(|e| e.to_string())?;
+    let mut found: Vec<String> =
+        names.into_iter().filter(|n| n.starts_with("binaries/") && !n.ends_with('/')).collect();
+    let mut wanted: Vec<String> = binaries.iter().map(|b| zip_path(b.platform)).collect();
+    found.sort();
+    wanted.sort();
+    if found != wanted {
+        return Err(format!("{name} holds the binaries {found:?}, expected {wanted:?}"));
+    }
+    let dir = root.join("target/platforms/unpacked").join(name.trim_end_matches(".fmu"));
+    let mut out = Vec::new();
+    for b in binaries {
+        let entry = zip_path(b.platform);
+        let mut bytes = Vec::new();
+        zip.by_name(&entry)
+            .and_then(|mut f| Ok(f.read_to_end(&mut bytes)?))
+            .map_err(|e| format!("{name}: {entry}: {e}"))?;
+        let built = std::fs::read(&b.path).map_err(|e| format!("cannot read {}: {e}", b.path.display()))?;
+        if bytes != built {
+            return Err(format!("{name}: {entry} is not the built {}", b.path.display()));
+        }
+        let path = dir.join(&entry);
+        std::fs::create_dir_all(path.parent().expect("binaries/<platform>/")).map_err(|e| e.to_string())?;
+        std::fs::write(&path, &bytes).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        out.push(path);
+    }
+    println!("    {name}: {}, each byte-identical to the built binary", wanted.join(", "));
+    Ok(out)
+}
+
+/// fmpy's `validate_fmu` on C3P3.fmu; without a python with fmpy an error in CI, else a note.
+pub(super) fn validate3(root: &Path) -> Result<(), String> {
+    let fmu3 = root.join("target/fmu/C3P3.fmu");
+    let verdict = crate::validate(root, &fmu3)?;
+    if verdict.starts_with("skipped") && std::env::var_os("CI").is_some() {
+        return Err(format!("C3P3.fmu not validated: {verdict}"));
+    }
+    println!("    C3P3.fmu: {verdict}");
+    Ok(())
+}
