@@ -1,7 +1,7 @@
 //! Project tasks.
 //!
 //! * `cargo xtask fmu [--all-platforms]` — build the cdylib in release (linux64; with
-//!   `--all-platforms` also win64 and aarch64-linux, see `platforms.rs`), write
+//!   `--all-platforms` also win64 and aarch64-linux, see `platforms/`), write
 //!   modelDescription.xml and the documentation from the variable table, package
 //!   `<workspace>/target/fmu/C3P.fmu`, check that the binary accepts the XML's GUID, and validate
 //!   with fmpy when a python with fmpy is found.
@@ -249,8 +249,8 @@ fn task_test() -> Result<(), String> {
     stage("benchmark smoke run (cargo xtask bench --smoke); figures are not pass/fail");
     task_bench(&["--smoke".to_string()])?;
 
-    // win64 under wine, aarch64-linux under qemu: bit-identical to linux64 (platforms.rs).
-    platforms::test_stage(&root, &binaries, c3p_fmu::guid())?;
+    // win64 under wine, aarch64-linux under qemu: bit-identical to linux64 (platforms/).
+    platforms::test_stage(&root, &binaries)?;
     progress::summary("cargo xtask test: all tests passed");
     Ok(())
 }
@@ -292,9 +292,7 @@ fn main() -> ExitCode {
             println!("{}", platforms::PLATFORM_PACKAGES.join(" "));
             Ok(())
         }
-        Some("platforms") => {
-            task_fmu(true).and_then(|(_, b)| platforms::test_stage(&workspace_root(), &b, c3p_fmu::guid()))
-        }
+        Some("platforms") => task_fmu(true).and_then(|(_, b)| platforms::test_stage(&workspace_root(), &b)),
         Some("bench") => task_bench(&args[1..]),
         _ => Err(usage()),
     };
