@@ -2,6 +2,11 @@
 //! C3P, a regenerated temp crate for 4 and 6 casters) against the CasADi shared object built for
 //! the same hip angles: first checks that both agree, then times both with the same harness and
 //! the same inputs.
+//!
+//! The generated functions take prepared parameters (`Params::prepare`, the parameter-only
+//! work, done once when the parameters change, as the FMU does): they are prepared once, outside
+//! the timed loops. CasADi's functions take the parameters as an input and redo that work at
+//! every call; `rhs_prepare_each_ns` times the generated `rhs` with `prepare` in every call too.
 
 use crate::casadi_so::{CasadiFn, Library};
 use crate::harness::{pin_to_current_core, ratios, rel_err, stats, time_interleaved, timer, unpin, Plan, Rng};
@@ -58,6 +63,8 @@ pub struct Measured {
     pub rhs_ns: f64,
     pub casadi_mr_hr_ns: f64,
     pub casadi_rhs_ns: f64,
+    /// `prepare` and `rhs` in every call (the parameter-only work per call, as CasADi's).
+    pub rhs_prepare_each_ns: f64,
     /// Minima over the repetitions.
     pub mr_hr_ns_min: f64,
     pub rhs_ns_min: f64,
@@ -80,12 +87,13 @@ pub struct Measured {
 impl Measured {
     pub fn to_json(&self) -> String {
         format!(
-            "{{\"n_casters\":{},\"mr_hr_ns\":{:e},\"rhs_ns\":{:e},\"casadi_mr_hr_ns\":{:e},\"casadi_rhs_ns\":{:e},\"mr_hr_ns_min\":{:e},\"rhs_ns_min\":{:e},\"casadi_mr_hr_ns_min\":{:e},\"casadi_rhs_ns_min\":{:e},\"mr_hr_ratio\":{:e},\"mr_hr_ratio_iqr\":{:e},\"rhs_ratio\":{:e},\"rhs_ratio_iqr\":{:e},\"pinned_cpu\":{},\"max_rel_err\":{:e},\"agree\":{}}}",
+            "{{\"n_casters\":{},\"mr_hr_ns\":{:e},\"rhs_ns\":{:e},\"casadi_mr_hr_ns\":{:e},\"casadi_rhs_ns\":{:e},\"rhs_prepare_each_ns\":{:e},\"mr_hr_ns_min\":{:e},\"rhs_ns_min\":{:e},\"casadi_mr_hr_ns_min\":{:e},\"casadi_rhs_ns_min\":{:e},\"mr_hr_ratio\":{:e},\"mr_hr_ratio_iqr\":{:e},\"rhs_ratio\":{:e},\"rhs_ratio_iqr\":{:e},\"pinned_cpu\":{},\"max_rel_err\":{:e},\"agree\":{}}}",
             self.n_casters,
             self.mr_hr_ns,
             self.rhs_ns,
             self.casadi_mr_hr_ns,
             self.casadi_rhs_ns,
+            self.rhs_prepare_each_ns,
             self.mr_hr_ns_min,
             self.rhs_ns_min,
             self.casadi_mr_hr_ns_min,
@@ -138,8 +146,9 @@ pub fn run(casadi_so: &Path, plan: Plan) -> Result<Measured, String> {
     let lib = Library::open(casadi_so)?;
     let mut cas_mr_hr_fn = lib.function("c3p_mr_hr", 3, 2)?;
     let mut cas_rhs_fn = lib.function("c3p_rhs", 4, 3)?;
-    let p = Params::DEFAULT;
-    let par = params_vec(&p);
+    let params = Params::DEFAULT;
+    let p = params.prepare();
+    let par = params_vec(&params);
     let inputs = random_inputs(N_INPUTS, 0xC3B0 + N_CASTERS as u64);
 
     // ---- agreement ---------------------------------------------------------------------------
@@ -157,8 +166,8 @@ pub fn run(casadi_so: &Path, plan: Plan) -> Result<Measured, String> {
     }
     let agree = worst <= AGREE_TOL;
 
-    // ---- timing: same inputs, same sink, parameters through black_box so nothing that depends
-    // only on them can be hoisted out of the loop on the Rust side ---------------------------------
+    // ---- timing: same inputs, same sink, the (prepared) parameters through black_box so that
+    // nothing that depends only on them can be folded or hoisted out of the loop by the compiler --
     use std::hint::black_box;
     let n = inputs.len();
     let mut t_mr_hr = timer(n, |i: usize| {
@@ -183,9 +192,17 @@ pub fn run(casadi_so: &Path, plan: Plan) -> Result<Measured, String> {
         cas_rhs(&mut cas_rhs_fn, black_box(&par), x, &mut pdd, &mut tsd, &mut txd);
         pdd.iter().sum::<f64>() + tsd.iter().sum::<f64>() + txd.iter().sum::<f64>()
     });
+    let mut t_rhs_prepare_each = timer(n, |i: usize| {
+        let x = &inputs[i];
+        let r = generated::rhs(&black_box(&params).prepare(), &x.q, &x.pdot, &x.tau);
+        r.pdd.iter().sum::<f64>() + r.theta_s_dot.iter().sum::<f64>() + r.theta_x_dot.iter().sum::<f64>()
+    });
 
     let pin = pin_to_current_core();
-    let t = time_interleaved(plan, &mut [&mut t_mr_hr, &mut t_cas_mr_hr, &mut t_rhs, &mut t_cas_rhs]);
+    let t = time_interleaved(
+        plan,
+        &mut [&mut t_mr_hr, &mut t_cas_mr_hr, &mut t_rhs, &mut t_cas_rhs, &mut t_rhs_prepare_each],
+    );
     if let Some((_, old)) = &pin {
         unpin(old);
     }
@@ -199,6 +216,7 @@ pub fn run(casadi_so: &Path, plan: Plan) -> Result<Measured, String> {
         casadi_mr_hr_ns: st[1].median,
         rhs_ns: st[2].median,
         casadi_rhs_ns: st[3].median,
+        rhs_prepare_each_ns: st[4].median,
         mr_hr_ns_min: st[0].min,
         casadi_mr_hr_ns_min: st[1].min,
         rhs_ns_min: st[2].min,

@@ -161,8 +161,9 @@ pub fn run(so: &Path, plan: Plan) -> Result<Measured, String> {
     let lib = Library::open(so)?;
     let mut jac0 = lib.function("c3p_jac0", 4, 1)?;
     let mut jac1 = lib.function("c3p_jac1", 7, 1)?;
-    let p = Params::DEFAULT;
-    let par = params_vec(&p);
+    let params = Params::DEFAULT;
+    let p = params.prepare(); // once, outside the timed loops (see driver.rs)
+    let par = params_vec(&params);
     let mp0 = ModelParams::default();
     let mp1 = mode1_params();
     let inputs = random_inputs(N_INPUTS_TIMED, 0x7AC0);
@@ -220,9 +221,10 @@ pub fn run(so: &Path, plan: Plan) -> Result<Measured, String> {
         let s = me.rhs(&state_of(&inputs[i], &lp[i]), &mut dx);
         dx.iter().sum::<f64>() + s as f64
     });
+    let p0 = mp0.prepared().into_owned();
     let mut t_bare = timer(n, |i: usize| {
         let x = &inputs[i];
-        let r = generated::rhs(black_box(&mp0.phys), &x.q, &x.pdot, &x.tau);
+        let r = generated::rhs(black_box(&p0), &x.q, &x.pdot, &x.tau);
         r.pdd.iter().sum::<f64>() + r.theta_s_dot.iter().sum::<f64>() + r.theta_x_dot.iter().sum::<f64>()
     });
     // These functions cost microseconds: a tenth of the repetitions of the RHS timing (the same

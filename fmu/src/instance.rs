@@ -218,6 +218,7 @@ impl Instance {
     /// Parameters changed before initialization: the state follows them.
     fn restart_from_params(&mut self) {
         let c = &mut self.core;
+        c.params.refresh();
         c.t = c.start_time;
         c.y = c.params.initial_state();
         c.h = 0.0;

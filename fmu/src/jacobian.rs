@@ -135,7 +135,7 @@ pub const N_INPUTS: usize = N + 6;
 
 impl Linearization {
     pub fn at(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> Linearization {
-        let p = &mp.phys;
+        let p = &*mp.prepared();
         let mut q = [0.0; N_Q];
         q.copy_from_slice(&y[..N_Q]);
         let pdot = [y[I_PDOT], y[I_PDOT + 1], y[I_PDOT + 2]];
@@ -294,7 +294,7 @@ impl Linearization {
     pub fn loop_state_jacobian(&self) -> ([[f64; NS]; NS], [[f64; N_INPUTS]; NS]) {
         let mp = &self.mp;
         let v_ref: [f64; 3] = std::array::from_fn(|k| self.ev.e[k] + self.pdot[k]);
-        let lj = gen::loop_jacobian(&mp.phys, &self.q, &self.pdot, &self.e_int, &v_ref, &self.a_ref, &[mp.k_p, mp.k_i, mp.lambda2]);
+        let lj = gen::loop_jacobian(&mp.prepared(), &self.q, &self.pdot, &self.e_int, &v_ref, &self.a_ref, &[mp.k_p, mp.k_i, mp.lambda2]);
         let gen::Terms { j_inx: jx, j_ins: js, .. } = self.terms;
         let mut a = [[0.0; NS]; NS];
         let mut b = [[0.0; N_INPUTS]; NS];

@@ -6,7 +6,8 @@
 
 use crate::control::{desired_acceleration, dls_torque, sensed_velocity};
 use crate::linalg::{det, dot, gram, mat_t_vec, mat_vec, Cholesky};
-use c3p_generated::{self as gen, Params, N_CASTERS as N, N_Q};
+use c3p_generated::{self as gen, Params, PreparedParams, N_CASTERS as N, N_Q};
+use std::borrow::Cow;
 
 /// Length of the continuous state vector.
 pub const NS: usize = N_Q + 3 + 3;
@@ -45,6 +46,33 @@ pub struct ModelParams {
     pub max_internal_steps: i32,
     /// Anti-windup bound of the PI integrator per axis (m, m, rad); `E_INT_NO_LIMIT` = none.
     pub e_int_max: [f64; 3],
+    /// `phys` prepared for the generated functions; see [`ModelParams::prepared`].
+    pub prepared: Prepared,
+}
+
+/// The physical parameters prepared ([`Params::prepare`]: their parameter-only subexpressions),
+/// kept beside them so that they are computed once per parameter change, not per evaluation.
+/// Derived from `phys`: not part of the FMU state (never serialized) and not of the identity of
+/// a [`ModelParams`] (equality ignores it; it may be stale, see [`ModelParams::prepared`]).
+#[derive(Clone, Copy)]
+pub struct Prepared(PreparedParams);
+
+impl Prepared {
+    pub fn of(p: &Params) -> Prepared {
+        Prepared(p.prepare())
+    }
+}
+
+impl PartialEq for Prepared {
+    fn eq(&self, _: &Prepared) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for Prepared {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Prepared(..)")
+    }
 }
 
 impl Default for ModelParams {
@@ -66,11 +94,30 @@ impl Default for ModelParams {
             max_step: DEFAULT_MAX_STEP,
             max_internal_steps: DEFAULT_MAX_INTERNAL_STEPS,
             e_int_max: [crate::variables::E_INT_NO_LIMIT; 3],
+            prepared: Prepared::of(&Params::DEFAULT),
         }
     }
 }
 
 impl ModelParams {
+    /// The prepared physical parameters that the generated functions take: the stored ones when
+    /// they are those of `phys` (bit for bit), else prepared now. So a change of `phys` can never
+    /// be missed; [`ModelParams::refresh`] after it keeps this free.
+    pub fn prepared(&self) -> Cow<'_, PreparedParams> {
+        if self.prepared.0.is_of(&self.phys) {
+            Cow::Borrowed(&self.prepared.0)
+        } else {
+            Cow::Owned(self.phys.prepare())
+        }
+    }
+
+    /// Prepares `phys` again if it changed (call after setting parameters).
+    pub fn refresh(&mut self) {
+        if !self.prepared.0.is_of(&self.phys) {
+            self.prepared = Prepared::of(&self.phys);
+        }
+    }
+
     /// The physical-validity rules of the contract; the error names the parameter.
     pub fn validate(&self) -> Result<(), String> {
         let p = &self.phys;
@@ -193,7 +240,7 @@ pub struct Eval {
 
 pub fn evaluate(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> Eval {
     let (q, pdot, e_int) = split(y);
-    let p = &mp.phys;
+    let p = &*mp.prepared();
     if mp.mode != 1 {
         let r = gen::rhs(p, &q, &pdot, &inp.tau);
         return Eval { pdd: r.pdd, theta_s_dot: r.theta_s_dot, theta_x_dot: r.theta_x_dot, tau: inp.tau, e: [0.0; 3] };
@@ -290,7 +337,7 @@ pub fn det_j_inx(j: &[[f64; 3]; N]) -> f64 {
 /// 1 when the columns are orthogonal. Dimensionless, so one threshold fits every geometry.
 pub fn conditioning(mp: &ModelParams, y: &[f64; NS]) -> f64 {
     let (q, _, _) = split(y);
-    let jx = gen::j_inx(&mp.phys, &q);
+    let jx = gen::j_inx(&mp.prepared(), &q);
     let g = gram(&jx);
     let norms: f64 = (0..3).map(|j| g[j][j]).product();
     let c = (det(&g).max(0.0) / norms).sqrt();
@@ -303,7 +350,7 @@ pub fn conditioning(mp: &ModelParams, y: &[f64; NS]) -> f64 {
 
 pub fn outputs(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> Outputs {
     let (q, pdot, e_int) = split(y);
-    let p = &mp.phys;
+    let p = &*mp.prepared();
     let ev = evaluate(mp, inp, t, y);
     let jx = gen::j_inx(p, &q);
     let js = gen::j_ins(p, &q);
@@ -337,5 +384,27 @@ pub fn outputs(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> Outputs
         v_ref_eff: inp.v_ref_at(t),
         e_int,
         der_e_int: ev.e,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn prepared_parameters_follow_the_physical_parameters() {
+        let mut mp = ModelParams::default();
+        assert!(matches!(mp.prepared(), Cow::Borrowed(_)));
+        mp.phys.d = 0.05;
+        // Not refreshed yet: prepared now, from the new value.
+        assert!(matches!(mp.prepared(), Cow::Owned(_)));
+        assert_eq!(*mp.prepared(), mp.phys.prepare());
+        mp.refresh();
+        assert!(matches!(mp.prepared(), Cow::Borrowed(_)));
+        assert_eq!(*mp.prepared(), mp.phys.prepare());
+        // Derived, so not part of the value: a stale copy compares equal.
+        let mut stale = mp;
+        stale.prepared = Prepared::of(&Params::DEFAULT);
+        assert_eq!(stale, mp);
     }
 }

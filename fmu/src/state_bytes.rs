@@ -6,7 +6,7 @@
 
 use crate::description::guid;
 use crate::instance::{Core, Phase};
-use crate::model::{Inputs, ModelParams, NS};
+use crate::model::{Inputs, ModelParams, Prepared, NS};
 use c3p_generated::{Params, N_CASTERS as N};
 use crc32fast::hash as crc32;
 
@@ -157,8 +157,9 @@ pub fn deserialize(b: &[u8]) -> Result<Core, String> {
     let v_0 = r.f64s::<3>()?;
     let [rel_tol, abs_tol, max_step] = r.f64s::<3>()?;
     let e_int_max = r.f64s::<3>()?;
+    let phys = Params { h, d, r: rr, m_p, i_p, m_w, i_wx, i_wz, m_l, i_l, e_l };
     let params = ModelParams {
-        phys: Params { h, d, r: rr, m_p, i_p, m_w, i_wx, i_wz, m_l, i_l, e_l },
+        phys,
         mode,
         k_p,
         k_i,
@@ -174,6 +175,8 @@ pub fn deserialize(b: &[u8]) -> Result<Core, String> {
         max_step,
         max_internal_steps,
         e_int_max,
+        // derived from the parameters, not part of the bytes
+        prepared: Prepared::of(&phys),
     };
     let inputs = Inputs { tau: r.f64s::<N>()?, v_ref: r.f64s::<3>()?, a_ref: r.f64s::<3>()?, t_set: r.f64s::<3>()? };
     let t = r.f64()?;

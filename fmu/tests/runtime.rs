@@ -80,12 +80,12 @@ fn spec_reference_values_forward_inverse_energy() {
         let o = outputs(&p, &inp, 0.0, &y);
         assert!((o.kinetic_energy - ts.t).abs() < 1e-10 * ts.t);
 
-        let (m, h) = gen::mr_hr(&p.phys, &ts.q, &ts.pdot);
-        let jx = gen::j_inx(&p.phys, &ts.q);
+        let (m, h) = gen::mr_hr(&p.prepared(), &ts.q, &ts.pdot);
+        let jx = gen::j_inx(&p.prepared(), &ts.q);
         let chol = Cholesky::new(&m).unwrap();
         let tau = dls_torque(&jx, &chol, &h, &[0.1, 0.2, 0.3], 1e-2);
         close(&tau, &ts.tau_inv, 1e-9);
-        let achieved = gen::rhs(&p.phys, &ts.q, &ts.pdot, &tau).pdd;
+        let achieved = gen::rhs(&p.prepared(), &ts.q, &ts.pdot, &tau).pdd;
         close(&achieved, &ts.pdd_inv, 1e-9);
     }
 }
@@ -100,7 +100,7 @@ fn mode1_acceleration_equals_generated_rhs_with_controller_torque() {
         inp.v_ref = [0.3, 0.1, -0.2];
         inp.a_ref = [0.05, 0.0, 0.1];
         let ev = evaluate(&p, &inp, 0.7, &y);
-        let r = gen::rhs(&p.phys, &ts.q, &ts.pdot, &ev.tau);
+        let r = gen::rhs(&p.prepared(), &ts.q, &ts.pdot, &ev.tau);
         close(&ev.pdd, &r.pdd, 1e-12);
         // e uses the extrapolated reference and the sensed velocity (exact without slip)
         for k in 0..3 {
@@ -158,6 +158,19 @@ fn get(i: &mut Instance, name: &str) -> f64 {
 fn init(i: &mut Instance) {
     assert_eq!(i.enter_initialization_mode(), Status::Ok);
     assert_eq!(i.exit_initialization_mode(), Status::Ok);
+}
+
+#[test]
+fn setting_a_physical_parameter_prepares_the_parameters_anew_and_the_state_byte_round_trip_too() {
+    let mut i = new_instance();
+    set(&mut i, &[("d", 0.05), ("e_l", 0.3)]);
+    let mp = i.core.params;
+    assert!(matches!(mp.prepared(), std::borrow::Cow::Borrowed(_)), "refreshed when set");
+    assert_eq!(*mp.prepared(), mp.phys.prepare());
+    init(&mut i);
+    let back = state_bytes::deserialize(&state_bytes::serialize(&i.core)).unwrap();
+    assert!(matches!(back.params.prepared(), std::borrow::Cow::Borrowed(_)), "derived when read");
+    assert_eq!(*back.params.prepared(), mp.phys.prepare());
 }
 
 /// Spec §7 fig6a: θs0 = 0, Ẏ ramp 0.17 m/s² to 3.2 s, controller gains 0, DLS λ² = 1e-2.

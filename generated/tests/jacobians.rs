@@ -19,7 +19,7 @@ impl Rng {
     }
 }
 
-fn random_case(rng: &mut Rng) -> (Params, [f64; N_Q], [f64; 3], [f64; N_CASTERS]) {
+fn random_case(rng: &mut Rng) -> (PreparedParams, [f64; N_Q], [f64; 3], [f64; N_CASTERS]) {
     let base = Params::DEFAULT;
     let s = |rng: &mut Rng, v: f64| v * rng.uniform(0.7, 1.3);
     let p = Params {
@@ -44,7 +44,7 @@ fn random_case(rng: &mut Rng) -> (Params, [f64; N_Q], [f64; 3], [f64; N_CASTERS]
     for v in tau.iter_mut() {
         *v = rng.uniform(-1.0, 1.0);
     }
-    (p, q, pdot, tau)
+    (p.prepare(), q, pdot, tau)
 }
 
 /// 4th-order central difference of `f` (a flat vector function) along unit direction `dir` of `x`.
@@ -64,7 +64,7 @@ fn close(what: &str, got: f64, want: f64, scale: f64) {
     assert!((got - want).abs() <= tol, "{what}: emitted {got:e}, differences {want:e} (tol {tol:e})");
 }
 
-fn rhs_flat(p: &Params, q: &[f64; N_Q], pdot: &[f64; 3], tau: &[f64; N_CASTERS]) -> Vec<f64> {
+fn rhs_flat(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3], tau: &[f64; N_CASTERS]) -> Vec<f64> {
     let r = rhs(p, q, pdot, tau);
     r.pdd.iter().chain(&r.theta_s_dot).chain(&r.theta_x_dot).copied().collect()
 }
@@ -107,7 +107,7 @@ fn rhs_jacobian_matches_differences_of_rhs() {
     }
 }
 
-fn terms_flat(p: &Params, q: &[f64; N_Q], pdot: &[f64; 3]) -> Vec<f64> {
+fn terms_flat(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3]) -> Vec<f64> {
     let t = dynamics_terms(p, q, pdot);
     let g = g_cs(p, q, pdot);
     let mut v: Vec<f64> = t.j_inx.iter().flatten().copied().collect();

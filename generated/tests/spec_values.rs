@@ -118,7 +118,7 @@ fn det3(m: &[[f64; 3]; 3]) -> f64 {
 
 #[test]
 fn ts1_to_ts3_match_the_spec() {
-    let p = Params::DEFAULT;
+    let p = Params::DEFAULT.prepare();
     for (k, c) in cases().iter().enumerate() {
         let tag = |s: &str| format!("TS{} {s}", k + 1);
         let jx = j_inx(&p, &c.q);
@@ -140,7 +140,7 @@ fn ts1_to_ts3_match_the_spec() {
 
 #[test]
 fn ts2_unconstrained_mass_matrix_and_coriolis_match_the_spec() {
-    let p = Params::DEFAULT;
+    let p = Params::DEFAULT.prepare();
     let c = &cases()[1];
     let m = mass_matrix(&p, &c.q);
     let want_top: [[f64; 6]; 6] = [
@@ -182,7 +182,7 @@ fn ts2_unconstrained_mass_matrix_and_coriolis_match_the_spec() {
 
 #[test]
 fn dynamics_terms_agree_with_the_separate_functions() {
-    let p = Params::DEFAULT;
+    let p = Params::DEFAULT.prepare();
     for c in cases() {
         let t = dynamics_terms(&p, &c.q, &c.pdot);
         let (mr, hr) = mr_hr(&p, &c.q, &c.pdot);

@@ -1,6 +1,10 @@
 //! Emits `generated/src/c3p.rs`: the functions of the model as straight-line
 //! Rust, formatted by prettyplease, with a header giving the description's
 //! hash and the operation counts. Byte-for-byte deterministic.
+//!
+//! Every function takes the prepared parameters (`p: &PreparedParams`, see [`crate::prepare`]):
+//! its parameter-only work is done once in `Params::prepare`, and its operation count is the
+//! work per state evaluation, with the hoisted part counted apart.
 
 use crate::description::{Description, PHYSICAL};
 use crate::emit;
@@ -8,19 +12,30 @@ use crate::{codegen_jacobian, codegen_loop_jacobian};
 use crate::ir::{Ir, Node};
 use crate::lower::Lower;
 use crate::model::Model;
+use crate::prepare::{ParamInput, Prepared};
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 use sha2::{Digest, Sha256};
 
-/// Operation counts of the emitted functions (after CSE).
+/// Operation counts of the emitted functions (after CSE): per state evaluation in `rows`, the
+/// parameter-only work hoisted into `Params::prepare` in `prepare_rows` (per function; shared
+/// values counted in each function that reads them) and `prepare` (all of `Params::prepare`).
 #[derive(Clone, Debug, Default)]
 pub struct OpCounts {
     pub rows: Vec<(String, usize)>,
+    pub prepare_rows: Vec<(String, usize)>,
+    pub prepare: usize,
 }
 
 impl OpCounts {
+    /// Operations of `name` per state evaluation.
     pub fn get(&self, name: &str) -> usize {
         self.rows.iter().find(|(n, _)| n == name).map(|r| r.1).unwrap_or(0)
+    }
+
+    /// Operations of `name` hoisted into `Params::prepare`.
+    pub fn prepare_of(&self, name: &str) -> usize {
+        self.prepare_rows.iter().find(|(n, _)| n == name).map(|r| r.1).unwrap_or(0)
     }
 }
 
@@ -45,11 +60,24 @@ fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// How the per-state functions read physical parameter `field`.
+fn param_source(field: &str) -> String {
+    format!("p.params.{field}")
+}
+
+/// The physical parameters as [`Prepared`] sees them.
+fn param_inputs() -> Vec<ParamInput> {
+    PHYSICAL
+        .iter()
+        .map(|(f, fmu, _)| ParamInput { field: f.to_string(), state_source: param_source(f), name: fmu.to_string() })
+        .collect()
+}
+
 pub(crate) fn setup<'a>(model: &'a Model, rates: Rates) -> Lower<'a> {
     let ctx = &model.ctx;
     let mut lw = Lower::new(ctx);
     for (field, sym) in &model.robot.params {
-        lw.bind_input(*sym, &format!("p.{field}"));
+        lw.bind_input(*sym, &param_source(field));
     }
     let sys = &model.robot.system;
     for (k, c) in sys.coords.iter().enumerate() {
@@ -138,20 +166,33 @@ pub(crate) fn solve_spd3(ir: &mut Ir, m: &[[Node; 3]; 3], b: &[Node; 3]) -> [Nod
     [x0, x1, x2]
 }
 
-pub(crate) struct Func {
-    pub(crate) tokens: TokenStream,
-    pub(crate) ops: usize,
+/// Operations of one function: per state evaluation, and hoisted into `Params::prepare`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct FuncOps {
+    pub(crate) per_state: usize,
+    pub(crate) prepare: usize,
 }
 
+pub(crate) struct Func {
+    pub(crate) tokens: TokenStream,
+    pub(crate) ops: FuncOps,
+}
+
+/// The statements and the returned expression of the function computing `outputs`, its
+/// parameter-only work hoisted into `prep`.
 pub(crate) fn finish(
     lw: &Lower,
+    prep: &mut Prepared,
     outputs: &[Node],
     build: impl Fn(&dyn Fn(Node) -> TokenStream) -> TokenStream,
-) -> (Vec<TokenStream>, TokenStream, usize) {
-    let body = emit::body(&lw.ir, outputs);
+) -> (Vec<TokenStream>, TokenStream, FuncOps) {
+    let hoisted = prep.hoist(&lw.ir, outputs);
+    let body = emit::body(&lw.ir, outputs, &hoisted);
     let r = |n: Node| body.refer(&lw.ir, n);
     let ret = build(&r);
-    (body.stmts, ret, lw.ir.op_count(outputs))
+    let per_state = lw.ir.op_count_to(outputs, &|n| hoisted.contains_key(&n));
+    let prepare = lw.ir.op_count(outputs) - per_state;
+    (body.stmts, ret, FuncOps { per_state, prepare })
 }
 
 pub(crate) fn matrix_tokens(r: &dyn Fn(Node) -> TokenStream, m: &[Vec<Node>]) -> TokenStream {
@@ -167,28 +208,28 @@ pub(crate) fn vector_tokens(r: &dyn Fn(Node) -> TokenStream, v: &[Node]) -> Toke
     quote!([#(#xs),*])
 }
 
-fn jacobian_rows(model: &Model, rows: &[usize], doc: &str, name: &str) -> Func {
+fn jacobian_rows(model: &Model, prep: &mut Prepared, rows: &[usize], doc: &str, name: &str) -> Func {
     let mut lw = setup(model, Rates::None);
     let m: Vec<Vec<Node>> = rows.iter().map(|&j| (0..3).map(|k| lw.poly(model.s[j][k])).collect()).collect();
     let flat: Vec<Node> = m.iter().flatten().copied().collect();
-    let (stmts, ret, ops) = finish(&lw, &flat, |r| matrix_tokens(r, &m));
+    let (stmts, ret, ops) = finish(&lw, prep, &flat, |r| matrix_tokens(r, &m));
     let name = format_ident!("{}", name);
     Func {
         tokens: quote! {
             #[doc = #doc]
-            pub fn #name(p: &Params, q: &[f64; N_Q]) -> [[f64; 3]; N_CASTERS] { #(#stmts)* #ret }
+            pub fn #name(p: &PreparedParams, q: &[f64; N_Q]) -> [[f64; 3]; N_CASTERS] { #(#stmts)* #ret }
         },
         ops,
     }
 }
 
-fn mr_hr(model: &Model) -> Func {
+fn mr_hr(model: &Model, prep: &mut Prepared) -> Func {
     let mut lw = setup(model, Rates::Reduced);
     let (mr, hr) = assemble(&mut lw, model);
     let mut outs: Vec<Node> = mr.iter().flatten().copied().collect();
     outs.extend(hr);
     let mrv: Vec<Vec<Node>> = mr.iter().map(|r| r.to_vec()).collect();
-    let (stmts, ret, ops) = finish(&lw, &outs, |r| {
+    let (stmts, ret, ops) = finish(&lw, prep, &outs, |r| {
         let m = matrix_tokens(r, &mrv);
         let h = vector_tokens(r, &hr);
         quote!((#m, #h))
@@ -196,13 +237,13 @@ fn mr_hr(model: &Model) -> Func {
     Func {
         tokens: quote! {
             /// Reduced mass matrix `M_r(q)` and bias `h_r(q, ṗ)` of `M_r p̈ + h_r = J_inxᵀ τ` (spec §5).
-            pub fn mr_hr(p: &Params, q: &[f64; N_Q], pdot: &[f64; 3]) -> ([[f64; 3]; 3], [f64; 3]) { #(#stmts)* #ret }
+            pub fn mr_hr(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3]) -> ([[f64; 3]; 3], [f64; 3]) { #(#stmts)* #ret }
         },
         ops,
     }
 }
 
-fn rhs(model: &Model) -> Func {
+fn rhs(model: &Model, prep: &mut Prepared) -> Func {
     let n = model.n_casters();
     let ts = model.robot.theta_s.clone();
     let tx = model.robot.theta_x.clone();
@@ -230,7 +271,7 @@ fn rhs(model: &Model) -> Func {
     let mut outs = pdd.to_vec();
     outs.extend(&tsd);
     outs.extend(&txd);
-    let (stmts, ret, ops) = finish(&lw, &outs, |r| {
+    let (stmts, ret, ops) = finish(&lw, prep, &outs, |r| {
         let a = vector_tokens(r, &pdd);
         let s = vector_tokens(r, &tsd);
         let x = vector_tokens(r, &txd);
@@ -239,7 +280,7 @@ fn rhs(model: &Model) -> Func {
     Func {
         tokens: quote! {
             /// The right-hand side: `p̈ = M_r⁻¹ (J_inxᵀ τ − h_r)` (unrolled LDLᵀ solve), `θ̇s = J_ins ṗ`, `θ̇x = J_inx ṗ`.
-            pub fn rhs(p: &Params, q: &[f64; N_Q], pdot: &[f64; 3], tau: &[f64; N_CASTERS]) -> Rhs { #(#stmts)* #ret }
+            pub fn rhs(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3], tau: &[f64; N_CASTERS]) -> Rhs { #(#stmts)* #ret }
         },
         ops,
     }
@@ -247,7 +288,7 @@ fn rhs(model: &Model) -> Func {
 
 /// J_inx, J_ins, M_r and h_r from one emission graph, so the trigonometry and the shared
 /// subexpressions are computed once (what the closed loop needs at every stage).
-fn dynamics_terms(model: &Model) -> Func {
+fn dynamics_terms(model: &Model, prep: &mut Prepared) -> Func {
     let tx = model.robot.theta_x.clone();
     let ts = model.robot.theta_s.clone();
     let mut lw = setup(model, Rates::Reduced);
@@ -259,7 +300,7 @@ fn dynamics_terms(model: &Model) -> Func {
     outs.extend(jx.iter().flatten());
     outs.extend(js.iter().flatten());
     let mrv: Vec<Vec<Node>> = mr.iter().map(|r| r.to_vec()).collect();
-    let (stmts, ret, ops) = finish(&lw, &outs, |r| {
+    let (stmts, ret, ops) = finish(&lw, prep, &outs, |r| {
         let m = matrix_tokens(r, &mrv);
         let h = vector_tokens(r, &hr);
         let x = matrix_tokens(r, &jx);
@@ -269,61 +310,61 @@ fn dynamics_terms(model: &Model) -> Func {
     Func {
         tokens: quote! {
             /// `J_inx`, `J_ins`, `M_r` and `h_r` in one pass (shared trigonometry and subexpressions).
-            pub fn dynamics_terms(p: &Params, q: &[f64; N_Q], pdot: &[f64; 3]) -> Terms { #(#stmts)* #ret }
+            pub fn dynamics_terms(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3]) -> Terms { #(#stmts)* #ret }
         },
         ops,
     }
 }
 
-fn g_cs(model: &mut Model) -> Func {
+fn g_cs(model: &mut Model, prep: &mut Prepared) -> Func {
     let exprs = model.g_cs_rows();
     let mut lw = setup(model, Rates::Reduced);
     let outs: Vec<Node> = exprs.iter().map(|&e| lw.poly(e)).collect();
-    let (stmts, ret, ops) = finish(&lw, &outs, |r| vector_tokens(r, &outs));
+    let (stmts, ret, ops) = finish(&lw, prep, &outs, |r| vector_tokens(r, &outs));
     Func {
         tokens: quote! {
             /// `g_cs(q, ṗ)` of eq. (7): `[q̈x; q̈s] = [J_inx; J_ins] p̈ − g_cs`, rows `[wheel; steer]`.
-            pub fn g_cs(p: &Params, q: &[f64; N_Q], pdot: &[f64; 3]) -> [f64; 2 * N_CASTERS] { #(#stmts)* #ret }
+            pub fn g_cs(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3]) -> [f64; 2 * N_CASTERS] { #(#stmts)* #ret }
         },
         ops,
     }
 }
 
-fn kinetic_energy(model: &Model) -> Func {
+fn kinetic_energy(model: &Model, prep: &mut Prepared) -> Func {
     let mut lw = setup(model, Rates::Reduced);
     let t = lw.poly(model.t);
-    let (stmts, ret, ops) = finish(&lw, &[t], |r| r(t));
+    let (stmts, ret, ops) = finish(&lw, prep, &[t], |r| r(t));
     Func {
         tokens: quote! {
             /// Kinetic energy `T` [J] on the constraint manifold (`q̇ = S(q) ṗ`).
-            pub fn kinetic_energy(p: &Params, q: &[f64; N_Q], pdot: &[f64; 3]) -> f64 { #(#stmts)* #ret }
+            pub fn kinetic_energy(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3]) -> f64 { #(#stmts)* #ret }
         },
         ops,
     }
 }
 
-fn mass_matrix(model: &Model) -> Func {
+fn mass_matrix(model: &Model, prep: &mut Prepared) -> Func {
     let mut lw = setup(model, Rates::None);
     let m: Vec<Vec<Node>> = model.m.iter().map(|row| row.iter().map(|&e| lw.poly(e)).collect()).collect();
     let flat: Vec<Node> = m.iter().flatten().copied().collect();
-    let (stmts, ret, ops) = finish(&lw, &flat, |r| matrix_tokens(r, &m));
+    let (stmts, ret, ops) = finish(&lw, prep, &flat, |r| matrix_tokens(r, &m));
     Func {
         tokens: quote! {
             /// Unconstrained mass matrix `M(q) = ∂²T/∂q̇²` of eq. (12), coordinates `(X, Y, φ, θs…, θx…)`.
-            pub fn mass_matrix(p: &Params, q: &[f64; N_Q]) -> [[f64; N_Q]; N_Q] { #(#stmts)* #ret }
+            pub fn mass_matrix(p: &PreparedParams, q: &[f64; N_Q]) -> [[f64; N_Q]; N_Q] { #(#stmts)* #ret }
         },
         ops,
     }
 }
 
-fn coriolis(model: &Model) -> Func {
+fn coriolis(model: &Model, prep: &mut Prepared) -> Func {
     let mut lw = setup(model, Rates::Full);
     let g: Vec<Node> = model.g.iter().map(|&e| lw.poly(e)).collect();
-    let (stmts, ret, ops) = finish(&lw, &g, |r| vector_tokens(r, &g));
+    let (stmts, ret, ops) = finish(&lw, prep, &g, |r| vector_tokens(r, &g));
     Func {
         tokens: quote! {
             /// `G(q, q̇) = (∂(M q̇)/∂q) q̇ − ∂T/∂q` of eq. (12).
-            pub fn coriolis(p: &Params, q: &[f64; N_Q], qdot: &[f64; N_Q]) -> [f64; N_Q] { #(#stmts)* #ret }
+            pub fn coriolis(p: &PreparedParams, q: &[f64; N_Q], qdot: &[f64; N_Q]) -> [f64; N_Q] { #(#stmts)* #ret }
         },
         ops,
     }
@@ -340,40 +381,40 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
     let ts = model.robot.theta_s.clone();
     let tx = model.robot.theta_x.clone();
     let parts = model.partials();
-    let rhs_jac = codegen_jacobian::rhs_jacobian(&model, &parts);
-    let terms_jac = codegen_jacobian::terms_jacobian(&model, &parts);
-    let loop_jac = codegen_loop_jacobian::loop_jacobian(&model, &parts);
+    // The functions in the order of the file; the prepared fields are numbered in this order.
+    let prep = &mut Prepared::new(param_inputs());
+    let j_inx_doc = "Wheel Jacobian `J_inx(q)` of eq. (2), world frame: `θ̇x = J_inx ṗ`.";
+    let j_ins_doc = "Steering Jacobian `J_ins(q)` of eq. (3), world frame: `θ̇s = J_ins ṗ`.";
+    let mut funcs: Vec<(&str, Func)> = vec![
+        ("j_inx", jacobian_rows(&model, prep, &tx, j_inx_doc, "j_inx")),
+        ("j_ins", jacobian_rows(&model, prep, &ts, j_ins_doc, "j_ins")),
+        ("mr_hr", mr_hr(&model, prep)),
+        ("rhs", rhs(&model, prep)),
+        ("dynamics_terms", dynamics_terms(&model, prep)),
+        ("g_cs", g_cs(&mut model, prep)),
+    ];
+    let rhs_jac = codegen_jacobian::rhs_jacobian(&model, &parts, prep);
+    let terms_jac = codegen_jacobian::terms_jacobian(&model, &parts, prep);
+    let loop_jac = codegen_loop_jacobian::loop_jacobian(&model, &parts, prep);
     let param_deps = codegen_jacobian::parameter_dependencies(&mut model, &parts);
-    let patterns = [rhs_jac.pattern.clone(), terms_jac.pattern.clone(), loop_jac.pattern.clone(), param_deps];
-    let funcs: Vec<(&str, Func)> = vec![
-        (
-            "j_inx",
-            jacobian_rows(&model, &tx, "Wheel Jacobian `J_inx(q)` of eq. (2), world frame: `θ̇x = J_inx ṗ`.", "j_inx"),
-        ),
-        (
-            "j_ins",
-            jacobian_rows(
-                &model,
-                &ts,
-                "Steering Jacobian `J_ins(q)` of eq. (3), world frame: `θ̇s = J_ins ṗ`.",
-                "j_ins",
-            ),
-        ),
-        ("mr_hr", mr_hr(&model)),
-        ("rhs", rhs(&model)),
-        ("dynamics_terms", dynamics_terms(&model)),
-        ("g_cs", g_cs(&mut model)),
+    let patterns = [rhs_jac.pattern, terms_jac.pattern, loop_jac.pattern, param_deps];
+    funcs.extend([
         ("rhs_jacobian", rhs_jac.func),
         ("terms_jacobian", terms_jac.func),
         ("loop_jacobian", loop_jac.func),
-        ("kinetic_energy", kinetic_energy(&model)),
-        ("mass_matrix", mass_matrix(&model)),
-        ("coriolis", coriolis(&model)),
-    ];
-    let mut ops = OpCounts { rows: funcs.iter().map(|(n, f)| (n.to_string(), f.ops)).collect() };
+        ("kinetic_energy", kinetic_energy(&model, prep)),
+        ("mass_matrix", mass_matrix(&model, prep)),
+        ("coriolis", coriolis(&model, prep)),
+    ]);
+    let mut ops = OpCounts {
+        rows: funcs.iter().map(|(n, f)| (n.to_string(), f.ops.per_state)).collect(),
+        prepare_rows: funcs.iter().map(|(n, f)| (n.to_string(), f.ops.prepare)).collect(),
+        prepare: prep.op_count(),
+    };
     ops.rows.push(("mr_hr_expanded".to_string(), expanded));
     let bodies: Vec<&TokenStream> = funcs.iter().map(|(_, f)| &f.tokens).collect();
-    let functions = quote!(#(#bodies)*);
+    let prepared = prep.tokens();
+    let functions = quote!(#prepared #(#bodies)*);
     let model_hash = hex(&Sha256::digest(functions.to_string().as_bytes()));
     let description_hash = hex(&Sha256::digest(desc_bytes));
 
@@ -397,6 +438,8 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
     let n_q = proc_macro2::Literal::usize_unsuffixed(3 + 2 * n);
     let mr_hr_ops = proc_macro2::Literal::usize_unsuffixed(ops.get("mr_hr"));
     let rhs_ops = proc_macro2::Literal::usize_unsuffixed(ops.get("rhs"));
+    let mr_hr_prepare_ops = proc_macro2::Literal::usize_unsuffixed(ops.prepare_of("mr_hr"));
+    let rhs_prepare_ops = proc_macro2::Literal::usize_unsuffixed(ops.prepare_of("rhs"));
     let rhs_jac_ops = proc_macro2::Literal::usize_unsuffixed(ops.get("rhs_jacobian"));
     let terms_jac_ops = proc_macro2::Literal::usize_unsuffixed(ops.get("terms_jacobian"));
     let loop_jac_ops = proc_macro2::Literal::usize_unsuffixed(ops.get("loop_jacobian"));
@@ -419,15 +462,19 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
         pub const DESCRIPTION_HASH: &str = #description_hash;
         /// SHA-256 of the emitted equations (changes when the model changes).
         pub const MODEL_HASH: &str = #model_hash;
-        /// Floating-point operations of `mr_hr` after CSE.
+        /// Floating-point operations of `mr_hr` per state evaluation, after CSE.
         pub const MR_HR_OPS: usize = #mr_hr_ops;
-        /// Floating-point operations of `rhs` after CSE.
+        /// Parameter-only operations of `mr_hr`, done in [`Params::prepare`] instead.
+        pub const MR_HR_PREPARE_OPS: usize = #mr_hr_prepare_ops;
+        /// Floating-point operations of `rhs` per state evaluation, after CSE.
         pub const RHS_OPS: usize = #rhs_ops;
-        /// Floating-point operations of `rhs_jacobian` after CSE.
+        /// Parameter-only operations of `rhs`, done in [`Params::prepare`] instead.
+        pub const RHS_PREPARE_OPS: usize = #rhs_prepare_ops;
+        /// Floating-point operations of `rhs_jacobian` per state evaluation, after CSE.
         pub const RHS_JACOBIAN_OPS: usize = #rhs_jac_ops;
-        /// Floating-point operations of `terms_jacobian` after CSE.
+        /// Floating-point operations of `terms_jacobian` per state evaluation, after CSE.
         pub const TERMS_JACOBIAN_OPS: usize = #terms_jac_ops;
-        /// Floating-point operations of `loop_jacobian` after CSE.
+        /// Floating-point operations of `loop_jacobian` per state evaluation, after CSE.
         pub const LOOP_JACOBIAN_OPS: usize = #loop_jac_ops;
 
         /// Physical parameters (runtime values; SI units).
@@ -486,10 +533,12 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
         "// robot: {name}, {n} casters, hip angles [deg]: {}\n",
         desc.casters.iter().map(|c| format!("{}", c.alpha_deg)).collect::<Vec<_>>().join(", ")
     ));
-    header.push_str("// ops after CSE (+ - * / neg sin cos):\n");
+    header.push_str("// ops after CSE (+ - * / neg sin cos) per state evaluation, and the parameter-only\n");
+    header.push_str("// work of each function, done once in `Params::prepare` when the parameters change:\n");
     for (f, k) in ops.rows.iter().filter(|r| r.0 != "mr_hr_expanded") {
-        header.push_str(&format!("// ops: {f} = {k}\n"));
+        header.push_str(&format!("// ops: {f} = {k} per state evaluation, {} in prepare\n", ops.prepare_of(f)));
     }
+    header.push_str(&format!("// ops: prepare = {} (all functions, shared values once)\n", ops.prepare));
     header.push_str(&format!(
         "// (M_r + h_r as the expanded plain projection SᵀMS, Sᵀ(MṠṗ + G), term by term: {expanded} ops)\n"
     ));

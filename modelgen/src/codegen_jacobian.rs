@@ -14,6 +14,7 @@ use crate::expr::ExprId;
 use crate::ir::{Ir, Node};
 use crate::lower::Lower;
 use crate::model::Model;
+use crate::prepare::Prepared;
 use crate::partials::Partials;
 use proc_macro2::TokenStream;
 use quote::quote;
@@ -161,7 +162,7 @@ pub(crate) fn lowered_terms<'a>(model: &'a Model, parts: &Partials) -> LoweredTe
 }
 
 /// `rhs_jacobian(p, q, ṗ, τ) -> (Rhs, RhsJacobian)`.
-pub(crate) fn rhs_jacobian(model: &Model, parts: &Partials) -> JacobianFunc {
+pub(crate) fn rhs_jacobian(model: &Model, parts: &Partials, prep: &mut Prepared) -> JacobianFunc {
     let n = model.n_casters();
     let nq = model.robot.system.coords.len();
     let tx = model.robot.theta_x.clone();
@@ -240,7 +241,7 @@ pub(crate) fn rhs_jacobian(model: &Model, parts: &Partials) -> JacobianFunc {
         /// Structural non-zeros of [`rhs_jacobian`] (`true`: not identically zero).
         pub const RHS_JACOBIAN_NZ: RhsJacobian<bool> = RhsJacobian { #(#pats),* };
     };
-    let (stmts, ret, ops) = finish(&lw, &outs, |r| {
+    let (stmts, ret, ops) = finish(&lw, prep, &outs, |r| {
         let a = vector_tokens(r, &pdd);
         let s = vector_tokens(r, &tsd);
         let x = vector_tokens(r, &txd);
@@ -255,7 +256,7 @@ pub(crate) fn rhs_jacobian(model: &Model, parts: &Partials) -> JacobianFunc {
             tokens: quote! {
                 /// [`rhs`] and its exact Jacobian with respect to `q`, `ṗ` and `τ` (torque mode):
                 /// `dp̈ = M_r⁻¹ (dJ_inxᵀ τ − dh_r − dM_r p̈)`, sharing the factor of `M_r`.
-                pub fn rhs_jacobian(p: &Params, q: &[f64; N_Q], pdot: &[f64; 3], tau: &[f64; N_CASTERS]) -> (Rhs, RhsJacobian) {
+                pub fn rhs_jacobian(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3], tau: &[f64; N_CASTERS]) -> (Rhs, RhsJacobian) {
                     #(#stmts)* #ret
                 }
             },
@@ -266,7 +267,7 @@ pub(crate) fn rhs_jacobian(model: &Model, parts: &Partials) -> JacobianFunc {
 }
 
 /// `terms_jacobian(p, q, ṗ) -> (Terms, g_cs, TermsJacobian)`.
-pub(crate) fn terms_jacobian(model: &Model, parts: &Partials) -> JacobianFunc {
+pub(crate) fn terms_jacobian(model: &Model, parts: &Partials, prep: &mut Prepared) -> JacobianFunc {
     let LoweredTerms { mut lw, mr, hr, rp, jx, d_jx, js, d_js } = lowered_terms(model, parts);
     let g: Vec<Node> = parts.g_cs.iter().map(|&e| lw.poly(e)).collect();
     let d_g_dq: Vec<Vec<Node>> = parts.d_g_cs_dq.iter().map(|r| r.iter().map(|&e| lw.poly(e)).collect()).collect();
@@ -301,7 +302,7 @@ pub(crate) fn terms_jacobian(model: &Model, parts: &Partials) -> JacobianFunc {
         /// Structural non-zeros of [`terms_jacobian`] (`true`: not identically zero).
         pub const TERMS_JACOBIAN_NZ: TermsJacobian<bool> = TermsJacobian { #(#tp,)* #(#mp),* };
     };
-    let (stmts, ret, ops) = finish(&lw, &outs, |r| {
+    let (stmts, ret, ops) = finish(&lw, prep, &outs, |r| {
         let m = matrix_tokens(r, &mrv);
         let h = vector_tokens(r, &hr);
         let x = matrix_tokens(r, &jx);
@@ -322,7 +323,7 @@ pub(crate) fn terms_jacobian(model: &Model, parts: &Partials) -> JacobianFunc {
             tokens: quote! {
                 /// [`dynamics_terms`] and [`g_cs`] with their exact partials in `q` and `ṗ`, for the
                 /// chain rule of the velocity loop and of the outputs (one pass, shared subexpressions).
-                pub fn terms_jacobian(p: &Params, q: &[f64; N_Q], pdot: &[f64; 3]) -> (Terms, [f64; 2 * N_CASTERS], TermsJacobian) {
+                pub fn terms_jacobian(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3]) -> (Terms, [f64; 2 * N_CASTERS], TermsJacobian) {
                     #(#stmts)* #ret
                 }
             },

@@ -14,6 +14,7 @@ use crate::codegen::{finish, matrix_tokens, solve_spd3, Func};
 use crate::codegen_jacobian::{lowered_terms, pattern_matrix, rate_partials, LoweredTerms};
 use crate::ir::{Ir, Node};
 use crate::model::Model;
+use crate::prepare::Prepared;
 use crate::partials::Partials;
 use quote::quote;
 
@@ -101,7 +102,7 @@ struct Seed {
     dpdd_d: Vec<Node>,
 }
 
-pub(crate) fn loop_jacobian(model: &Model, parts: &Partials) -> crate::codegen_jacobian::JacobianFunc {
+pub(crate) fn loop_jacobian(model: &Model, parts: &Partials, prep: &mut Prepared) -> crate::codegen_jacobian::JacobianFunc {
     let n = model.n_casters();
     let nq = model.robot.system.coords.len();
     let LoweredTerms { mut lw, mr, hr, rp, jx, d_jx, d_js, .. } = lowered_terms(model, parts);
@@ -234,7 +235,7 @@ pub(crate) fn loop_jacobian(model: &Model, parts: &Partials) -> crate::codegen_j
         /// Structural non-zeros of [`loop_jacobian`] (`true`: not identically zero).
         pub const LOOP_JACOBIAN_NZ: LoopJacobian<bool> = LoopJacobian { #(#pats),* };
     };
-    let (stmts, ret, ops) = finish(&lw, &outs, |r| {
+    let (stmts, ret, ops) = finish(&lw, prep, &outs, |r| {
         let fields = blocks.iter().zip(&names).map(|(blk, name)| {
             let m = matrix_tokens(r, blk);
             quote!(#name: #m)
@@ -248,7 +249,7 @@ pub(crate) fn loop_jacobian(model: &Model, parts: &Partials) -> crate::codegen_j
                 /// inverse dynamics, Model Exchange semantics `e = v_ref − ṗ`) with respect to
                 /// `q`, `ṗ`, `e_int`, `v_ref`, `a_ref`; `gains = (K_p, K_i, λ²)`, `λ² > 0`.
                 pub fn loop_jacobian(
-                    p: &Params,
+                    p: &PreparedParams,
                     q: &[f64; N_Q],
                     pdot: &[f64; 3],
                     e_int: &[f64; 3],

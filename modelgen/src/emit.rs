@@ -42,14 +42,15 @@ fn input_tokens(src: &str) -> TokenStream {
     quote!(#e)
 }
 
-/// Statements computing every node that `outputs` reach.
-pub fn body(ir: &Ir, outputs: &[Node]) -> Body {
-    let order = ir.schedule(outputs);
-    let mut b = Body { stmts: Vec::new(), names: HashMap::new() };
+/// Statements computing every node that `outputs` reach, except the nodes in `given` (values
+/// computed elsewhere, referred to by the tokens given; see `prepare.rs`) and their operands.
+pub fn body(ir: &Ir, outputs: &[Node], given: &HashMap<Node, TokenStream>) -> Body {
+    let order = ir.schedule_to(outputs, &|n| given.contains_key(&n));
+    let mut b = Body { stmts: Vec::new(), names: given.clone() };
     // Partners for sin_cos pairing.
     let mut sin_of: HashMap<Node, Node> = HashMap::new();
     let mut cos_of: HashMap<Node, Node> = HashMap::new();
-    for &n in &order {
+    for &n in order.iter().filter(|n| !given.contains_key(n)) {
         match ir.ops[n as usize] {
             Op::Sin(x) => {
                 sin_of.insert(x, n);

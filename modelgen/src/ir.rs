@@ -190,6 +190,12 @@ impl Ir {
 
     /// Nodes reachable from `outputs`, in dependency order (depth-first, outputs in order).
     pub fn schedule(&self, outputs: &[Node]) -> Vec<Node> {
+        self.schedule_to(outputs, &|_| false)
+    }
+
+    /// Like [`Ir::schedule`], but the nodes for which `given` holds are leaves: they are listed
+    /// when reached, their operands are not (values computed elsewhere, e.g. prepared parameters).
+    pub fn schedule_to(&self, outputs: &[Node], given: &dyn Fn(Node) -> bool) -> Vec<Node> {
         let mut seen = vec![false; self.ops.len()];
         let mut order = Vec::new();
         for &o in outputs {
@@ -205,6 +211,9 @@ impl Ir {
                     continue;
                 }
                 stack.push((n, true));
+                if given(n) {
+                    continue;
+                }
                 let kids = self.children(n);
                 for &k in kids.iter().rev() {
                     if !seen[k as usize] {
@@ -226,10 +235,51 @@ impl Ir {
 
     /// Floating-point operations (+, −, ×, ÷, negation, sin, cos) reachable from `outputs`.
     pub fn op_count(&self, outputs: &[Node]) -> usize {
-        self.schedule(outputs)
+        self.op_count_to(outputs, &|_| false)
+    }
+
+    /// The operations reachable from `outputs` that are not `given` and not behind a `given` node.
+    pub fn op_count_to(&self, outputs: &[Node], given: &dyn Fn(Node) -> bool) -> usize {
+        self.schedule_to(outputs, given)
             .into_iter()
-            .filter(|&n| !matches!(self.ops[n as usize], Op::Const(_) | Op::Input(_)))
+            .filter(|&n| !given(n) && !matches!(self.ops[n as usize], Op::Const(_) | Op::Input(_)))
             .count()
+    }
+
+    /// The values of `outputs` with input values `input(source)`, the nodes of `given` taking the
+    /// values given (an interpreter of the graph, `f64` and libm's `sin`/`cos`, for checks).
+    pub fn eval(&self, outputs: &[Node], input: &dyn Fn(&str) -> f64, given: &HashMap<Node, f64>) -> Vec<f64> {
+        let mut v = vec![f64::NAN; self.ops.len()];
+        for n in self.schedule_to(outputs, &|n| given.contains_key(&n)) {
+            let x = |k: Node| v[k as usize];
+            v[n as usize] = match (given.get(&n), self.ops[n as usize]) {
+                (Some(&g), _) => g,
+                (_, Op::Const(b)) => f64::from_bits(b),
+                (_, Op::Input(i)) => input(&self.inputs[i as usize]),
+                (_, Op::Add(a, b)) => x(a) + x(b),
+                (_, Op::Sub(a, b)) => x(a) - x(b),
+                (_, Op::Mul(a, b)) => x(a) * x(b),
+                (_, Op::Div(a, b)) => x(a) / x(b),
+                (_, Op::Neg(a)) => -x(a),
+                (_, Op::Sin(a)) => x(a).sin(),
+                (_, Op::Cos(a)) => x(a).cos(),
+            };
+        }
+        outputs.iter().map(|&o| v[o as usize]).collect()
+    }
+
+    /// Per node: does it depend on no input for which `allowed` is false? (Constants do not
+    /// depend on any input.) Nodes are created after their operands, so one pass in order does.
+    pub fn depends_only_on(&self, allowed: &dyn Fn(&str) -> bool) -> Vec<bool> {
+        let mut only = vec![false; self.ops.len()];
+        for n in 0..self.ops.len() {
+            only[n] = match self.ops[n] {
+                Op::Const(_) => true,
+                Op::Input(i) => allowed(&self.inputs[i as usize]),
+                _ => self.children(n as Node).iter().all(|&k| only[k as usize]),
+            };
+        }
+        only
     }
 }
 

@@ -37,6 +37,7 @@ pub mod lower;
 pub mod mech;
 pub mod model;
 pub mod partials;
+pub mod prepare;
 pub mod rational;
 pub mod robot;
 pub mod sin_cos;

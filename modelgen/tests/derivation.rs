@@ -76,7 +76,8 @@ fn generated_code_matches_the_unsimplified_derivation_at_100_random_states() {
             m_l: s.params[8].1,
             i_l: s.params[9].1,
             e_l: s.params[10].1,
-        };
+        }
+        .prepare();
         let q: [f64; 9] = s.q.clone().try_into().unwrap();
         let (gmr, ghr) = g::mr_hr(&p, &q, &s.pdot);
         let want_mr: Vec<f64> = mr.iter().flatten().map(|&x| eval(&m, x, &e)).collect();
@@ -128,7 +129,7 @@ fn reduced_mass_matrix_is_symmetric_positive_definite() {
     for _ in 0..200 {
         let s = sample(&mut rng, 3, false, &desc);
         let q: [f64; 9] = s.q.clone().try_into().unwrap();
-        let (mr, _) = g::mr_hr(&g::Params::DEFAULT, &q, &s.pdot);
+        let (mr, _) = g::mr_hr(&g::Params::DEFAULT.prepare(), &q, &s.pdot);
         for i in 0..3 {
             for j in 0..3 {
                 assert_eq!(mr[i][j], mr[j][i]);

@@ -21,7 +21,7 @@ fn det_scale() -> f64 {
 
 #[test]
 fn equal_steering_angles_mod_180_are_singular() {
-    let p = g::Params::DEFAULT;
+    let p = g::Params::DEFAULT.prepare();
     let mut rng = Rng(7);
     for _ in 0..200 {
         let th = rng.range(-7.0, 7.0);
@@ -37,14 +37,14 @@ fn equal_steering_angles_mod_180_are_singular() {
 #[test]
 fn concurrent_rolling_lines_are_singular() {
     // Choose θs_i so that every rolling line (through H_i along w_i) passes through P.
-    let p = g::Params::DEFAULT;
+    let p = g::Params::DEFAULT.prepare();
     let mut rng = Rng(11);
     for _ in 0..200 {
         let px = rng.range(-2.0, 2.0);
         let py = rng.range(-2.0, 2.0);
         let mut ts = [0.0; 3];
         for i in 0..3 {
-            let (hx, hy) = (p.h * g::ALPHA[i].cos(), p.h * g::ALPHA[i].sin());
+            let (hx, hy) = (p.params.h * g::ALPHA[i].cos(), p.params.h * g::ALPHA[i].sin());
             let (dx, dy) = (px - hx, py - hy);
             // w = (−sin θ, cos θ) ∥ (dx, dy)  (body frame, φ = 0)
             ts[i] = (-dx).atan2(dy) + if rng.next_f64() < 0.5 { std::f64::consts::PI } else { 0.0 };
@@ -61,14 +61,14 @@ fn concurrent_rolling_lines_are_singular() {
 
 #[test]
 fn generic_configurations_are_regular() {
-    let p = g::Params::DEFAULT;
+    let p = g::Params::DEFAULT.prepare();
     let q = q_with(0.3, [45.0 * DEG, -45.0 * DEG, 90.0 * DEG]);
     assert!(det3(&g::j_inx(&p, &q)).abs() > 1e-3 * det_scale());
 }
 
 #[test]
 fn stacked_jacobian_has_full_rank_everywhere_sampled() {
-    let p = g::Params::DEFAULT;
+    let p = g::Params::DEFAULT.prepare();
     let mut rng = Rng(13);
     let mut worst = f64::INFINITY;
     for _ in 0..20_000 {

@@ -36,7 +36,7 @@ fn self_check_source(desc: &Description) -> String {
         let pv: Vec<f64> = s.params.iter().map(|x| x.1).collect();
         writeln!(src, "    {{").unwrap();
         writeln!(src, "        let v = {};", lit(&pv)).unwrap();
-        writeln!(src, "        let p = Params {{ h: v[0], d: v[1], r: v[2], m_p: v[3], i_p: v[4], m_w: v[5], i_wx: v[6], i_wz: v[7], m_l: v[8], i_l: v[9], e_l: v[10] }};").unwrap();
+        writeln!(src, "        let p = Params {{ h: v[0], d: v[1], r: v[2], m_p: v[3], i_p: v[4], m_w: v[5], i_wx: v[6], i_wz: v[7], m_l: v[8], i_l: v[9], e_l: v[10] }}.prepare();").unwrap();
         writeln!(src, "        let q: [f64; N_Q] = {};", lit(&s.q)).unwrap();
         writeln!(src, "        let pdot = {};", lit(&s.pdot)).unwrap();
         writeln!(src, "        let (mr, hr) = mr_hr(&p, &q, &pdot);").unwrap();

@@ -146,6 +146,7 @@ fn det3(m: &[[f64; 3]; 3]) -> f64 {
 }
 
 pub fn residuals(p: &Params, s: &Snapshot) -> Residuals {
+    let p = &p.prepare();
     let js = gen::j_ins(p, &s.q);
     let jx = gen::j_inx(p, &s.q);
     let (steer, steer_abs) = row_res(&js, &s.v, &s.theta_s_dot);
