@@ -22,9 +22,10 @@ mod util;
 use serde_json::{json, Value};
 use util::Ctx;
 
-/// Targets of shared/spec/architecture.md "Performance targets".
-const TARGET_MR_HR_OPS: usize = 400;
-const TARGET_RHS_RATIO: f64 = 0.5;
+/// Targets of shared/spec/architecture.md "Performance targets" (op counts per state
+/// evaluation, the parameter-only work done once in `Params::prepare`).
+const TARGET_MR_HR_OPS: usize = 280;
+const TARGET_RHS_RATIO: f64 = 0.3;
 const TARGET_GENERATOR_S: f64 = 1.0;
 const TARGET_NATIVE_RTF: f64 = 10_000.0;
 /// Length of the scenario behind the real-time factors [s].
@@ -166,10 +167,14 @@ fn main() {
     let summary = json!({
         "mr_hr_ops": mr_hr_ops,
         "rhs_ops": rhs_ops,
+        "mr_hr_prepare_ops": c3p_generated::MR_HR_PREPARE_OPS,
+        "rhs_prepare_ops": c3p_generated::RHS_PREPARE_OPS,
+        "prepare_ops": c3p_generated::PREPARE_OPS,
         "mr_hr_ns": m.mr_hr_ns,
         "rhs_ns": m.rhs_ns,
         "casadi_mr_hr_ns": m.casadi_mr_hr_ns,
         "casadi_rhs_ns": m.casadi_rhs_ns,
+        "rhs_prepare_each_ns": m.rhs_prepare_each_ns,
         "mr_hr_ns_min": m.mr_hr_ns_min,
         "rhs_ns_min": m.rhs_ns_min,
         "casadi_mr_hr_ns_min": m.casadi_mr_hr_ns_min,
@@ -255,12 +260,15 @@ fn print_table(s: &Value, rows: &[growth::Row]) {
         println!("{:<44} {:>14} {:>14}  {}", name, val, target, if target.is_empty() { "" } else { verdict(ok) });
     };
     line(
-        "mr_hr_ops   generated M_r+h_r, after CSE",
+        "mr_hr_ops   generated M_r+h_r, per state",
         fmt_opt(u("mr_hr_ops")),
-        "<= 400",
+        "<= 280",
         u("mr_hr_ops").map(|v| v <= TARGET_MR_HR_OPS as u64),
     );
-    line("rhs_ops     generated RHS, after CSE", fmt_opt(u("rhs_ops")), "", None);
+    line("  mr_hr_prepare_ops  hoisted into prepare", fmt_opt(u("mr_hr_prepare_ops")), "", None);
+    line("rhs_ops     generated RHS, per state", fmt_opt(u("rhs_ops")), "", None);
+    line("  rhs_prepare_ops    hoisted into prepare", fmt_opt(u("rhs_prepare_ops")), "", None);
+    line("prepare_ops  Params::prepare, all functions", fmt_opt(u("prepare_ops")), "", None);
     line("casadi_mr_hr_ops  CasADi SX (cse=True)", fmt_opt(u("casadi_mr_hr_ops")), "", None);
     line("  CasADi SX without cse", fmt_opt(u("casadi_mr_hr_ops_no_cse")), "", None);
     line("casadi_rhs_ops    CasADi SX (cse=True)", fmt_opt(u("casadi_rhs_ops")), "", None);
@@ -270,7 +278,13 @@ fn print_table(s: &Value, rows: &[growth::Row]) {
     line("  mr_hr_ratio (median of per-rep, ±IQR/2)", rr("mr_hr_ratio"), "", None);
     line("rhs_ns            generated Rust [ns], median", ns("rhs_ns"), "", None);
     line("casadi_rhs_ns     CasADi C -O3 [ns], median", ns("casadi_rhs_ns"), "", None);
-    line("  rhs_ratio (median of per-rep, ±IQR/2)", rr("rhs_ratio"), "<= 0.5", ratio.map(|r| r <= TARGET_RHS_RATIO));
+    line("  rhs_ratio (median of per-rep, ±IQR/2)", rr("rhs_ratio"), "<= 0.3", ratio.map(|r| r <= TARGET_RHS_RATIO));
+    line(
+        "  rhs_prepare_each_ns  prepare + rhs per call",
+        format!("{:.1}", f("rhs_prepare_each_ns").unwrap_or(f64::NAN)),
+        "",
+        None,
+    );
     let ratio_of = |a: &str, b: &str| match (f(a), f(b)) {
         (Some(x), Some(y)) if y > 0.0 => Some(x / y),
         _ => None,
