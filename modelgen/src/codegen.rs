@@ -103,11 +103,11 @@ pub(crate) fn setup<'a>(model: &'a Model, rates: Rates) -> Lower<'a> {
     lw
 }
 
-/// `M_r = Σ_g K_g b_g b_gᵀ` and `h_r = Σ_g b_g s_g` in the emission graph.
+/// `M_r = Σ_g K_g b_g b_gᵀ` and `h_r = Σ_g b_g s_g` in the emission graph, each sum over the
+/// groups as a balanced tree (depth log₂ of the number of groups, not the number).
 pub(crate) fn assemble(lw: &mut Lower, model: &Model) -> ([[Node; 3]; 3], [Node; 3]) {
-    let zero = lw.ir.constant(0.0);
-    let mut mr = [[zero; 3]; 3];
-    let mut hr = [zero; 3];
+    let mut mr_terms: [[Vec<Node>; 3]; 3] = Default::default();
+    let mut hr_terms: [Vec<Node>; 3] = Default::default();
     for g in &model.proj.groups {
         let k = lw.poly(g.inertia);
         let b: Vec<Node> = g.base.iter().map(|&e| lw.poly(e)).collect();
@@ -116,54 +116,65 @@ pub(crate) fn assemble(lw: &mut Lower, model: &Model) -> ([[Node; 3]; 3], [Node;
             let kb = lw.ir.mul(k, b[j]);
             for i in 0..=j {
                 let t = lw.ir.mul(b[i], kb);
-                mr[i][j] = lw.ir.add(mr[i][j], t);
+                mr_terms[i][j].push(t);
             }
             let t = lw.ir.mul(b[j], s);
-            hr[j] = lw.ir.add(hr[j], t);
+            hr_terms[j].push(t);
         }
     }
+    let zero = lw.ir.constant(0.0);
+    let mut mr = [[zero; 3]; 3];
     for j in 0..3 {
-        for i in 0..j {
+        for i in 0..=j {
+            mr[i][j] = lw.ir.sum(&mr_terms[i][j]);
             mr[j][i] = mr[i][j];
         }
     }
+    let hr = std::array::from_fn(|j| lw.ir.sum(&hr_terms[j]));
     (mr, hr)
 }
 
-/// Unrolled `LDLᵀ` solve of the symmetric positive definite 3×3 system `M x = b`.
+/// `J_inxᵀ τ − h_r`, with `h_r` (the last of the terms to be known) subtracted last.
+pub(crate) fn torque_balance(ir: &mut Ir, jx: &[Vec<Node>], tau: &[Node], hr: &[Node; 3]) -> [Node; 3] {
+    std::array::from_fn(|k| {
+        let terms: Vec<Node> = jx.iter().zip(tau).map(|(row, &t)| ir.mul(row[k], t)).collect();
+        let s = ir.sum(&terms);
+        ir.sub(s, hr[k])
+    })
+}
+
+/// The solve of the symmetric positive definite 3×3 system `M x = b` by the adjugate,
+/// `x = (adj(M)/det M) b`: the six cofactors are independent and there is one division, so the
+/// chain of dependent operations is much shorter than an unrolled `LDLᵀ`'s (three divisions, one
+/// after the other), which is what the time of `rhs` follows. Several right-hand sides share
+/// the cofactors and `1/det M`. `M_r` is well conditioned (its eigenvalues are at least the
+/// platform's mass and inertia), so the two agree to rounding.
 pub(crate) fn solve_spd3(ir: &mut Ir, m: &[[Node; 3]; 3], b: &[Node; 3]) -> [Node; 3] {
-    let d0 = m[0][0];
-    let i0 = ir.recip(d0);
-    let l10 = ir.mul(m[1][0], i0);
-    let l20 = ir.mul(m[2][0], i0);
-    let t = ir.mul(l10, m[1][0]);
-    let d1 = ir.sub(m[1][1], t);
-    let i1 = ir.recip(d1);
-    let t = ir.mul(l20, m[1][0]);
-    let m21 = ir.sub(m[2][1], t);
-    let l21 = ir.mul(m21, i1);
-    let t = ir.mul(l20, m[2][0]);
-    let d2 = ir.sub(m[2][2], t);
-    let t = ir.mul(l21, m21);
-    let d2 = ir.sub(d2, t);
-    let i2 = ir.recip(d2);
-    let y0 = b[0];
-    let t = ir.mul(l10, y0);
-    let y1 = ir.sub(b[1], t);
-    let t = ir.mul(l20, y0);
-    let y2 = ir.sub(b[2], t);
-    let t = ir.mul(l21, y1);
-    let y2 = ir.sub(y2, t);
-    let x2 = ir.mul(y2, i2);
-    let z1 = ir.mul(y1, i1);
-    let t = ir.mul(l21, x2);
-    let x1 = ir.sub(z1, t);
-    let z0 = ir.mul(y0, i0);
-    let t = ir.mul(l10, x1);
-    let x0 = ir.sub(z0, t);
-    let t = ir.mul(l20, x2);
-    let x0 = ir.sub(x0, t);
-    [x0, x1, x2]
+    let mut cofactor = |(i, j): (usize, usize), (k, l): (usize, usize)| {
+        let x = ir.mul(m[i][j], m[k][l]);
+        let y = ir.mul(m[i][l], m[k][j]);
+        ir.sub(x, y)
+    };
+    // adj(M)[r][c] = C[c][r] = C[r][c] (M symmetric), C[r][c] from the minors of rows ≠ r.
+    let c00 = cofactor((1, 1), (2, 2));
+    let c01 = cofactor((1, 2), (2, 0));
+    let c02 = cofactor((1, 0), (2, 1));
+    let c11 = cofactor((0, 0), (2, 2));
+    let c12 = cofactor((0, 2), (1, 0));
+    let c22 = cofactor((0, 0), (1, 1));
+    let adj = [[c00, c01, c02], [c01, c11, c12], [c02, c12, c22]];
+    let dot = |ir: &mut Ir, a: &[Node; 3], v: &[Node; 3]| {
+        let t0 = ir.mul(a[0], v[0]);
+        let t1 = ir.mul(a[1], v[1]);
+        let t2 = ir.mul(a[2], v[2]);
+        let s = ir.add(t0, t1);
+        ir.add(s, t2)
+    };
+    let det = dot(ir, &m[0], &adj[0]);
+    let inv_det = ir.recip(det);
+    // M⁻¹ = adj(M)/det M, ready before b (the bias comes last): x = M⁻¹ b.
+    let inv = adj.map(|row| row.map(|c| ir.mul(c, inv_det)));
+    std::array::from_fn(|r| dot(ir, &inv[r], b))
 }
 
 /// Operations of one function: per state evaluation, and hoisted into `Params::prepare`.
@@ -187,7 +198,7 @@ pub(crate) fn finish(
     build: impl Fn(&dyn Fn(Node) -> TokenStream) -> TokenStream,
 ) -> (Vec<TokenStream>, TokenStream, FuncOps) {
     let hoisted = prep.hoist(&lw.ir, outputs);
-    let body = emit::body(&lw.ir, outputs, &hoisted);
+    let body = emit::body(&lw.ir, outputs, &hoisted, emit::Trig::Checked);
     let r = |n: Node| body.refer(&lw.ir, n);
     let ret = build(&r);
     let per_state = lw.ir.op_count_to(outputs, &|n| hoisted.contains_key(&n));
@@ -255,15 +266,7 @@ fn rhs(model: &Model, prep: &mut Prepared) -> Func {
     let (mr, hr) = assemble(&mut lw, model);
     let jx: Vec<Vec<Node>> = tx.iter().map(|&j| (0..3).map(|k| lw.poly(model.s[j][k])).collect()).collect();
     let tau: Vec<Node> = (0..n).map(|i| lw.ir.input(&format!("tau[{i}]"))).collect();
-    let mut b = [lw.ir.constant(0.0); 3];
-    for k in 0..3 {
-        let mut acc = lw.ir.neg(hr[k]);
-        for i in 0..n {
-            let t = lw.ir.mul(jx[i][k], tau[i]);
-            acc = lw.ir.add(acc, t);
-        }
-        b[k] = acc;
-    }
+    let b = torque_balance(&mut lw.ir, &jx, &tau, &hr);
     let pdd = solve_spd3(&mut lw.ir, &mr, &b);
     let definition = |s| model.dependent_rates.iter().find(|d| d.0 == s).expect("dependent rate").1;
     let tsd: Vec<Node> = tsd_syms.iter().map(|&s| lw.poly(definition(s))).collect();
@@ -279,7 +282,7 @@ fn rhs(model: &Model, prep: &mut Prepared) -> Func {
     });
     Func {
         tokens: quote! {
-            /// The right-hand side: `p̈ = M_r⁻¹ (J_inxᵀ τ − h_r)` (unrolled LDLᵀ solve), `θ̇s = J_ins ṗ`, `θ̇x = J_inx ṗ`.
+            /// The right-hand side: `p̈ = M_r⁻¹ (J_inxᵀ τ − h_r)` (solved by the adjugate), `θ̇s = J_ins ṗ`, `θ̇x = J_inx ṗ`.
             pub fn rhs(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3], tau: &[f64; N_CASTERS]) -> Rhs { #(#stmts)* #ret }
         },
         ops,
@@ -414,7 +417,10 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
     ops.rows.push(("mr_hr_expanded".to_string(), expanded));
     let bodies: Vec<&TokenStream> = funcs.iter().map(|(_, f)| &f.tokens).collect();
     let prepared = prep.tokens();
-    let functions = quote!(#prepared #(#bodies)*);
+    let emitted: syn::File = syn::parse2(quote!(#prepared #(#bodies)*))
+        .map_err(|e| format!("internal: emitted functions do not parse: {e}"))?;
+    let items = emitted.items.into_iter().flat_map(emit::checked_trig);
+    let functions = quote!(#(#items)*);
     let model_hash = hex(&Sha256::digest(functions.to_string().as_bytes()));
     let description_hash = hex(&Sha256::digest(desc_bytes));
 

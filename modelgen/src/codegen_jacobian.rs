@@ -9,7 +9,7 @@
 //! With each function goes a `const` of the same shape holding `true` where an entry is not
 //! structurally zero; the FMU's `ModelStructure` is derived from these patterns.
 
-use crate::codegen::{assemble, finish, matrix_tokens, setup, solve_spd3, vector_tokens, Func, Rates};
+use crate::codegen::{assemble, finish, matrix_tokens, setup, solve_spd3, torque_balance, vector_tokens, Func, Rates};
 use crate::expr::ExprId;
 use crate::ir::{Ir, Node};
 use crate::lower::Lower;
@@ -171,15 +171,7 @@ pub(crate) fn rhs_jacobian(model: &Model, parts: &Partials, prep: &mut Prepared)
     let tau: Vec<Node> = (0..n).map(|i| lw.ir.input(&format!("tau[{i}]"))).collect();
     let ir = &mut lw.ir;
     // p̈ = M_r⁻¹ (J_inxᵀ τ − h_r)
-    let mut b = [ir.constant(0.0); 3];
-    for k in 0..3 {
-        let mut acc = ir.neg(hr[k]);
-        for i in 0..n {
-            let t = ir.mul(jx[i][k], tau[i]);
-            acc = ir.add(acc, t);
-        }
-        b[k] = acc;
-    }
+    let b = torque_balance(ir, &jx, &tau, &hr);
     let pdd = solve_spd3(ir, &mr, &b);
     // Columns of dp̈: one solve with the same factor per known.
     let mut cols: Vec<[Node; 3]> = Vec::new();

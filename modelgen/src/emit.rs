@@ -2,15 +2,19 @@
 //!
 //! One `let` per scheduled node, operands by name; `sin`/`cos` of the same argument become one
 //! call of the emitted `sin_cos_batch` kernel (modelgen's `sin_cos.rs`: plain `f64` arithmetic,
-//! so the result does not depend on the platform's libm). Each pair is evaluated where the
-//! schedule puts it: evaluating all pairs of a function in one batch measured slower (95 ns
-//! against 76 ns for `rhs`), as it holds every argument and result live at once.
+//! so the result does not depend on the platform's libm). The pairs come first in the function,
+//! one call each: evaluating all pairs of a function in one batch (one vectorised kernel)
+//! measured slower again with the prepared parameters (`rhs` 88 ns against 72 ns, and 89 ns with
+//! the batch kept out of line in a micro-benchmark), probably because everything then waits for
+//! the whole batch.
 
 use crate::ir::{Ir, Node, Op};
 use proc_macro2::{Span, TokenStream};
 use quote::{format_ident, quote};
 use std::collections::HashMap;
 
+/// The statements of a function. With [`Trig::Checked`] the statement `near_check!(args);`
+/// marks where the range check goes, before the first pair (see [`checked_trig`]).
 pub struct Body {
     pub stmts: Vec<TokenStream>,
     names: HashMap<Node, TokenStream>,
@@ -42,14 +46,43 @@ fn input_tokens(src: &str) -> TokenStream {
     quote!(#e)
 }
 
+/// `order` with, in front, the arguments of the `sin`/`cos` nodes (and what they need), then
+/// the `sin`/`cos` nodes, then the rest in its order: the pairs' latency, the longest in the
+/// function, overlaps the work that does not wait for them, and every argument is known before
+/// the first pair (for the range check, see [`Trig`]).
+fn trigonometry_first(ir: &Ir, order: &[Node], given: &HashMap<Node, TokenStream>) -> Vec<Node> {
+    let trig: Vec<Node> = order.iter().copied().filter(|&n| matches!(ir.ops[n as usize], Op::Sin(_) | Op::Cos(_))).collect();
+    let args: Vec<Node> = trig.iter().flat_map(|&n| ir.children(n)).collect();
+    let mut first = ir.schedule_to(&args, &|n| given.contains_key(&n));
+    first.extend(&trig);
+    let early: std::collections::HashSet<Node> = first.iter().copied().collect();
+    first.extend(order.iter().copied().filter(|n| !early.contains(n)));
+    first
+}
+
+/// How the emitted code evaluates `sin`/`cos`.
+#[derive(Clone, Copy, PartialEq)]
+pub enum Trig {
+    /// `sin_cos_batch`, which hands the lanes beyond the kernel's range to libm one by one.
+    Batch,
+    /// In a function generic over `const FAR: bool` (made by [`checked_trig`]) that first checks
+    /// that every argument is within the kernel's range (`near`) and else runs again as `FAR`:
+    /// `sin_cos_in::<FAR, 1>`, the bare kernel when not `FAR`. The same values as with
+    /// [`Trig::Batch`], without a libm call (which clobbers every register) in the hot path:
+    /// `rhs` 67 → 64 ns.
+    Checked,
+}
+
 /// Statements computing every node that `outputs` reach, except the nodes in `given` (values
 /// computed elsewhere, referred to by the tokens given; see `prepare.rs`) and their operands.
-pub fn body(ir: &Ir, outputs: &[Node], given: &HashMap<Node, TokenStream>) -> Body {
-    let order = ir.schedule_to(outputs, &|n| given.contains_key(&n));
+pub fn body(ir: &Ir, outputs: &[Node], given: &HashMap<Node, TokenStream>, trig: Trig) -> Body {
+    let order = trigonometry_first(ir, &ir.schedule_to(outputs, &|n| given.contains_key(&n)), given);
     let mut b = Body { stmts: Vec::new(), names: given.clone() };
+    let mut checked = false;
     // Partners for sin_cos pairing.
     let mut sin_of: HashMap<Node, Node> = HashMap::new();
     let mut cos_of: HashMap<Node, Node> = HashMap::new();
+    let mut args: Vec<Node> = Vec::new();
     for &n in order.iter().filter(|n| !given.contains_key(n)) {
         match ir.ops[n as usize] {
             Op::Sin(x) => {
@@ -58,9 +91,16 @@ pub fn body(ir: &Ir, outputs: &[Node], given: &HashMap<Node, TokenStream>) -> Bo
             Op::Cos(x) => {
                 cos_of.insert(x, n);
             }
-            _ => {}
+            _ => continue,
+        }
+        if !args.contains(&(ir.children(n)[0])) {
+            args.push(ir.children(n)[0]);
         }
     }
+    let kernel = match trig {
+        Trig::Batch => quote!(sin_cos_batch),
+        Trig::Checked => quote!(sin_cos_in::<FAR, 1>),
+    };
     let mut next = 0usize;
     let mut fresh = || {
         let id = format_ident!("t{}", next);
@@ -72,13 +112,18 @@ pub fn body(ir: &Ir, outputs: &[Node], given: &HashMap<Node, TokenStream>) -> Bo
             continue;
         }
         let op = ir.ops[n as usize];
+        if matches!(op, Op::Sin(_) | Op::Cos(_)) && trig == Trig::Checked && !checked {
+            let xs: Vec<TokenStream> = args.iter().map(|&x| b.refer(ir, x)).collect();
+            b.stmts.push(quote!(near_check!([#(#xs),*]);));
+            checked = true;
+        }
         match op {
             Op::Const(_) | Op::Input(_) => continue,
             Op::Sin(x) | Op::Cos(x) if sin_of.contains_key(&x) && cos_of.contains_key(&x) => {
                 let (s, c) = (sin_of[&x], cos_of[&x]);
                 let (sn, cn) = (fresh(), fresh());
                 let xr = b.refer(ir, x);
-                b.stmts.push(quote!(let [(#sn, #cn)] = sin_cos_batch([#xr]);));
+                b.stmts.push(quote!(let [(#sn, #cn)] = #kernel([#xr]);));
                 b.names.insert(s, quote!(#sn));
                 b.names.insert(c, quote!(#cn));
                 continue;
@@ -109,11 +154,11 @@ pub fn body(ir: &Ir, outputs: &[Node], given: &HashMap<Node, TokenStream>) -> Bo
             }
             Op::Sin(x) => {
                 let x = b.refer(ir, x);
-                quote!(sin_cos_batch([#x])[0].0)
+                quote!(#kernel([#x])[0].0)
             }
             Op::Cos(x) => {
                 let x = b.refer(ir, x);
-                quote!(sin_cos_batch([#x])[0].1)
+                quote!(#kernel([#x])[0].1)
             }
             Op::Const(_) | Op::Input(_) => unreachable!(),
         };
@@ -121,4 +166,56 @@ pub fn body(ir: &Ir, outputs: &[Node], given: &HashMap<Node, TokenStream>) -> Bo
         b.names.insert(n, quote!(#name));
     }
     b
+}
+
+/// Rewrites an emitted function whose body has the range-check marker (`near_check!(args);`, see
+/// [`Trig::Checked`]) into the public function and its body generic over `const FAR: bool`:
+///
+/// ```text
+/// pub fn f(p: &P, q: &Q) -> R { f_body::<false>(p, q) }
+/// #[inline(always)]
+/// fn f_body<const FAR: bool>(p: &P, q: &Q) -> R {
+///     …arguments of the pairs…
+///     if !FAR && !near(args) { return far(|| f_body::<true>(p, q)); }
+///     …
+/// }
+/// ```
+/// Other items are returned unchanged.
+pub fn checked_trig(item: syn::Item) -> Vec<syn::Item> {
+    let syn::Item::Fn(f) = item else { return vec![item] };
+    let marker = f.block.stmts.iter().position(|s| match s {
+        syn::Stmt::Macro(m) => m.mac.path.is_ident("near_check"),
+        _ => false,
+    });
+    let Some(at) = marker else { return vec![syn::Item::Fn(f)] };
+    let syn::Stmt::Macro(m) = &f.block.stmts[at] else { unreachable!() };
+    let args = m.mac.tokens.clone();
+    let name = &f.sig.ident;
+    let body_name = format_ident!("{}_body", name);
+    let params: Vec<&syn::Pat> = f
+        .sig
+        .inputs
+        .iter()
+        .map(|a| match a {
+            syn::FnArg::Typed(t) => &*t.pat,
+            syn::FnArg::Receiver(_) => panic!("emitted functions take no self"),
+        })
+        .collect();
+    let (inputs, output, attrs, vis) = (&f.sig.inputs, &f.sig.output, &f.attrs, &f.vis);
+    let (pre, post) = (&f.block.stmts[..at], &f.block.stmts[at + 1..]);
+    let public: syn::Item = syn::parse_quote! {
+        #(#attrs)*
+        #vis fn #name(#inputs) #output { #body_name::<false>(#(#params),*) }
+    };
+    let body: syn::Item = syn::parse_quote! {
+        #[inline(always)]
+        fn #body_name<const FAR: bool>(#inputs) #output {
+            #(#pre)*
+            if !FAR && !near(#args) {
+                return far(|| #body_name::<true>(#(#params),*));
+            }
+            #(#post)*
+        }
+    };
+    vec![public, body]
 }

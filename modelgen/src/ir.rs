@@ -169,6 +169,20 @@ impl Ir {
         self.node(Op::Div(a, b))
     }
 
+    /// `Σ xs` as a balanced tree of additions (a chain of dependent additions only
+    /// log₂ `xs.len()` long).
+    pub fn sum(&mut self, xs: &[Node]) -> Node {
+        match xs.len() {
+            0 => self.constant(0.0),
+            1 => xs[0],
+            n => {
+                let a = self.sum(&xs[..n / 2]);
+                let b = self.sum(&xs[n / 2..]);
+                self.add(a, b)
+            }
+        }
+    }
+
     pub fn recip(&mut self, a: Node) -> Node {
         let one = self.constant(1.0);
         self.div(one, a)

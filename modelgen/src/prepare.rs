@@ -191,7 +191,7 @@ impl Prepared {
             };
             quote!(#[doc = #doc] pub #id: f64,)
         });
-        let body = emit::body(&self.ir, &self.fields, &Hoisted::new());
+        let body = emit::body(&self.ir, &self.fields, &Hoisted::new(), emit::Trig::Batch);
         let stmts = &body.stmts;
         let values = self.fields.iter().enumerate().map(|(i, &n)| {
             let id = field_ident(i);

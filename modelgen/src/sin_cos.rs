@@ -2,11 +2,14 @@
 //! cosine of any number of lanes without branches and without libm, in plain `f64` arithmetic:
 //! the same bits on every platform (glibc, msvcrt and musl differ in the last bit), and faster
 //! than the platform's `sin_cos` here (`rhs` 76 ns against 83 ns). The generated code calls it
-//! once per pair, where the schedule puts the pair.
+//! once per pair, the pairs first in each function, and checks their range once per call (see
+//! `emit.rs`), so that its hot path has no libm call.
 //!
 //! Method (fdlibm's): `n = round(x·2/π)` (by adding and subtracting 1.5·2⁵²), `r = x − n·π/2`
 //! by Cody–Waite with π/2 split in three (exact products for |n| < 2²⁰), then the minimax
-//! polynomials of fdlibm's `__kernel_sin`/`__kernel_cos` on |r| ≤ π/4 and the quadrant
+//! polynomials of fdlibm's `__kernel_sin`/`__kernel_cos` on |r| ≤ π/4 (evaluated by Estrin's
+//! scheme rather than Horner's: a shorter chain of dependent operations, `rhs` 1–2 ns faster,
+//! the same accuracy in the test) and the quadrant
 //! `n mod 4` as bit operations. Arguments beyond 1.6e6 or not finite go to `f64::sin_cos`,
 //! lane by lane. Accuracy: within 1 ulp of `f64::sin_cos` for |x| ≤ 1e3 and 2 ulp up to
 //! 1.5e6 (checked in `generated/tests/sin_cos.rs`).
@@ -19,6 +22,22 @@ pub fn kernel() -> TokenStream {
         /// `[(sin x_k, cos x_k)]` for all lanes at once (see modelgen's `sin_cos.rs`).
         #[inline]
         pub fn sin_cos_batch<const K: usize>(x: [f64; K]) -> [(f64, f64); K] {
+            let mut out = sin_cos_near(x);
+            // Beyond the reduction's range (rare): the platform's libm, lane by lane.
+            for (o, &v) in out.iter_mut().zip(&x) {
+                if !(v.abs() < SIN_COS_NEAR) {
+                    *o = v.sin_cos();
+                }
+            }
+            out
+        }
+
+        /// The range of [`sin_cos_near`]: `|x| < SIN_COS_NEAR` (else `sin_cos_batch` asks libm).
+        pub const SIN_COS_NEAR: f64 = 1.6e6;
+
+        /// [`sin_cos_batch`] without its libm fallback: right for `|x| <` [`SIN_COS_NEAR`] only.
+        #[inline]
+        fn sin_cos_near<const K: usize>(x: [f64; K]) -> [(f64, f64); K] {
             const FRAC_2_PI: f64 = 6.36619772367581382433e-01;
             const PIO2_1: f64 = 1.57079632673412561417e+00;
             const PIO2_2: f64 = 6.07710050630396597660e-11;
@@ -45,23 +64,47 @@ pub fn kernel() -> TokenStream {
                 let q = t.to_bits() & 3;
                 let r = ((v - n * PIO2_1) - n * PIO2_2) - n * PIO2_2T;
                 let z = r * r;
-                let s = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
+                // The polynomials in z by Estrin's scheme: pairs, then z² and z⁴ (a chain of
+                // 4 dependent steps instead of Horner's 6).
+                let z2 = z * z;
+                let z4 = z2 * z2;
+                let ps = (S1 + z * S2) + z2 * (S3 + z * S4) + z4 * (S5 + z * S6);
+                let pc = (C1 + z * C2) + z2 * (C3 + z * C4) + z4 * (C5 + z * C6);
+                let s = r + r * z * ps;
                 let hz = 0.5 * z;
                 let w = 1.0 - hz;
-                let c = w + (((1.0 - w) - hz) + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6))))));
+                let c = w + (((1.0 - w) - hz) + z2 * pc);
                 let odd = q & 1 == 1;
                 let (sq, cq) = (if odd { c } else { s }, if odd { s } else { c });
                 let sin = f64::from_bits(sq.to_bits() ^ ((q & 2) << 62));
                 let cos = f64::from_bits(cq.to_bits() ^ (((q + 1) & 2) << 62));
                 *o = (sin, cos);
             }
-            // Beyond the reduction's range (rare): the platform's libm, lane by lane.
-            for (o, &v) in out.iter_mut().zip(&x) {
-                if !(v.abs() < 1.6e6) {
-                    *o = v.sin_cos();
-                }
-            }
             out
+        }
+
+        /// The pairs of a function body generic over `FAR` (see modelgen's `emit.rs`): the bare
+        /// kernel once the body has checked that its arguments are [`near`].
+        #[inline(always)]
+        fn sin_cos_in<const FAR: bool, const K: usize>(x: [f64; K]) -> [(f64, f64); K] {
+            if FAR {
+                sin_cos_batch(x)
+            } else {
+                sin_cos_near(x)
+            }
+        }
+
+        /// Are all of `x` within the kernel's range? (`false` for NaN; one branch for all.)
+        #[inline(always)]
+        fn near<const K: usize>(x: [f64; K]) -> bool {
+            x.iter().fold(true, |all, v| all & (v.abs() < SIN_COS_NEAR))
+        }
+
+        /// Runs `f` out of the hot path (the far-argument case).
+        #[cold]
+        #[inline(never)]
+        fn far<R>(f: impl FnOnce() -> R) -> R {
+            f()
         }
     }
 }
