@@ -105,7 +105,8 @@ fn make_runner(ctx: &Ctx, runner: &Path) -> Result<(), String> {
     std::fs::create_dir_all(&src).map_err(|e| e.to_string())?;
     let cargo = "[package]\nname = \"c3p-bench-runner\"\nversion = \"0.0.0\"\nedition = \"2021\"\npublish = false\n\n\
         [dependencies]\nc3p-generated = { path = \"../gen\" }\nlibloading = \"0.8\"\n\n[workspace]\n\n\
-        [profile.release]\nopt-level = 3\ncodegen-units = 1\npanic = \"unwind\"\n";
+        [profile.release]\nopt-level = 3\ncodegen-units = 1\npanic = \"unwind\"\n\n\
+        [profile.release.package.c3p-generated]\nopt-level = 2\n"; // as in the workspace Cargo.toml
     let p = |f: &str| format!("{:?}", bench_src.join(f).to_string_lossy());
     let main = format!(
         "// Written by c3p-bench (bench/src/growth.rs); runs the bench's driver against ../gen.\n\
