@@ -36,7 +36,7 @@ pub const ROBOT_NAME: &str = "C3P";
 /// SHA-256 of the robot description this file was generated from.
 pub const DESCRIPTION_HASH: &str = "e251126f744ae6e4e7faca887b2073b961a470dbd234c65d7c111778ed7e534b";
 /// SHA-256 of the emitted equations (changes when the model changes).
-pub const MODEL_HASH: &str = "0171002398e979ec923c02ec7bd763dd04fd56e20a4bd889c973e09b9e60fa9d";
+pub const MODEL_HASH: &str = "85303bc93f78fd549932ba9d408b1f87f4f3e62ddb1df5c86d779b2c3dd8975c";
 /// Floating-point operations of `mr_hr` per state evaluation, after CSE.
 pub const MR_HR_OPS: usize = 277;
 /// Parameter-only operations of `mr_hr`, done in [`Params::prepare`] instead.

@@ -415,12 +415,9 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
         prepare: prep.op_count(),
     };
     ops.rows.push(("mr_hr_expanded".to_string(), expanded));
-    let bodies: Vec<&TokenStream> = funcs.iter().map(|(_, f)| &f.tokens).collect();
+    let bodies = funcs.iter().map(|(_, f)| emit::checked_trig(f.tokens.clone()));
     let prepared = prep.tokens();
-    let emitted: syn::File = syn::parse2(quote!(#prepared #(#bodies)*))
-        .map_err(|e| format!("internal: emitted functions do not parse: {e}"))?;
-    let items = emitted.items.into_iter().flat_map(emit::checked_trig);
-    let functions = quote!(#(#items)*);
+    let functions = quote!(#prepared #(#bodies)*);
     let model_hash = hex(&Sha256::digest(functions.to_string().as_bytes()));
     let description_hash = hex(&Sha256::digest(desc_bytes));
 

@@ -168,6 +168,21 @@ pub fn body(ir: &Ir, outputs: &[Node], given: &HashMap<Node, TokenStream>, trig:
     b
 }
 
+/// An emitted function as tokens: its signature parsed, its body left as tokens (parsing the
+/// thousands of statements again would double the generator's time).
+struct RawFn {
+    attrs: Vec<syn::Attribute>,
+    vis: syn::Visibility,
+    sig: syn::Signature,
+    body: proc_macro2::Group,
+}
+
+impl syn::parse::Parse for RawFn {
+    fn parse(input: syn::parse::ParseStream) -> syn::Result<RawFn> {
+        Ok(RawFn { attrs: input.call(syn::Attribute::parse_outer)?, vis: input.parse()?, sig: input.parse()?, body: input.parse()? })
+    }
+}
+
 /// Rewrites an emitted function whose body has the range-check marker (`near_check!(args);`, see
 /// [`Trig::Checked`]) into the public function and its body generic over `const FAR: bool`:
 ///
@@ -180,20 +195,26 @@ pub fn body(ir: &Ir, outputs: &[Node], given: &HashMap<Node, TokenStream>, trig:
 ///     …
 /// }
 /// ```
-/// Other items are returned unchanged.
-pub fn checked_trig(item: syn::Item) -> Vec<syn::Item> {
-    let syn::Item::Fn(f) = item else { return vec![item] };
-    let marker = f.block.stmts.iter().position(|s| match s {
-        syn::Stmt::Macro(m) => m.mac.path.is_ident("near_check"),
+/// A function without the marker is returned unchanged.
+pub fn checked_trig(f: TokenStream) -> TokenStream {
+    let RawFn { attrs, vis, sig, body } =
+        syn::parse2(f).unwrap_or_else(|e| panic!("internal: an emitted function does not parse: {e}"));
+    let tokens: Vec<proc_macro2::TokenTree> = body.stream().into_iter().collect();
+    // `near_check ! ( … ) ;`
+    let at = tokens.windows(4).position(|w| match w {
+        [proc_macro2::TokenTree::Ident(i), proc_macro2::TokenTree::Punct(b), proc_macro2::TokenTree::Group(_), proc_macro2::TokenTree::Punct(s)] => {
+            i == "near_check" && b.as_char() == '!' && s.as_char() == ';'
+        }
         _ => false,
     });
-    let Some(at) = marker else { return vec![syn::Item::Fn(f)] };
-    let syn::Stmt::Macro(m) = &f.block.stmts[at] else { unreachable!() };
-    let args = m.mac.tokens.clone();
-    let name = &f.sig.ident;
+    let Some(at) = at else { return quote!(#(#attrs)* #vis #sig #body) };
+    let proc_macro2::TokenTree::Group(args) = &tokens[at + 2] else { unreachable!() };
+    let args = args.stream();
+    let pre: TokenStream = tokens[..at].iter().cloned().collect();
+    let post: TokenStream = tokens[at + 4..].iter().cloned().collect();
+    let name = &sig.ident;
     let body_name = format_ident!("{}_body", name);
-    let params: Vec<&syn::Pat> = f
-        .sig
+    let params: Vec<&syn::Pat> = sig
         .inputs
         .iter()
         .map(|a| match a {
@@ -201,21 +222,18 @@ pub fn checked_trig(item: syn::Item) -> Vec<syn::Item> {
             syn::FnArg::Receiver(_) => panic!("emitted functions take no self"),
         })
         .collect();
-    let (inputs, output, attrs, vis) = (&f.sig.inputs, &f.sig.output, &f.attrs, &f.vis);
-    let (pre, post) = (&f.block.stmts[..at], &f.block.stmts[at + 1..]);
-    let public: syn::Item = syn::parse_quote! {
+    let (inputs, output) = (&sig.inputs, &sig.output);
+    quote! {
         #(#attrs)*
         #vis fn #name(#inputs) #output { #body_name::<false>(#(#params),*) }
-    };
-    let body: syn::Item = syn::parse_quote! {
+
         #[inline(always)]
         fn #body_name<const FAR: bool>(#inputs) #output {
-            #(#pre)*
+            #pre
             if !FAR && !near(#args) {
                 return far(|| #body_name::<true>(#(#params),*));
             }
-            #(#post)*
+            #post
         }
-    };
-    vec![public, body]
+    }
 }
