@@ -4,7 +4,8 @@
 //! [`description`] (robot TOML) → [`robot`] (bodies, hips, casters, no-slip
 //! constraints) → [`mech`] (Lagrangian `T`, `M = ∂²T/∂q̇²`, `G`, constraint
 //! solve `q̇ = S ṗ`, Kane projection) → [`lower`] (Horner factoring into the
-//! emission graph [`ir`], which does the CSE) → [`emit`] / [`codegen`]
+//! emission graph [`ir`], which does the CSE) → [`prepare`] (the parameter-only
+//! work of every function hoisted into `Params::prepare`) → [`emit`] / [`codegen`]
 //! (quote + prettyplease). The symbolic engine is [`expr`] (canonical
 //! hash-consed polynomials over symbols and sin/cos atoms), [`diff`] and
 //! [`rational`].
