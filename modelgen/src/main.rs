@@ -49,9 +49,14 @@ fn real_main(args: &[String]) -> Result<ExitCode, String> {
     let report = modelgen::run(&robot)?;
     let g = &report.generated;
     say!("modelgen: {} -> derived and emitted in {:.3} s", robot.display(), report.seconds);
+    say!("  ops per state evaluation (+ in prepare):");
     for (f, k) in &g.ops.rows {
-        say!("  ops {f:<16} {k:>6}");
+        match g.ops.prepare_rows.iter().find(|r| &r.0 == f) {
+            Some((_, p)) => say!("  ops {f:<16} {k:>6} (+{p})"),
+            None => say!("  ops {f:<16} {k:>6}"),
+        }
     }
+    say!("  ops prepare          {:>6}", g.ops.prepare);
     if let Some(dir) = krate {
         modelgen::write_crate(&dir, &g.source, "c3p-generated")?;
         say!("  wrote crate {}", dir.display());

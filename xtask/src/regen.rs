@@ -24,9 +24,12 @@ pub fn run(args: &[String]) -> Result<(), String> {
     let g = &report.generated;
     println!("regen: {} derived and emitted in {:.3} s", robot.display(), report.seconds);
     println!(
-        "regen: ops after CSE: mr_hr = {}, rhs = {} (description sha256 {}…)",
+        "regen: ops after CSE per state evaluation: mr_hr = {} (+{} in prepare), rhs = {} (+{}); prepare = {} (description sha256 {}…)",
         g.ops.get("mr_hr"),
+        g.ops.prepare_of("mr_hr"),
         g.ops.get("rhs"),
+        g.ops.prepare_of("rhs"),
+        g.ops.prepare,
         &g.description_hash[..12]
     );
     let path = root.join("generated/src/c3p.rs");
@@ -37,6 +40,10 @@ pub fn run(args: &[String]) -> Result<(), String> {
     for (f, k) in &g.ops.rows {
         text.push_str(&format!("ops.{f} = {k}\n"));
     }
+    for (f, k) in &g.ops.prepare_rows {
+        text.push_str(&format!("prepare_ops.{f} = {k}\n"));
+    }
+    text.push_str(&format!("prepare_ops = {}\n", g.ops.prepare));
     let _ = std::fs::write(report_dir.join("modelgen-report.txt"), text);
     if check {
         let current = std::fs::read_to_string(&path).map_err(|e| format!("regen --check: {}: {e}", path.display()))?;
