@@ -6,7 +6,7 @@
 //!
 //! ```
 //! use c3p_generated::{j_inx, kinetic_energy, rhs, Params, N_Q};
-//! let p = Params::DEFAULT;
+//! let p = Params::DEFAULT.prepare(); // the parameter-only work, once per parameter set
 //! let q = [0.0; N_Q]; // pose 0, every caster steered to 0 (spec §8, TS1)
 //! let pdot = [0.0, 0.5, 0.0]; // 0.5 m/s along Y
 //! assert!((kinetic_energy(&p, &q, &pdot) - 3.78125).abs() < 1e-12);

@@ -142,6 +142,7 @@ fn row_res(j: &[[f64; 3]; N], v: &[f64; 3], out: &[f64; N]) -> (f64, f64) {
 }
 
 pub fn residuals(p: &Params, s: &Snapshot) -> Residuals {
+    let p = &p.prepare();
     let js = gen::j_ins(p, &s.q);
     let jx = gen::j_inx(p, &s.q);
     let (steer, steer_abs) = row_res(&js, &s.v, &s.theta_s_dot);
