@@ -136,7 +136,7 @@ pub const N_INPUTS: usize = N + 6;
 
 impl Linearization {
     pub fn at(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> Linearization {
-        let p = &mp.phys;
+        let p = &*mp.prepared();
         let mut q = [0.0; N_Q];
         q.copy_from_slice(&y[..N_Q]);
         let pdot = [y[I_PDOT], y[I_PDOT + 1], y[I_PDOT + 2]];
@@ -313,7 +313,7 @@ impl Linearization {
         let mp = &self.mp;
         let v_ref: [f64; 3] = std::array::from_fn(|k| self.ev.e[k] + self.pdot[k]);
         let lj = gen::loop_jacobian(
-            &mp.phys,
+            &mp.prepared(),
             &self.q,
             &self.pdot,
             &self.e_int,

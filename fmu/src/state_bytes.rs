@@ -6,7 +6,7 @@
 
 use crate::description::guid;
 use crate::instance::{Core, Phase};
-use crate::model::{Inputs, ModelParams, NS};
+use crate::model::{Inputs, ModelParams, Prepared, NS};
 use c3p_generated::{Params, N_CASTERS as N};
 use crc32fast::hash as crc32;
 
@@ -173,6 +173,8 @@ pub fn deserialize(b: &[u8]) -> Result<Core, String> {
         max_step,
         max_internal_steps,
         e_int_max,
+        // derived from the parameters, not part of the bytes
+        prepared: Prepared::of(&phys),
     };
     let inputs = Inputs { tau: r.f64s::<N>()?, v_ref: r.f64s::<3>()?, a_ref: r.f64s::<3>()?, t_set: r.f64s::<3>()? };
     let t = r.f64()?;

@@ -21,7 +21,7 @@ fn check(name: &str, got: &[f64], want: &[f64]) {
 
 #[test]
 fn ts1_to_ts3_match_the_spec() {
-    let p = Params::DEFAULT;
+    let p = Params::DEFAULT.prepare();
     let s8 = section8();
     for c in &s8.states {
         let tag = |s: &str| format!("{} {s}", c.name);
@@ -45,7 +45,7 @@ fn ts1_to_ts3_match_the_spec() {
 
 #[test]
 fn ts2_unconstrained_mass_matrix_and_coriolis_match_the_spec() {
-    let p = Params::DEFAULT;
+    let p = Params::DEFAULT.prepare();
     let s8 = section8();
     let c = s8.state("TS2");
     let m = mass_matrix(&p, &c.q);
@@ -62,7 +62,7 @@ fn ts2_unconstrained_mass_matrix_and_coriolis_match_the_spec() {
 
 #[test]
 fn dynamics_terms_agree_with_the_separate_functions() {
-    let p = Params::DEFAULT;
+    let p = Params::DEFAULT.prepare();
     for c in &section8().states {
         let t = dynamics_terms(&p, &c.q, &c.pdot);
         let (mr, hr) = mr_hr(&p, &c.q, &c.pdot);

@@ -9,11 +9,12 @@
 //! With each function goes a `const` of the same shape holding `true` where an entry is not
 //! structurally zero; the FMU's `ModelStructure` is derived from these patterns.
 
-use crate::codegen::{assemble, finish, matrix_tokens, setup, solve_spd3, vector_tokens, Func, Rates};
+use crate::codegen::{assemble, finish, matrix_tokens, setup, solve_spd3, torque_balance, vector_tokens, Func, Rates};
 use crate::expr::ExprId;
 use crate::ir::{Ir, Node};
 use crate::lower::Lower;
 use crate::model::Model;
+use crate::prepare::Prepared;
 use crate::partials::Partials;
 use proc_macro2::TokenStream;
 use quote::quote;
@@ -161,7 +162,7 @@ pub(crate) fn lowered_terms<'a>(model: &'a Model, parts: &Partials) -> LoweredTe
 }
 
 /// `rhs_jacobian(p, q, ṗ, τ) -> (Rhs, RhsJacobian)`.
-pub(crate) fn rhs_jacobian(model: &Model, parts: &Partials) -> JacobianFunc {
+pub(crate) fn rhs_jacobian(model: &Model, parts: &Partials, prep: &mut Prepared) -> JacobianFunc {
     let n = model.n_casters();
     let nq = model.robot.system.coords.len();
     let tx = model.robot.theta_x.clone();
@@ -170,15 +171,7 @@ pub(crate) fn rhs_jacobian(model: &Model, parts: &Partials) -> JacobianFunc {
     let tau: Vec<Node> = (0..n).map(|i| lw.ir.input(&format!("tau[{i}]"))).collect();
     let ir = &mut lw.ir;
     // p̈ = M_r⁻¹ (J_inxᵀ τ − h_r)
-    let mut b = [ir.constant(0.0); 3];
-    for k in 0..3 {
-        let mut acc = ir.neg(hr[k]);
-        for i in 0..n {
-            let t = ir.mul(jx[i][k], tau[i]);
-            acc = ir.add(acc, t);
-        }
-        b[k] = acc;
-    }
+    let b = torque_balance(ir, &jx, &tau, &hr);
     let pdd = solve_spd3(ir, &mr, &b);
     // Columns of dp̈: one solve with the same factor per known.
     let mut cols: Vec<[Node; 3]> = Vec::new();
@@ -240,7 +233,7 @@ pub(crate) fn rhs_jacobian(model: &Model, parts: &Partials) -> JacobianFunc {
         /// Structural non-zeros of [`rhs_jacobian`] (`true`: not identically zero).
         pub const RHS_JACOBIAN_NZ: RhsJacobian<bool> = RhsJacobian { #(#pats),* };
     };
-    let (stmts, ret, ops) = finish(&lw, &outs, |r| {
+    let (stmts, ret, ops) = finish(&lw, prep, &outs, |r| {
         let a = vector_tokens(r, &pdd);
         let s = vector_tokens(r, &tsd);
         let x = vector_tokens(r, &txd);
@@ -255,7 +248,7 @@ pub(crate) fn rhs_jacobian(model: &Model, parts: &Partials) -> JacobianFunc {
             tokens: quote! {
                 /// [`rhs`] and its exact Jacobian with respect to `q`, `ṗ` and `τ` (torque mode):
                 /// `dp̈ = M_r⁻¹ (dJ_inxᵀ τ − dh_r − dM_r p̈)`, sharing the factor of `M_r`.
-                pub fn rhs_jacobian(p: &Params, q: &[f64; N_Q], pdot: &[f64; 3], tau: &[f64; N_CASTERS]) -> (Rhs, RhsJacobian) {
+                pub fn rhs_jacobian(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3], tau: &[f64; N_CASTERS]) -> (Rhs, RhsJacobian) {
                     #(#stmts)* #ret
                 }
             },
@@ -266,7 +259,7 @@ pub(crate) fn rhs_jacobian(model: &Model, parts: &Partials) -> JacobianFunc {
 }
 
 /// `terms_jacobian(p, q, ṗ) -> (Terms, g_cs, TermsJacobian)`.
-pub(crate) fn terms_jacobian(model: &Model, parts: &Partials) -> JacobianFunc {
+pub(crate) fn terms_jacobian(model: &Model, parts: &Partials, prep: &mut Prepared) -> JacobianFunc {
     let LoweredTerms { mut lw, mr, hr, rp, jx, d_jx, js, d_js } = lowered_terms(model, parts);
     let g: Vec<Node> = parts.g_cs.iter().map(|&e| lw.poly(e)).collect();
     let d_g_dq: Vec<Vec<Node>> = parts.d_g_cs_dq.iter().map(|r| r.iter().map(|&e| lw.poly(e)).collect()).collect();
@@ -301,7 +294,7 @@ pub(crate) fn terms_jacobian(model: &Model, parts: &Partials) -> JacobianFunc {
         /// Structural non-zeros of [`terms_jacobian`] (`true`: not identically zero).
         pub const TERMS_JACOBIAN_NZ: TermsJacobian<bool> = TermsJacobian { #(#tp,)* #(#mp),* };
     };
-    let (stmts, ret, ops) = finish(&lw, &outs, |r| {
+    let (stmts, ret, ops) = finish(&lw, prep, &outs, |r| {
         let m = matrix_tokens(r, &mrv);
         let h = vector_tokens(r, &hr);
         let x = matrix_tokens(r, &jx);
@@ -322,7 +315,7 @@ pub(crate) fn terms_jacobian(model: &Model, parts: &Partials) -> JacobianFunc {
             tokens: quote! {
                 /// [`dynamics_terms`] and [`g_cs`] with their exact partials in `q` and `ṗ`, for the
                 /// chain rule of the velocity loop and of the outputs (one pass, shared subexpressions).
-                pub fn terms_jacobian(p: &Params, q: &[f64; N_Q], pdot: &[f64; 3]) -> (Terms, [f64; 2 * N_CASTERS], TermsJacobian) {
+                pub fn terms_jacobian(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3]) -> (Terms, [f64; 2 * N_CASTERS], TermsJacobian) {
                     #(#stmts)* #ret
                 }
             },

@@ -509,6 +509,19 @@ pub trait Arith {
     fn sub(&mut self, a: Self::V, b: Self::V) -> Self::V;
     fn mul(&mut self, a: Self::V, b: Self::V) -> Self::V;
     fn recip(&mut self, a: Self::V) -> Self::V;
+    /// `Σ xs` (non-empty) as a balanced tree: depth log₂ n, not n, for the emitted code's
+    /// dependency chains.
+    fn sum(&mut self, xs: &[Self::V]) -> Self::V {
+        match xs.len() {
+            0 => panic!("sum of no terms"),
+            1 => xs[0],
+            n => {
+                let a = self.sum(&xs[..n / 2]);
+                let b = self.sum(&xs[n / 2..]);
+                self.add(a, b)
+            }
+        }
+    }
 }
 
 /// An [`Arith`] that also has a value for every symbolic expression (and a zero).
@@ -548,9 +561,8 @@ impl Algebra for Ctx {
 /// triangle formed group by group, then mirrored. Size: the number of independent speeds.
 pub fn reduced_dynamics<A: Algebra>(a: &mut A, proj: &Projection) -> (Vec<Vec<A::V>>, Vec<A::V>) {
     let nu = proj.groups.first().map_or(0, |g| g.base.len());
-    let zero = a.zero();
-    let mut mr = vec![vec![zero; nu]; nu];
-    let mut hr = vec![zero; nu];
+    let mut mr_terms = vec![vec![Vec::new(); nu]; nu];
+    let mut hr_terms = vec![Vec::new(); nu];
     for g in &proj.groups {
         let k = a.expr(g.inertia);
         let b: Vec<A::V> = g.base.iter().map(|&e| a.expr(e)).collect();
@@ -559,18 +571,73 @@ pub fn reduced_dynamics<A: Algebra>(a: &mut A, proj: &Projection) -> (Vec<Vec<A:
             let kb = a.mul(k, b[j]);
             for i in 0..=j {
                 let t = a.mul(b[i], kb);
-                mr[i][j] = a.add(mr[i][j], t);
+                mr_terms[i][j].push(t);
             }
             let t = a.mul(b[j], s);
-            hr[j] = a.add(hr[j], t);
+            hr_terms[j].push(t);
         }
     }
+    // each sum over the groups as a balanced tree ([`Arith::sum`])
+    let zero = a.zero();
+    let mut mr = vec![vec![zero; nu]; nu];
     for j in 0..nu {
-        for i in 0..j {
+        for i in 0..=j {
+            mr[i][j] = a.sum(&mr_terms[i][j]);
             mr[j][i] = mr[i][j];
         }
     }
+    let hr = hr_terms.iter().map(|t| a.sum(t)).collect();
     (mr, hr)
+}
+
+/// `J_inxᵀ τ − h_r` (the right-hand side of `M_r p̈ = J_inxᵀ τ − h_r`), `jx` one row per wheel:
+/// `h_r`, the last of the terms to be known, is subtracted last.
+pub fn torque_balance<A: Arith>(a: &mut A, jx: &[Vec<A::V>], tau: &[A::V], hr: &[A::V]) -> Vec<A::V> {
+    (0..hr.len())
+        .map(|k| {
+            let terms: Vec<A::V> = jx.iter().zip(tau).map(|(row, &t)| a.mul(row[k], t)).collect();
+            let s = a.sum(&terms);
+            a.sub(s, hr[k])
+        })
+        .collect()
+}
+
+/// `x = M⁻¹ b` for symmetric positive definite `M`: by the adjugate for 3×3, `x = (adj M / det
+/// M) b`: the six cofactors are independent and there is one division, so the chain of dependent
+/// operations is much shorter than an unrolled `LDLᵀ`'s (three divisions one after the other),
+/// which is what the time of `rhs` follows; `M_r` is well conditioned (its eigenvalues are at
+/// least the platform's mass and inertia), so the two agree to rounding. Other sizes:
+/// [`solve_ldlt`].
+pub fn solve_spd<A: Arith>(a: &mut A, m: &[Vec<A::V>], b: &[A::V]) -> Vec<A::V> {
+    if b.len() != 3 {
+        return solve_ldlt(a, m, b);
+    }
+    let cofactor = |a: &mut A, (i, j): (usize, usize), (k, l): (usize, usize)| {
+        let x = a.mul(m[i][j], m[k][l]);
+        let y = a.mul(m[i][l], m[k][j]);
+        a.sub(x, y)
+    };
+    // adj(M)[r][c] = C[c][r] = C[r][c] (M symmetric), C[r][c] from the minors of rows ≠ r.
+    let c00 = cofactor(a, (1, 1), (2, 2));
+    let c01 = cofactor(a, (1, 2), (2, 0));
+    let c02 = cofactor(a, (1, 0), (2, 1));
+    let c11 = cofactor(a, (0, 0), (2, 2));
+    let c12 = cofactor(a, (0, 2), (1, 0));
+    let c22 = cofactor(a, (0, 0), (1, 1));
+    let adj = [[c00, c01, c02], [c01, c11, c12], [c02, c12, c22]];
+    let dot = |a: &mut A, u: &[A::V; 3], v: &[A::V]| {
+        let t0 = a.mul(u[0], v[0]);
+        let t1 = a.mul(u[1], v[1]);
+        let t2 = a.mul(u[2], v[2]);
+        let s = a.add(t0, t1);
+        a.add(s, t2)
+    };
+    let m0 = [m[0][0], m[0][1], m[0][2]];
+    let det = dot(a, &m0, &adj[0]);
+    let inv_det = a.recip(det);
+    // M⁻¹ = adj(M)/det M, ready before b (the bias comes last): x = M⁻¹ b.
+    let inv = adj.map(|row| row.map(|c| a.mul(c, inv_det)));
+    inv.iter().map(|row| dot(a, row, b)).collect()
 }
 
 /// `x = M⁻¹ b` for symmetric positive definite `M` by `LDLᵀ` (reads the lower triangle), any size:

@@ -64,7 +64,7 @@ fn generated_code_matches_the_unsimplified_derivation_at_100_random_states() {
     for k in 0..100 {
         let s = sample(&mut rng, 3, k % 2 == 1, &desc);
         let e = env(&m, &s, None);
-        let p = g::Params::from_array(s.params.iter().map(|x| x.1).collect::<Vec<_>>().try_into().unwrap());
+        let p = g::Params::from_array(s.params.iter().map(|x| x.1).collect::<Vec<_>>().try_into().unwrap()).prepare();
         let q: [f64; 9] = s.q.clone().try_into().unwrap();
         let (gmr, ghr) = g::mr_hr(&p, &q, &s.pdot);
         let want_mr: Vec<f64> = mr.iter().flatten().map(|&x| eval(&m, x, &e)).collect();
@@ -116,7 +116,7 @@ fn reduced_mass_matrix_is_symmetric_positive_definite() {
     for _ in 0..200 {
         let s = sample(&mut rng, 3, false, &desc);
         let q: [f64; 9] = s.q.clone().try_into().unwrap();
-        let (mr, _) = g::mr_hr(&g::Params::DEFAULT, &q, &s.pdot);
+        let (mr, _) = g::mr_hr(&g::Params::DEFAULT.prepare(), &q, &s.pdot);
         for i in 0..3 {
             for j in 0..3 {
                 assert_eq!(mr[i][j], mr[j][i]);

@@ -36,7 +36,7 @@ fn self_check_source(desc: &Description, extra: &str) -> String {
         let pv: Vec<f64> = s.params.iter().map(|x| x.1).collect();
         writeln!(src, "    {{").unwrap();
         writeln!(src, "        let v = {};", lit(&pv)).unwrap();
-        writeln!(src, "        let p = Params::from_array(v);").unwrap();
+        writeln!(src, "        let p = Params::from_array(v).prepare();").unwrap();
         writeln!(src, "        let q: [f64; N_Q] = {};", lit(&s.q)).unwrap();
         writeln!(src, "        let pdot = {};", lit(&s.pdot)).unwrap();
         writeln!(src, "        let (mr, hr) = mr_hr(&p, &q, &pdot);").unwrap();
@@ -109,7 +109,17 @@ fn a_parameter_added_to_the_description_reaches_the_generated_code() {
     let path = dir.path().join("c3p-bump.toml");
     std::fs::write(&path, &text).unwrap();
     let report = modelgen::run(&path).unwrap();
-    assert_eq!(report.generated.model_hash, c3p_generated::MODEL_HASH, "an unused parameter changes no equation");
+    // an unused parameter changes no equation (MODEL_HASH does change: `PreparedParams::is_of`
+    // compares every parameter)
+    let body = |src: &str, f: &str| {
+        let at = src.find(&format!("pub fn {f}(")).unwrap_or_else(|| panic!("{f} emitted"));
+        let end = src[at + 1..].find("\npub fn ").map_or(src.len(), |e| at + 1 + e);
+        src[at..end].to_string()
+    };
+    let current = include_str!("../../generated/src/c3p.rs");
+    for f in ["mr_hr", "rhs", "dynamics_terms", "rhs_jacobian"] {
+        assert_eq!(body(&report.generated.source, f), body(current, f), "{f} changed by an unused parameter");
+    }
     let desc = Description::parse(&text).unwrap();
     let extra = "    assert_eq!(N_PARAMS, 12);\n    assert_eq!(Params::DEFAULT.k_bump, 7.5);\n    assert_eq!(PARAMS[11], ParamInfo { name: \"K_bump\", unit: \"N/m\", default: 7.5, min: f64::MIN_POSITIVE, max: f64::MAX, description: \"bumper stiffness\" });\n    assert_eq!(PARAM_NAMES[11], \"K_bump\");\n    assert_eq!(Params::from_array(Params::DEFAULT.to_array()), Params::DEFAULT);\n    assert!(!PARAM_DEPS.m_r[11] && PARAM_DEPS.m_r[3]);\n";
     build_and_check(&report.generated.source, &desc, "added-param", extra);
