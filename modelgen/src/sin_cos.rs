@@ -32,7 +32,7 @@ pub fn kernel() -> TokenStream {
             out
         }
 
-        /// The range of [`sin_cos_near`]: `|x| < SIN_COS_NEAR` (else `sin_cos_batch` asks libm).
+        /// The range of `sin_cos_near`: `|x| < SIN_COS_NEAR` (else `sin_cos_batch` asks libm).
         pub const SIN_COS_NEAR: f64 = 1.6e6;
 
         /// [`sin_cos_batch`] without its libm fallback: right for `|x| <` [`SIN_COS_NEAR`] only.
