@@ -33,7 +33,7 @@ pub fn float_literal(v: f64) -> TokenStream {
 impl Body {
     /// How to refer to node `n` in the generated code.
     pub fn refer(&self, ir: &Ir, n: Node) -> TokenStream {
-        match ir.ops[n as usize] {
+        match ir.ops[n.index()] {
             Op::Const(b) => float_literal(f64::from_bits(b)),
             Op::Input(i) => input_tokens(&ir.inputs[i as usize]),
             _ => self.names[&n].clone(),
@@ -51,7 +51,7 @@ fn input_tokens(src: &str) -> TokenStream {
 /// function, overlaps the work that does not wait for them, and every argument is known before
 /// the first pair (for the range check, see [`Trig`]).
 fn trigonometry_first(ir: &Ir, order: &[Node], given: &HashMap<Node, TokenStream>) -> Vec<Node> {
-    let trig: Vec<Node> = order.iter().copied().filter(|&n| matches!(ir.ops[n as usize], Op::Sin(_) | Op::Cos(_))).collect();
+    let trig: Vec<Node> = order.iter().copied().filter(|&n| matches!(ir.ops[n.index()], Op::Sin(_) | Op::Cos(_))).collect();
     let args: Vec<Node> = trig.iter().flat_map(|&n| ir.children(n)).collect();
     let mut first = ir.schedule_to(&args, &|n| given.contains_key(&n));
     first.extend(&trig);
@@ -84,7 +84,7 @@ pub fn body(ir: &Ir, outputs: &[Node], given: &HashMap<Node, TokenStream>, trig:
     let mut cos_of: HashMap<Node, Node> = HashMap::new();
     let mut args: Vec<Node> = Vec::new();
     for &n in order.iter().filter(|n| !given.contains_key(n)) {
-        match ir.ops[n as usize] {
+        match ir.ops[n.index()] {
             Op::Sin(x) => {
                 sin_of.insert(x, n);
             }
@@ -111,7 +111,7 @@ pub fn body(ir: &Ir, outputs: &[Node], given: &HashMap<Node, TokenStream>, trig:
         if b.names.contains_key(&n) {
             continue;
         }
-        let op = ir.ops[n as usize];
+        let op = ir.ops[n.index()];
         if matches!(op, Op::Sin(_) | Op::Cos(_)) && trig == Trig::Checked && !checked {
             let xs: Vec<TokenStream> = args.iter().map(|&x| b.refer(ir, x)).collect();
             b.stmts.push(quote!(near_check!([#(#xs),*]);));

@@ -8,7 +8,21 @@
 
 use std::collections::HashMap;
 
-pub type Node = u32;
+/// A node of the emission graph: its index in the graph's operations. A newtype, so that a
+/// node can never be passed where an expression id ([`crate::expr::ExprId`]) is meant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Node(u32);
+
+impl Node {
+    /// The position in the graph's operations.
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+
+    pub(crate) fn at(i: usize) -> Node {
+        Node(u32::try_from(i).expect("fewer than 2³² nodes"))
+    }
+}
 
 #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
 pub enum Op {
@@ -43,7 +57,7 @@ impl Ir {
         if let Some(&n) = self.ids.get(&op) {
             return n;
         }
-        let n = self.ops.len() as Node;
+        let n = Node::at(self.ops.len());
         self.ops.push(op);
         self.ids.insert(op, n);
         n
@@ -69,14 +83,14 @@ impl Ir {
     }
 
     pub fn const_value(&self, n: Node) -> Option<f64> {
-        match self.ops[n as usize] {
+        match self.ops[n.index()] {
             Op::Const(b) => Some(f64::from_bits(b)),
             _ => None,
         }
     }
 
     fn neg_inner(&self, n: Node) -> Option<Node> {
-        match self.ops[n as usize] {
+        match self.ops[n.index()] {
             Op::Neg(x) => Some(x),
             _ => None,
         }
@@ -89,7 +103,7 @@ impl Ir {
         if let Some(x) = self.neg_inner(a) {
             return x;
         }
-        if let Op::Sub(x, y) = self.ops[a as usize] {
+        if let Op::Sub(x, y) = self.ops[a.index()] {
             return self.sub(y, x);
         }
         self.node(Op::Neg(a))
@@ -216,11 +230,11 @@ impl Ir {
             // Iterative post-order so deep graphs cannot overflow the stack.
             let mut stack = vec![(o, false)];
             while let Some((n, expanded)) = stack.pop() {
-                if seen[n as usize] {
+                if seen[n.index()] {
                     continue;
                 }
                 if expanded {
-                    seen[n as usize] = true;
+                    seen[n.index()] = true;
                     order.push(n);
                     continue;
                 }
@@ -230,7 +244,7 @@ impl Ir {
                 }
                 let kids = self.children(n);
                 for &k in kids.iter().rev() {
-                    if !seen[k as usize] {
+                    if !seen[k.index()] {
                         stack.push((k, false));
                     }
                 }
@@ -240,7 +254,7 @@ impl Ir {
     }
 
     pub fn children(&self, n: Node) -> Vec<Node> {
-        match self.ops[n as usize] {
+        match self.ops[n.index()] {
             Op::Const(_) | Op::Input(_) => vec![],
             Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) => vec![a, b],
             Op::Neg(a) | Op::Sin(a) | Op::Cos(a) => vec![a],
@@ -256,7 +270,7 @@ impl Ir {
     pub fn op_count_to(&self, outputs: &[Node], given: &dyn Fn(Node) -> bool) -> usize {
         self.schedule_to(outputs, given)
             .into_iter()
-            .filter(|&n| !given(n) && !matches!(self.ops[n as usize], Op::Const(_) | Op::Input(_)))
+            .filter(|&n| !given(n) && !matches!(self.ops[n.index()], Op::Const(_) | Op::Input(_)))
             .count()
     }
 
@@ -265,8 +279,8 @@ impl Ir {
     pub fn eval(&self, outputs: &[Node], input: &dyn Fn(&str) -> f64, given: &HashMap<Node, f64>) -> Vec<f64> {
         let mut v = vec![f64::NAN; self.ops.len()];
         for n in self.schedule_to(outputs, &|n| given.contains_key(&n)) {
-            let x = |k: Node| v[k as usize];
-            v[n as usize] = match (given.get(&n), self.ops[n as usize]) {
+            let x = |k: Node| v[k.index()];
+            v[n.index()] = match (given.get(&n), self.ops[n.index()]) {
                 (Some(&g), _) => g,
                 (_, Op::Const(b)) => f64::from_bits(b),
                 (_, Op::Input(i)) => input(&self.inputs[i as usize]),
@@ -279,7 +293,7 @@ impl Ir {
                 (_, Op::Cos(a)) => x(a).cos(),
             };
         }
-        outputs.iter().map(|&o| v[o as usize]).collect()
+        outputs.iter().map(|&o| v[o.index()]).collect()
     }
 
     /// Per node: does it depend on no input for which `allowed` is false? (Constants do not
@@ -290,7 +304,7 @@ impl Ir {
             only[n] = match self.ops[n] {
                 Op::Const(_) => true,
                 Op::Input(i) => allowed(&self.inputs[i as usize]),
-                _ => self.children(n as Node).iter().all(|&k| only[k as usize]),
+                _ => self.children(Node::at(n)).iter().all(|&k| only[k.index()]),
             };
         }
         only
@@ -317,7 +331,7 @@ mod tests {
         assert_eq!(xy, yx);
         let ny = ir.neg(y);
         let d = ir.add(x, ny);
-        assert_eq!(ir.ops[d as usize], Op::Sub(x, y));
+        assert_eq!(ir.ops[d.index()], Op::Sub(x, y));
         assert_eq!(ir.op_count(&[xy, d]), 2);
     }
 }

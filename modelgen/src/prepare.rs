@@ -59,10 +59,10 @@ impl Prepared {
     /// Hoists the parameter-only work of the function of graph `ir` computing `outputs`.
     pub fn hoist(&mut self, ir: &Ir, outputs: &[Node]) -> Hoisted {
         let param_only = ir.depends_only_on(&|src| self.prepare_source.contains_key(src));
-        let is_work = |n: Node| param_only[n as usize] && !matches!(ir.ops[n as usize], Op::Const(_) | Op::Input(_));
+        let is_work = |n: Node| param_only[n.index()] && !matches!(ir.ops[n.index()], Op::Const(_) | Op::Input(_));
         let mut roots: Vec<Node> = Vec::new();
         for n in ir.schedule(outputs) {
-            if !param_only[n as usize] {
+            if !param_only[n.index()] {
                 roots.extend(ir.children(n).into_iter().filter(|&k| is_work(k)));
             }
         }
@@ -119,7 +119,7 @@ impl Prepared {
             }
             let c = |k: Node| memo[&k];
             let p = &mut self.ir;
-            let copy = match ir.ops[m as usize] {
+            let copy = match ir.ops[m.index()] {
                 Op::Const(b) => p.constant(f64::from_bits(b)),
                 Op::Input(i) => p.input(&self.prepare_source[&ir.inputs[i as usize]]),
                 Op::Add(a, b) => p.add(c(a), c(b)),
@@ -131,8 +131,8 @@ impl Prepared {
                 Op::Cos(a) => p.cos(c(a)),
             };
             assert_eq!(
-                std::mem::discriminant(&p.ops[copy as usize]),
-                std::mem::discriminant(&ir.ops[m as usize]),
+                std::mem::discriminant(&p.ops[copy.index()]),
+                std::mem::discriminant(&ir.ops[m.index()]),
                 "hoisting changed an operation"
             );
             memo.insert(m, copy);
@@ -163,7 +163,7 @@ impl Prepared {
     fn print(&self, n: Node) -> (String, u8) {
         let num = |v: f64| if v == v.trunc() && v.abs() < 1e6 { format!("{}", v as i64) } else { format!("{v:?}") };
         let wrap = |(s, p): (String, u8), min: u8| if p < min { format!("({s})") } else { s };
-        match self.ir.ops[n as usize] {
+        match self.ir.ops[n.index()] {
             Op::Const(b) => (num(f64::from_bits(b)), if f64::from_bits(b) < 0.0 { 3 } else { 4 }),
             Op::Input(i) => (self.names[&self.ir.inputs[i as usize]].clone(), 4),
             Op::Add(a, b) => match (self.ir.const_value(a), self.ir.const_value(b)) {
