@@ -49,52 +49,43 @@ unsafe fn derivative_args<'a>(
     Ok((u, k, s, out))
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
-    c: fmi3Instance,
-    unknowns: *const fmi3ValueReference,
-    nUnknowns: usize,
-    knowns: *const fmi3ValueReference,
-    nKnowns: usize,
-    seed: *const fmi3Float64,
-    nSeed: usize,
-    sensitivity: *mut fmi3Float64,
-    nSensitivity: usize,
-) -> fmi3Status {
-    let f = Func::GetDirectionalDerivative;
-    guard(c, f, |i| {
-        let args = ((unknowns, nUnknowns), (knowns, nKnowns), (seed, nSeed), (sensitivity, nSensitivity));
-        match derivative_args(i, "fmi3GetDirectionalDerivative", args.0, args.1, args.2, args.3) {
-            Ok((u, k, s, out)) => match check_derivative_counts(i, f, (k, nSeed), (u, nSensitivity)) {
-                Ok(()) => i.get_directional_derivative(u, k, s, out),
-                Err(st) => st,
-            },
-            Err(st) => st,
+/// The two derivative functions: the same arguments, the seed over the knowns (directional) or
+/// over the unknowns (adjoint).
+macro_rules! derivative_fn {
+    ($name:ident, $func:expr, $method:ident, seed_over_knowns = $knowns_seeded:expr) => {
+        #[no_mangle]
+        pub unsafe extern "C" fn $name(
+            c: fmi3Instance,
+            unknowns: *const fmi3ValueReference,
+            nUnknowns: usize,
+            knowns: *const fmi3ValueReference,
+            nKnowns: usize,
+            seed: *const fmi3Float64,
+            nSeed: usize,
+            sensitivity: *mut fmi3Float64,
+            nSensitivity: usize,
+        ) -> fmi3Status {
+            guard(c, $func, |i| {
+                let args = ((unknowns, nUnknowns), (knowns, nKnowns), (seed, nSeed), (sensitivity, nSensitivity));
+                match derivative_args(i, stringify!($name), args.0, args.1, args.2, args.3) {
+                    Ok((u, k, s, out)) => {
+                        let (seeded, sensed) = if $knowns_seeded { (k, u) } else { (u, k) };
+                        match check_derivative_counts(i, $func, (seeded, nSeed), (sensed, nSensitivity)) {
+                            Ok(()) => i.$method(u, k, s, out),
+                            Err(st) => st,
+                        }
+                    }
+                    Err(st) => st,
+                }
+            })
         }
-    })
+    };
 }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi3GetAdjointDerivative(
-    c: fmi3Instance,
-    unknowns: *const fmi3ValueReference,
-    nUnknowns: usize,
-    knowns: *const fmi3ValueReference,
-    nKnowns: usize,
-    seed: *const fmi3Float64,
-    nSeed: usize,
-    sensitivity: *mut fmi3Float64,
-    nSensitivity: usize,
-) -> fmi3Status {
-    let f = Func::GetAdjointDerivative;
-    guard(c, f, |i| {
-        let args = ((unknowns, nUnknowns), (knowns, nKnowns), (seed, nSeed), (sensitivity, nSensitivity));
-        match derivative_args(i, "fmi3GetAdjointDerivative", args.0, args.1, args.2, args.3) {
-            Ok((u, k, s, out)) => match check_derivative_counts(i, f, (u, nSeed), (k, nSensitivity)) {
-                Ok(()) => i.get_adjoint_derivative(u, k, s, out),
-                Err(st) => st,
-            },
-            Err(st) => st,
-        }
-    })
-}
+derivative_fn!(
+    fmi3GetDirectionalDerivative,
+    Func::GetDirectionalDerivative,
+    get_directional_derivative,
+    seed_over_knowns = true
+);
+derivative_fn!(fmi3GetAdjointDerivative, Func::GetAdjointDerivative, get_adjoint_derivative, seed_over_knowns = false);

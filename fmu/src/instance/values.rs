@@ -227,6 +227,42 @@ range; check them)",
         }
     }
 
+    /// The check pass of a setter: the phase, then every value (a known row of type `ty`,
+    /// settable now, and `bad(func, variable, value)` = `None`), the problems logged one by one;
+    /// nothing is set. Ok: the table, for the pass that takes the values. Two passes over the
+    /// caller's arrays, nothing allocated per value: check all, then take all (or nothing).
+    fn check_settable<T>(
+        &mut self,
+        func: Func,
+        ty: Type,
+        rows: Rows<'_>,
+        values: &[T],
+        bad: impl Fn(&str, &Variable, &T) -> Option<String>,
+    ) -> Result<Arc<[Variable]>, Status> {
+        self.require(func)?;
+        let f = self.name(func);
+        let vars = Arc::clone(&self.vars);
+        let mut problems = 0;
+        for (row, val) in rows.zip(values) {
+            let checked = self.lookup(&vars, f, row, ty).and_then(|r| self.settable(f, &vars[r]).map(|_| &vars[r]));
+            let p = match checked {
+                Ok(v) => match bad(f, v, val) {
+                    Some(p) => p,
+                    None => continue,
+                },
+                Err(e) => e,
+            };
+            if self.problem(f, &mut problems, p) {
+                break;
+            }
+        }
+        if problems > 0 {
+            Err(Status::Error)
+        } else {
+            Ok(vars)
+        }
+    }
+
     /// All values are checked first; if any is refused none is taken.
     /// `values[k]` for the k-th row of `vrs` (FMI 3.0: arrays flattened; the C layer checks
     /// that the counts agree).
@@ -236,29 +272,13 @@ range; check them)",
     }
 
     fn set_real_rows(&mut self, rows: Rows<'_>, values: &[f64]) -> Status {
-        if let Err(s) = self.require(Func::SetReal) {
-            return s;
-        }
-        let f = self.name(Func::SetReal);
-        // Two passes over the caller's arrays, nothing allocated per value: check all, then take
-        // all (or nothing).
-        let vars = Arc::clone(&self.vars);
-        let mut problems = 0;
-        for (row, val) in rows.clone().zip(values) {
-            let p =
-                match self.lookup(&vars, f, row, Type::Real).and_then(|r| self.settable(f, &vars[r]).map(|_| &vars[r]))
-                {
-                    Ok(v) if !val.is_finite() => format!("{f}: value {val:?} for {} is not finite", fmt_vr(v)),
-                    Ok(_) => continue,
-                    Err(e) => e,
-                };
-            if self.problem(f, &mut problems, p) {
-                break;
-            }
-        }
-        if problems > 0 {
-            return Status::Error;
-        }
+        let finite = |f: &str, v: &Variable, val: &f64| {
+            (!val.is_finite()).then(|| format!("{f}: value {val:?} for {} is not finite", fmt_vr(v)))
+        };
+        let vars = match self.check_settable(Func::SetReal, Type::Real, rows.clone(), values, finite) {
+            Ok(vars) => vars,
+            Err(s) => return s,
+        };
         let mut params_changed = false;
         for (row, val) in rows.zip(values) {
             let (Ok(row), val) = (row, *val) else { continue };
@@ -307,33 +327,19 @@ range; check them)",
     }
 
     fn set_integer_rows(&mut self, rows: Rows<'_>, values: &[i32]) -> Status {
-        if let Err(s) = self.require(Func::SetInteger) {
-            return s;
-        }
-        let f = self.name(Func::SetInteger);
-        let vars = Arc::clone(&self.vars);
-        let mut problems = 0;
-        for (row, val) in rows.clone().zip(values) {
-            let p = match self
-                .lookup(&vars, f, row, Type::Integer)
-                .and_then(|r| self.settable(f, &vars[r]).map(|_| &vars[r]))
-            {
-                Ok(v) if v.field == Field::Mode && *val != 0 && *val != 1 => {
-                    format!("{f}: mode = {val} refused (0 = torque input, 1 = velocity control)")
-                }
-                Ok(v) if v.field == Field::MaxInternalSteps && *val < 1 => {
-                    format!("{f}: max_internal_steps = {val} refused (must be >= 1)")
-                }
-                Ok(_) => continue,
-                Err(e) => e,
-            };
-            if self.problem(f, &mut problems, p) {
-                break;
+        let admissible = |f: &str, v: &Variable, val: &i32| match v.field {
+            Field::Mode if *val != 0 && *val != 1 => {
+                Some(format!("{f}: mode = {val} refused (0 = torque input, 1 = velocity control)"))
             }
-        }
-        if problems > 0 {
-            return Status::Error;
-        }
+            Field::MaxInternalSteps if *val < 1 => {
+                Some(format!("{f}: max_internal_steps = {val} refused (must be >= 1)"))
+            }
+            _ => None,
+        };
+        let vars = match self.check_settable(Func::SetInteger, Type::Integer, rows.clone(), values, admissible) {
+            Ok(vars) => vars,
+            Err(s) => return s,
+        };
         // Nothing set (nvr = 0, e.g. in StepComplete): the state must stay as it is.
         let mut changed = false;
         for (row, val) in rows.zip(values) {

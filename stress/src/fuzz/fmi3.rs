@@ -8,7 +8,7 @@
 //! types the FMU has no variables of, clocks, a wrong `nValues`) must be fmi3Error and change
 //! nothing: every value reads back as before.
 
-use super::report::{Finding, Report};
+use super::report::Report;
 use crate::harness::{callbacks, guid, status_name, LogSink};
 use c3p_fmu::fmi2_types::*;
 use c3p_fmu::fmi3_types::*;
@@ -108,14 +108,7 @@ impl Differential {
     }
 
     fn finding(&mut self, kind: &str, detail: String) {
-        let call = self.report.calls;
-        let e = self.report.findings.entry(kind.to_string()).or_insert(Finding {
-            kind: kind.to_string(),
-            first_call: call,
-            detail,
-            count: 0,
-        });
-        e.count += 1;
+        self.report.finding(kind, detail);
     }
 
     /// Counts one call on both sides and checks that they agree (and that an fmi3Error was

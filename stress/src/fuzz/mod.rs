@@ -89,14 +89,7 @@ impl Fuzzer {
     }
 
     fn finding(&mut self, kind: &str, detail: String) {
-        let call = self.report.calls;
-        let e = self.report.findings.entry(kind.to_string()).or_insert(Finding {
-            kind: kind.to_string(),
-            first_call: call,
-            detail,
-            count: 0,
-        });
-        e.count += 1;
+        self.report.finding(kind, detail);
     }
 
     /// Runs `n` random calls, then frees everything.

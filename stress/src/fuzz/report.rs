@@ -37,6 +37,18 @@ pub struct Report {
 }
 
 impl Report {
+    /// Records a finding of `kind` (deduplicated; the first occurrence's detail is kept).
+    pub fn finding(&mut self, kind: &str, detail: String) {
+        let call = self.calls;
+        let e = self.findings.entry(kind.to_string()).or_insert(Finding {
+            kind: kind.to_string(),
+            first_call: call,
+            detail,
+            count: 0,
+        });
+        e.count += 1;
+    }
+
     pub fn status_count(&self, status: &str) -> u64 {
         self.statuses.iter().filter(|((_, s), _)| *s == status).map(|(_, n)| n).sum()
     }

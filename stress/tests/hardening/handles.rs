@@ -8,7 +8,6 @@ use c3p_stress::harness::Fmu;
 use std::os::raw::{c_char, c_void};
 use std::ptr::null_mut;
 
-
 extern "C" {
     fn mmap(addr: *mut c_void, len: usize, prot: i32, flags: i32, fd: i32, off: i64) -> *mut c_void;
     fn munmap(addr: *mut c_void, len: usize) -> i32;

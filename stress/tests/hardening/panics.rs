@@ -3,7 +3,6 @@
 use super::common::{in_child, initialized, text};
 use c3p_fmu::fmi2_types::*;
 
-
 #[test]
 fn a_caught_panic_goes_to_the_fmu_log_not_to_stderr() {
     if let Err(out) = in_child(module_path!(), "a_caught_panic_goes_to_the_fmu_log_not_to_stderr") {

@@ -6,7 +6,6 @@ use c3p_fmu::fmi2_types::*;
 use c3p_loader::fmi2::Api;
 use c3p_stress::harness::{vr, Fmu};
 
-
 /// (name, min, max) of every Real parameter as modelDescription.xml declares it.
 fn declared_ranges() -> Vec<(String, Option<f64>, Option<f64>)> {
     let xml = c3p_fmu::model_description_xml();
@@ -21,7 +20,11 @@ fn declared_ranges() -> Vec<(String, Option<f64>, Option<f64>)> {
             let real = lines.next().unwrap();
             if real.contains("<Real") {
                 let n = attr(l, "name").unwrap();
-                out.push((n, attr(real, "min").map(|x| x.parse().unwrap()), attr(real, "max").map(|x| x.parse().unwrap())));
+                out.push((
+                    n,
+                    attr(real, "min").map(|x| x.parse().unwrap()),
+                    attr(real, "max").map(|x| x.parse().unwrap()),
+                ));
             }
         }
     }

@@ -5,7 +5,6 @@ use super::common::text;
 use c3p_loader::built_cdylib;
 use std::process::Command;
 
-
 fn valgrind_available() -> bool {
     Command::new("valgrind").arg("--version").output().map(|o| o.status.success()).unwrap_or(false)
 }
@@ -31,7 +30,8 @@ fn reloading_the_library_500_times_keeps_memory_flat() {
         panic!("the cdylib libc3p_fmu.so is not built next to the test binary");
     };
     let (o, _) = reload(&["--cycles", "500", "--lib", &lib], false);
-    let field = |k: &str| -> i64 { o.split(k).nth(1).and_then(|r| r.split_whitespace().next()).unwrap().parse().unwrap() };
+    let field =
+        |k: &str| -> i64 { o.split(k).nth(1).and_then(|r| r.split_whitespace().next()).unwrap().parse().unwrap() };
     let (first, last) = (field("first="), field("last="));
     println!("{o}");
     assert!(last - first < 2048, "RSS grew by {} KB over 450 reloads: {o}", last - first);

@@ -7,7 +7,6 @@ use c3p_loader::fmi2::Api;
 use c3p_stress::harness::{callbacks, guid, LogSink};
 use std::os::raw::{c_char, c_void};
 
-
 /// A logger that holds the first `fmi2DoStep` call (at its trace line) until released, so that
 /// another thread's call on the same instance is made while the first is inside the FMU.
 struct Gate {
@@ -57,7 +56,14 @@ fn gated_instance(
     // SAFETY: same ABI argument as harness::callbacks (x86-64 SysV).
     cb.logger = Some(unsafe {
         std::mem::transmute::<
-            unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, *const c_char),
+            unsafe extern "C" fn(
+                fmi2ComponentEnvironment,
+                fmi2String,
+                fmi2Status,
+                fmi2String,
+                fmi2String,
+                *const c_char,
+            ),
             unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
         >(gate_logger)
     });

@@ -5,7 +5,6 @@ use super::common::initialized;
 use c3p_fmu::fmi2_types::*;
 use c3p_stress::harness::{vrs, Fmu};
 
-
 fn run_mode1(params: &[(&str, f64)], v_ref: [f64; 3], steps: usize, dt: f64) -> (Fmu, Vec<String>) {
     let mut f = initialized(1, params);
     assert_eq!(f.set_real(&vrs(&["v_ref[1]", "v_ref[2]", "v_ref[3]"]), &v_ref), FMI2_OK);
