@@ -1,6 +1,7 @@
 //! Writers of `modelDescription.xml` and `documentation/index.html`, both from the variable
 //! table, and the GUID (a hash of the table and of the generated equations).
 
+use crate::func::Version;
 use crate::structure;
 use crate::variables::{index_in, states, table, Causality, Field, Type, Variable, LOG_CATEGORIES, UNITS};
 use c3p_generated::{DESCRIPTION_HASH, MODEL_HASH, N_CASTERS};
@@ -9,9 +10,9 @@ use std::fmt::Write;
 use std::sync::OnceLock;
 
 pub const MODEL_IDENTIFIER: &str = "C3P";
-const VERSION: &str = env!("CARGO_PKG_VERSION");
+pub(crate) const VERSION: &str = env!("CARGO_PKG_VERSION");
 
-fn esc(s: &str) -> String {
+pub(crate) fn esc(s: &str) -> String {
     let mut o = String::with_capacity(s.len());
     for ch in s.chars() {
         match ch {
@@ -27,7 +28,7 @@ fn esc(s: &str) -> String {
 }
 
 /// Shortest round-trip decimal of an f64 (valid xs:double).
-fn num(v: f64) -> String {
+pub(crate) fn num(v: f64) -> String {
     format!("{v:?}")
 }
 
@@ -131,7 +132,7 @@ fn variables_and_structure_xml_of(vars: &[Variable]) -> String {
     o
 }
 
-fn units_xml() -> String {
+pub(crate) fn units_xml() -> String {
     let mut o = String::from("  <UnitDefinitions>\n");
     for u in UNITS {
         let mut base = String::new();
@@ -185,19 +186,39 @@ fn compute_guid() -> String {
     g
 }
 
+/// `<LogCategories>` and `<DefaultExperiment>`, the same in both FMI versions.
+pub(crate) fn log_categories_and_experiment_xml() -> String {
+    let mut o = String::from("  <LogCategories>\n");
+    for (n, d) in LOG_CATEGORIES {
+        let _ = writeln!(o, "    <Category name=\"{}\" description=\"{}\"/>", esc(n), esc(d));
+    }
+    o.push_str("  </LogCategories>\n");
+    o.push_str("  <DefaultExperiment startTime=\"0.0\" stopTime=\"10.0\" stepSize=\"0.01\"/>\n");
+    o
+}
+
+/// The model's one-line description and the generating tool (attributes of both versions'
+/// root element).
+pub(crate) fn description_attributes() -> String {
+    format!(
+        "description=\"C3P holonomic platform with {N_CASTERS} actively driven off-centred caster wheels \
+(El-Shenawy, Wagner, Badreddin, ICINCO 2007): constrained Lagrangian dynamics, mode 0 torque input, mode 1 \
+PI velocity loop with damped inverse dynamics\" \
+version=\"{VERSION}\" generationTool=\"c3p-fmu {VERSION} (modelgen equations {MODEL_HASH})\" \
+variableNamingConvention=\"structured\""
+    )
+}
+
 /// The complete `modelDescription.xml`.
 pub fn model_description_xml() -> String {
     let mut o = String::new();
     o.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     let _ = writeln!(
         o,
-        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{MODEL_IDENTIFIER}\" guid=\"{}\" \
-description=\"C3P holonomic platform with {N_CASTERS} actively driven off-centred caster wheels \
-(El-Shenawy, Wagner, Badreddin, ICINCO 2007): constrained Lagrangian dynamics, mode 0 torque input, mode 1 \
-PI velocity loop with damped inverse dynamics\" \
-version=\"{VERSION}\" generationTool=\"c3p-fmu {VERSION} (modelgen equations {MODEL_HASH})\" \
-variableNamingConvention=\"structured\" numberOfEventIndicators=\"0\">",
-        guid()
+        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"{MODEL_IDENTIFIER}\" guid=\"{}\" {} \
+numberOfEventIndicators=\"0\">",
+        guid(),
+        description_attributes()
     );
     let _ = writeln!(
         o,
@@ -215,12 +236,7 @@ canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSer
 providesDirectionalDerivative=\"true\"/>"
     );
     o.push_str(&units_xml());
-    o.push_str("  <LogCategories>\n");
-    for (n, d) in LOG_CATEGORIES {
-        let _ = writeln!(o, "    <Category name=\"{}\" description=\"{}\"/>", esc(n), esc(d));
-    }
-    o.push_str("  </LogCategories>\n");
-    o.push_str("  <DefaultExperiment startTime=\"0.0\" stopTime=\"10.0\" stepSize=\"0.01\"/>\n");
+    o.push_str(&log_categories_and_experiment_xml());
     o.push_str(&variables_and_structure_xml());
     o.push_str("</fmiModelDescription>\n");
     o
@@ -286,20 +302,34 @@ fn fill(fragment: &str) -> String {
 }
 
 /// `documentation/index.html`: the model, the conventions, the variable table, the errata of
-/// [P] and the FMI behaviour, one self-contained file (inline CSS, no scripts).
+/// \[P\] and the FMI behaviour, one self-contained file (inline CSS, no scripts).
 pub fn documentation_html() -> String {
+    documentation_html_for(Version::Fmi2)
+}
+
+/// The documentation page of `C3P.fmu` (FMI 2.0) or `C3P3.fmu` (FMI 3.0): the same text, the
+/// title and identification of that FMU, and in both the table of FMI 2.0 and FMI 3.0 names.
+pub fn documentation_html_for(version: Version) -> String {
+    let (title, id) = match version {
+        Version::Fmi2 => {
+            ("C3P.fmu &mdash; FMI 2.0 Co-Simulation and Model Exchange", format!("guid <code>{}</code>", guid()))
+        }
+        Version::Fmi3 => (
+            "C3P3.fmu &mdash; FMI 3.0 Co-Simulation and Model Exchange",
+            format!("instantiationToken <code>{}</code>", crate::description3::instantiation_token()),
+        ),
+    };
     let mut o = String::new();
     o.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>C3P FMU</title>\n");
     let _ = writeln!(o, "<style>\n{CSS}</style>");
-    o.push_str("</head>\n<body>\n<h1>C3P &mdash; FMI 2.0 Co-Simulation FMU</h1>\n");
+    let _ = writeln!(o, "</head>\n<body>\n<h1>{title}</h1>");
     let _ = writeln!(
         o,
         "<p>Holonomic platform with {N_CASTERS} actively driven off-centred caster wheels, after El-Shenawy, \
 Wagner, Badreddin, <i>Kinematics and dynamics analysis for a holonomic wheeled mobile robot</i>, ICINCO 2007 \
 (<b>[P]</b>). Mode 0: wheel torques in; mode 1: the PI velocity loop with damped inverse dynamics inside the FMU.</p>\n\
-<p class=\"meta\">modelIdentifier <code>{MODEL_IDENTIFIER}</code>, version {VERSION}, guid <code>{}</code>, \
+<p class=\"meta\">modelIdentifier <code>{MODEL_IDENTIFIER}</code>, version {VERSION}, {id}, \
 generated equations <code>{}</code>, robot description <code>{}</code>.</p>",
-        guid(),
         esc(MODEL_HASH),
         esc(DESCRIPTION_HASH)
     );
@@ -307,7 +337,7 @@ generated equations <code>{}</code>, robot description <code>{}</code>.</p>",
         "<nav><b>Contents</b><ol>\
 <li><a href=\"#model\">The model</a></li>\
 <li><a href=\"#conventions\">Conventions</a></li>\
-<li><a href=\"#variables\">Variables</a></li>\
+<li><a href=\"#variables\">Variables</a> (<a href=\"#fmi3-names\">FMI 2.0 and FMI 3.0 names</a>)</li>\
 <li><a href=\"#errata\">Errata and gaps of [P]</a></li>\
 <li><a href=\"#fmi\">FMI behaviour</a></li>\
 <li><a href=\"#log\">Log categories</a></li>\
@@ -338,6 +368,7 @@ generated equations <code>{}</code>, robot description <code>{}</code>.</p>",
         );
     }
     o.push_str("</table>\n");
+    o.push_str(&fmi3_names_html());
     o.push_str(&fill(ERRATA_HTML));
     o.push_str(&fill(FMI_HTML));
     o.push_str("<h2 id=\"log\">6. Log categories</h2>\n<ul>\n");
@@ -345,6 +376,35 @@ generated equations <code>{}</code>, robot description <code>{}</code>.</p>",
         let _ = writeln!(o, "<li><code>{}</code>: {}</li>", esc(n), esc(d));
     }
     o.push_str("</ul>\n</body>\n</html>\n");
+    o
+}
+
+/// The table FMI 2.0 name ↔ FMI 3.0 name (`C3P.fmu` ↔ `C3P3.fmu`), from the FMI 3.0 view of the
+/// table ([`crate::variables3`]).
+fn fmi3_names_html() -> String {
+    let t = crate::variables3::build();
+    let mut o = String::from(
+        "<h3 id=\"fmi3-names\">FMI 2.0 and FMI 3.0 names</h3>\n<p><code>C3P3.fmu</code> (FMI 3.0) has the same \
+variables as <code>C3P.fmu</code>, with other names: an FMI 3.0 array has one unit, so the per-caster groups are \
+<code>Float64</code> arrays of dimension N and the platform quantities, which mix m and rad, are scalars named by \
+component. Value reference 0 of C3P3.fmu is <code>time</code>; <code>v_body[3]</code> is <code>phi_dot</code>.</p>\n\
+<table>\n<tr><th>FMI 3.0 name</th><th>vr (FMI 3.0)</th><th>type</th><th>dimension</th><th>FMI 2.0 name(s)</th></tr>\n",
+    );
+    for v in &t.vars {
+        let e = v.first(&t);
+        let dim = v.dimension.map(|n| n.to_string()).unwrap_or_default();
+        let fmi2: Vec<String> =
+            v.fmi2_names.iter().filter(|n| !n.is_empty()).map(|n| format!("<code>{}</code>", esc(n))).collect();
+        let _ = writeln!(
+            o,
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{dim}</td><td>{}</td></tr>",
+            esc(&v.name),
+            v.vr,
+            e.ty.name(Version::Fmi3),
+            if fmi2.is_empty() { "(none)".to_string() } else { fmi2.join(", ") }
+        );
+    }
+    o.push_str("</table>\n");
     o
 }
 

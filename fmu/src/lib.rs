@@ -34,11 +34,18 @@
 // Index loops read like the maths in the small dense linear algebra.
 #![allow(clippy::needless_range_loop)]
 
+#[macro_use]
+mod c_macros;
+pub mod c_layer;
 pub mod control;
 pub mod description;
+pub mod description3;
 pub mod ffi;
 pub mod ffi_me;
 pub mod fmi2_types;
+pub mod fmi3;
+pub mod fmi3_types;
+pub mod func;
 pub mod instance;
 pub mod jacobian;
 pub mod linalg;
@@ -50,5 +57,6 @@ pub mod solver;
 pub mod state_bytes;
 pub mod structure;
 pub mod variables;
+pub mod variables3;
 
-pub use description::{documentation_html, guid, model_description_xml};
+pub use description::{documentation_html, documentation_html_for, guid, model_description_xml};

@@ -21,12 +21,13 @@
 //! kind) rather than aborting, and the instance concerned is replaced, so one bug does not
 //! mask the others.
 //!
-//! Files: `calls.rs` holds the table of the functions driven (name, weight, how a call is made;
-//! another FMI version adds a table of its own) and the calls on an instance, `shadow.rs` the
+//! Files: `calls.rs` holds the table of the functions driven (name, weight, how a call is made),
+//! `fmi3.rs` drives the FMI 3.0 table against it (differentially, same library) and the calls on an instance, `shadow.rs` the
 //! model of the instance state, `values.rs`, `states.rs` and `step.rs` the calls that need most
 //! arguments, `report.rs` what a run found.
 
 mod calls;
+pub mod fmi3;
 mod report;
 mod shadow;
 mod states;
@@ -88,14 +89,7 @@ impl Fuzzer {
     }
 
     fn finding(&mut self, kind: &str, detail: String) {
-        let call = self.report.calls;
-        let e = self.report.findings.entry(kind.to_string()).or_insert(Finding {
-            kind: kind.to_string(),
-            first_call: call,
-            detail,
-            count: 0,
-        });
-        e.count += 1;
+        self.report.finding(kind, detail);
     }
 
     /// Runs `n` random calls, then frees everything.
