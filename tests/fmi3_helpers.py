@@ -16,7 +16,8 @@ from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
-from fmu_helpers import OUT_SCALAR, OUT_VEC, call_status, OK, ERROR
+from fmu_helpers import OUT_SCALAR, OUT_VEC, call_status, outputs_of, OK, ERROR
+from me_helpers import ContinuousStates
 from reference.params import Params
 
 # FMI 2.0 platform vector (x, y, phi components) -> FMI 3.0 scalars
@@ -132,7 +133,7 @@ def from2(values: dict) -> dict:
     return out
 
 
-class Instance3:
+class Instance3(ContinuousStates):
     """One instance of C3P3.fmu, Co-Simulation (FMU3Slave) or Model Exchange (FMU3Model), with a
     log list [(status, category, message)] and the interface of fmu_helpers.Instance."""
 
@@ -225,14 +226,7 @@ class Instance3:
     def outputs(self) -> dict:
         """The outputs as fmu_helpers.Instance.outputs() gives them (FMI 2.0 keys, vectors as
         arrays), from one fmi3GetFloat64 call over arrays and scalars."""
-        names = list(OUT_SCALAR) + [f"{n}[{i}]" for n in OUT_VEC for i in (1, 2, 3)]
-        vals = self.get(names)
-        out = {n: vals[k] for k, n in enumerate(OUT_SCALAR)}
-        j = len(OUT_SCALAR)
-        for n in OUT_VEC:
-            out[n] = vals[j:j + 3]
-            j += 3
-        return out
+        return outputs_of(self.get)
 
     # ------------------------------------------------------------------ life cycle
     def initialize(self, params: dict | None = None, inputs: dict | None = None,
@@ -267,24 +261,8 @@ class Instance3:
                                                    *[byref(f) for f in flags], byref(last)))
         return st, last.value
 
-    # ME
-    def set_x(self, x):
-        arr = (c_double * self.nx)(*[float(v) for v in x])
-        self.s.setContinuousStates(arr, self.nx)
-
-    def get_x(self):
-        arr = (c_double * self.nx)()
-        self.s.getContinuousStates(arr, self.nx)
-        return np.array(arr[:])
-
-    def get_dx(self):
-        arr = (c_double * self.nx)()
-        self.s.getContinuousStateDerivatives(arr, self.nx)
-        return np.array(arr[:])
-
-    def set_time(self, t):
-        self.s.setTime(t)
-        self.t = t
+    # ME: set_x, get_x, get_dx, set_time of me_helpers.ContinuousStates
+    DERIVATIVES = "getContinuousStateDerivatives"
 
     # derivatives, by whole FMI 3.0 variables (nSeed / nSensitivity = element counts)
     def dd(self, unknowns, knowns, seed):

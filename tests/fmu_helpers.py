@@ -78,31 +78,38 @@ def _dispatch(env, instance_name, status, category, message):
 _LOGGER_C = fmi2CallbackLoggerTYPE(_dispatch)
 
 
-class Instance:
-    def __init__(self, fmu: Fmu, name: str = "c3p", logging: bool = True):
-        self.fmu = fmu
-        self.log: list[tuple[int, str, str]] = []   # (status, category, message)
-        self._key = _NEXT_KEY[0]
-        _NEXT_KEY[0] += 1
-        _LOG_TARGETS[self._key] = self.log
-        cb = fmi2CallbackFunctions()
-        cb.logger = _LOGGER_C
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        cb.componentEnvironment = self._key
-        addLoggerProxy(byref(cb))
-        self._cb = cb
-        md = fmu.md
-        self.s = FMU2Slave(
-            guid=md.guid,
-            unzipDirectory=fmu.dir,
-            modelIdentifier=md.coSimulation.modelIdentifier,
-            instanceName=name,
-        )
-        self.s.instantiate(loggingOn=logging, callbacks=cb)
-        self.t = 0.0
+def logging_callbacks(inst):
+    """fmi2CallbackFunctions whose logger appends (status, category, message) to `inst.log`
+    (kept on `inst`, so that they outlive the instance's calls)."""
+    inst.log = []
+    inst._key = _NEXT_KEY[0]
+    _NEXT_KEY[0] += 1
+    _LOG_TARGETS[inst._key] = inst.log
+    cb = fmi2CallbackFunctions()
+    cb.logger = _LOGGER_C
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    cb.componentEnvironment = inst._key
+    addLoggerProxy(byref(cb))
+    inst._cb = cb
+    return cb
 
-    # ------------------------------------------------------------------ values
+
+def outputs_of(get) -> dict:
+    """The outputs by FMI 2.0 name (vectors as arrays), read in one call of `get(names)`."""
+    names = list(OUT_SCALAR) + [f"{n}[{i}]" for n in OUT_VEC for i in (1, 2, 3)]
+    vals = get(names)
+    out = {n: vals[k] for k, n in enumerate(OUT_SCALAR)}
+    j = len(OUT_SCALAR)
+    for n in OUT_VEC:
+        out[n] = vals[j:j + 3]
+        j += 3
+    return out
+
+
+class Values:
+    """Values by FMI 2.0 name of an fmpy FMU2Slave or FMU2Model `self.s` (`self.fmu`: Fmu)."""
+
     def vr(self, names):
         return [self.fmu.vr[n] for n in names]
 
@@ -110,8 +117,7 @@ class Instance:
         values = expand(values)
         reals, ints = {}, {}
         for k, v in values.items():
-            t = self.fmu.vars[k].type
-            (ints if t == "Integer" else reals)[k] = v
+            (ints if self.fmu.vars[k].type == "Integer" else reals)[k] = v
         if reals:
             self.s.setReal(self.vr(reals), [float(x) for x in reals.values()])
         if ints:
@@ -127,14 +133,22 @@ class Instance:
         return float(self.get([name])[0])
 
     def outputs(self) -> dict:
-        names = list(OUT_SCALAR) + [f"{n}[{i}]" for n in OUT_VEC for i in (1, 2, 3)]
-        vals = self.get(names)
-        out = {n: vals[k] for k, n in enumerate(OUT_SCALAR)}
-        j = len(OUT_SCALAR)
-        for n in OUT_VEC:
-            out[n] = vals[j:j + 3]
-            j += 3
-        return out
+        return outputs_of(self.get)
+
+
+class Instance(Values):
+    def __init__(self, fmu: Fmu, name: str = "c3p", logging: bool = True):
+        self.fmu = fmu
+        cb = logging_callbacks(self)   # self.log: (status, category, message)
+        md = fmu.md
+        self.s = FMU2Slave(
+            guid=md.guid,
+            unzipDirectory=fmu.dir,
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
+        self.s.instantiate(loggingOn=logging, callbacks=cb)
+        self.t = 0.0
 
     # ------------------------------------------------------------------ life cycle
     def initialize(self, params: dict | None = None, inputs: dict | None = None,

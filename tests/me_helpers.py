@@ -37,22 +37,36 @@ def derivative_names(fmu: Fmu):
     return [u.variable.name for u in fmu.md.derivatives]
 
 
-class MeInstance:
+class ContinuousStates:
+    """The continuous states of a Model Exchange instance `self.s` (fmpy FMU2Model or FMU3Model,
+    `self.nx` states); `DERIVATIVES` names the version's derivative function."""
+    DERIVATIVES = "getDerivatives"
+
+    def set_x(self, x):
+        arr = (c_double * self.nx)(*[float(v) for v in x])
+        self.s.setContinuousStates(arr, self.nx)
+
+    def get_x(self):
+        arr = (c_double * self.nx)()
+        self.s.getContinuousStates(arr, self.nx)
+        return np.array(arr[:])
+
+    def get_dx(self):
+        arr = (c_double * self.nx)()
+        getattr(self.s, self.DERIVATIVES)(arr, self.nx)
+        return np.array(arr[:])
+
+    def set_time(self, t):
+        self.s.setTime(t)
+        self.t = t
+
+
+class MeInstance(FH.Values, ContinuousStates):
     """One ME instance of the FMU (FMU2Model) with a log list like fmu_helpers.Instance."""
 
     def __init__(self, fmu: Fmu, name: str = "c3p_me", logging: bool = True):
         self.fmu = fmu
-        self.log: list[tuple[int, str, str]] = []
-        self._key = FH._NEXT_KEY[0]
-        FH._NEXT_KEY[0] += 1
-        FH._LOG_TARGETS[self._key] = self.log
-        cb = fmi2CallbackFunctions()
-        cb.logger = FH._LOGGER_C
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        cb.componentEnvironment = self._key
-        addLoggerProxy(byref(cb))
-        self._cb = cb
+        cb = FH.logging_callbacks(self)
         md = fmu.md
         assert md.modelExchange is not None, "the FMU declares no <ModelExchange>"
         self.s = FMU2Model(guid=md.guid, unzipDirectory=fmu.dir,
@@ -60,23 +74,6 @@ class MeInstance:
         self.s.instantiate(loggingOn=logging, callbacks=cb)
         self.nx = md.numberOfContinuousStates
         self.t = 0.0
-
-    # ------------------------------------------------------------------ values
-    def vr(self, names):
-        return [self.fmu.vr[n] for n in names]
-
-    def set(self, values: dict):
-        values = expand(values)
-        reals, ints = {}, {}
-        for k, v in values.items():
-            (ints if self.fmu.vars[k].type == "Integer" else reals)[k] = v
-        if reals:
-            self.s.setReal(self.vr(reals), [float(x) for x in reals.values()])
-        if ints:
-            self.s.setInteger(self.vr(ints), [int(x) for x in ints.values()])
-
-    def get(self, names):
-        return np.array(self.s.getReal(self.vr(names)))
 
     # ------------------------------------------------------------------ life cycle
     def initialize(self, params: dict | None = None, inputs: dict | None = None, start=0.0):
@@ -95,28 +92,10 @@ class MeInstance:
         self.s.enterContinuousTimeMode()
         self.t = start
 
-    def set_x(self, x):
-        arr = (c_double * self.nx)(*[float(v) for v in x])
-        self.s.setContinuousStates(arr, self.nx)
-
-    def get_x(self):
-        arr = (c_double * self.nx)()
-        self.s.getContinuousStates(arr, self.nx)
-        return np.array(arr[:])
-
-    def get_dx(self):
-        arr = (c_double * self.nx)()
-        self.s.getDerivatives(arr, self.nx)
-        return np.array(arr[:])
-
     def nominals(self):
         arr = (c_double * self.nx)()
         self.s.getNominalsOfContinuousStates(arr, self.nx)
         return np.array(arr[:])
-
-    def set_time(self, t):
-        self.s.setTime(t)
-        self.t = t
 
     def dd(self, unknowns, knowns, seed):
         return np.array(self.s.getDirectionalDerivative(self.vr(unknowns), self.vr(knowns),

@@ -7,36 +7,24 @@ use crate::fmi2_types::*;
 use crate::func::Func;
 use crate::instance::Instance;
 
-macro_rules! getter {
-    ($name:ident, $ty:ty, $func:expr, $method:ident) => {
-        #[no_mangle]
-        pub unsafe extern "C" fn $name(
-            c: fmi2Component,
-            vr: *const fmi2ValueReference,
-            nvr: usize,
-            value: *mut $ty,
-        ) -> fmi2Status {
-            let f = stringify!($name);
-            guard(c, $func, |inst| match (slice(vr, nvr), slice_mut(value, nvr)) {
-                (Some(v), Some(out)) => $method(inst, $func, v, out),
-                (None, _) => null_arg(inst, f, "vr"),
-                (_, None) => null_arg(inst, f, "value"),
-            })
-        }
+/// A getter (`*mut`, [`slice_mut`]) or setter (`*const`, [`slice`]) of `nvr` values.
+macro_rules! value_fn {
+    (get $name:ident, $ty:ty, $func:expr, $method:ident) => {
+        value_fn!(@fn $name, *mut $ty, slice_mut, $func, $method);
     };
-}
-
-macro_rules! setter {
-    ($name:ident, $ty:ty, $func:expr, $method:ident) => {
+    (set $name:ident, $ty:ty, $func:expr, $method:ident) => {
+        value_fn!(@fn $name, *const $ty, slice, $func, $method);
+    };
+    (@fn $name:ident, $ptr:ty, $values:ident, $func:expr, $method:ident) => {
         #[no_mangle]
         pub unsafe extern "C" fn $name(
             c: fmi2Component,
             vr: *const fmi2ValueReference,
             nvr: usize,
-            value: *const $ty,
+            value: $ptr,
         ) -> fmi2Status {
             let f = stringify!($name);
-            guard(c, $func, |inst| match (slice(vr, nvr), slice(value, nvr)) {
+            guard(c, $func, |inst| match (slice(vr, nvr), $values(value, nvr)) {
                 (Some(v), Some(x)) => $method(inst, $func, v, x),
                 (None, _) => null_arg(inst, f, "vr"),
                 (_, None) => null_arg(inst, f, "value"),
@@ -62,11 +50,11 @@ fn none_of_type<T>(i: &mut Instance, func: Func, v: &[u32], _: T) -> Status {
     i.no_variables_of_type(func, v)
 }
 
-getter!(fmi2GetReal, fmi2Real, Func::GetReal, get_real);
-getter!(fmi2GetInteger, fmi2Integer, Func::GetInteger, get_integer);
-getter!(fmi2GetBoolean, fmi2Boolean, Func::GetBoolean, none_of_type);
-getter!(fmi2GetString, fmi2String, Func::GetString, none_of_type);
-setter!(fmi2SetReal, fmi2Real, Func::SetReal, set_real);
-setter!(fmi2SetInteger, fmi2Integer, Func::SetInteger, set_integer);
-setter!(fmi2SetBoolean, fmi2Boolean, Func::SetBoolean, none_of_type);
-setter!(fmi2SetString, fmi2String, Func::SetString, none_of_type);
+value_fn!(get fmi2GetReal, fmi2Real, Func::GetReal, get_real);
+value_fn!(get fmi2GetInteger, fmi2Integer, Func::GetInteger, get_integer);
+value_fn!(get fmi2GetBoolean, fmi2Boolean, Func::GetBoolean, none_of_type);
+value_fn!(get fmi2GetString, fmi2String, Func::GetString, none_of_type);
+value_fn!(set fmi2SetReal, fmi2Real, Func::SetReal, set_real);
+value_fn!(set fmi2SetInteger, fmi2Integer, Func::SetInteger, set_integer);
+value_fn!(set fmi2SetBoolean, fmi2Boolean, Func::SetBoolean, none_of_type);
+value_fn!(set fmi2SetString, fmi2String, Func::SetString, none_of_type);

@@ -10,41 +10,26 @@ use crate::func::Func;
 
 // Getting and setting values: Float64 and Int32 through the instance, every other type refused.
 
-macro_rules! getter {
-    ($name:ident, $ty:ty, $func:expr, $method:ident) => {
-        #[no_mangle]
-        pub unsafe extern "C" fn $name(
-            c: fmi3Instance,
-            vr: *const fmi3ValueReference,
-            nvr: usize,
-            values: *mut $ty,
-            nValues: usize,
-        ) -> fmi3Status {
-            let f = stringify!($name);
-            guard(c, $func, |inst| match (slice(vr, nvr), slice_mut(values, nValues)) {
-                (Some(v), Some(out)) => match check_n_values(inst, $func, v, nValues) {
-                    Ok(()) => inst.$method(v, out),
-                    Err(s) => s,
-                },
-                (None, _) => null_arg(inst, f, "valueReferences"),
-                (_, None) => null_arg(inst, f, "values"),
-            })
-        }
+/// A getter (`*mut`, [`slice_mut`]) or setter (`*const`, [`slice`]) of values through the
+/// instance; `nValues` must count the elements the value references address.
+macro_rules! value_fn {
+    (get $name:ident, $ty:ty, $func:expr, $method:ident) => {
+        value_fn!(@fn $name, *mut $ty, slice_mut, $func, $method);
     };
-}
-
-macro_rules! setter {
-    ($name:ident, $ty:ty, $func:expr, $method:ident) => {
+    (set $name:ident, $ty:ty, $func:expr, $method:ident) => {
+        value_fn!(@fn $name, *const $ty, slice, $func, $method);
+    };
+    (@fn $name:ident, $ptr:ty, $values:ident, $func:expr, $method:ident) => {
         #[no_mangle]
         pub unsafe extern "C" fn $name(
             c: fmi3Instance,
             vr: *const fmi3ValueReference,
             nvr: usize,
-            values: *const $ty,
+            values: $ptr,
             nValues: usize,
         ) -> fmi3Status {
             let f = stringify!($name);
-            guard(c, $func, |inst| match (slice(vr, nvr), slice(values, nValues)) {
+            guard(c, $func, |inst| match (slice(vr, nvr), $values(values, nValues)) {
                 (Some(v), Some(x)) => match check_n_values(inst, $func, v, nValues) {
                     Ok(()) => inst.$method(v, x),
                     Err(s) => s,
@@ -75,10 +60,10 @@ macro_rules! none_of_type {
     };
 }
 
-getter!(fmi3GetFloat64, fmi3Float64, Func::GetReal, get_real);
-getter!(fmi3GetInt32, fmi3Int32, Func::GetInteger, get_integer);
-setter!(fmi3SetFloat64, fmi3Float64, Func::SetReal, set_real);
-setter!(fmi3SetInt32, fmi3Int32, Func::SetInteger, set_integer);
+value_fn!(get fmi3GetFloat64, fmi3Float64, Func::GetReal, get_real);
+value_fn!(get fmi3GetInt32, fmi3Int32, Func::GetInteger, get_integer);
+value_fn!(set fmi3SetFloat64, fmi3Float64, Func::SetReal, set_real);
+value_fn!(set fmi3SetInt32, fmi3Int32, Func::SetInteger, set_integer);
 
 none_of_type!(fmi3GetFloat32, Func::GetFloat32, values: *mut fmi3Float32, nValues: usize);
 none_of_type!(fmi3GetInt8, Func::GetInt8, values: *mut fmi3Int8, nValues: usize);

@@ -72,56 +72,63 @@ impl Instance {
     /// `values[k]` for the k-th row of `vrs` (FMI 3.0: arrays flattened; the C layer checks
     /// that the counts agree).
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Status {
-        let rows = self.rows(vrs);
-        self.get_real_rows(rows, values)
-    }
-
-    fn get_real_rows(&mut self, rows: Rows<'_>, values: &mut [f64]) -> Status {
-        if let Err(s) = self.require(Func::GetReal) {
-            return s;
-        }
-        let f = self.name(Func::GetReal);
-        let vars = Arc::clone(&self.vars);
-        let mut problems = 0;
-        for (row, out) in rows.zip(values.iter_mut()) {
-            let v = match self.lookup(&vars, f, row, Type::Real) {
-                Ok(r) => &vars[r],
-                Err(e) => {
-                    if self.problem(f, &mut problems, e) {
-                        break;
-                    }
-                    continue;
-                }
-            };
-            *out = match v.causality {
-                Causality::Independent => self.core.t,
-                Causality::Parameter => variables::real_param(&self.core.params, v.field).unwrap_or(f64::NAN),
+        self.get_values(Func::GetReal, Type::Real, vrs, values, |inst, f, v| {
+            let x = match v.causality {
+                Causality::Independent => inst.core.t,
+                Causality::Parameter => variables::real_param(&inst.core.params, v.field).unwrap_or(f64::NAN),
                 Causality::Input => match v.field {
-                    Field::Tau(i) => self.core.inputs.tau[i],
-                    Field::VRef(k) => self.core.inputs.v_ref[k],
-                    Field::ARef(k) => self.core.inputs.a_ref[k],
+                    Field::Tau(i) => inst.core.inputs.tau[i],
+                    Field::VRef(k) => inst.core.inputs.v_ref[k],
+                    Field::ARef(k) => inst.core.inputs.a_ref[k],
                     _ => f64::NAN,
                 },
                 Causality::Output | Causality::Local => match v.field {
-                    Field::Alpha(_) => variables::real_param(&self.core.params, v.field).unwrap_or(f64::NAN),
-                    field => {
-                        let o = self.outputs();
-                        let x = variables::output_value(&o, field).unwrap_or(f64::NAN);
-                        if !x.is_finite() {
-                            let e = format!(
-                                "{f}: {} = {x:?} is not finite at t = {:?} (parameters or inputs out of the model's \
-range; check them)",
-                                fmt_vr(v),
-                                self.core.t
-                            );
-                            if self.problem(f, &mut problems, e) {
-                                break;
-                            }
-                        }
-                        x
-                    }
+                    Field::Alpha(_) => variables::real_param(&inst.core.params, v.field).unwrap_or(f64::NAN),
+                    field => variables::output_value(&inst.outputs(), field).unwrap_or(f64::NAN),
                 },
             };
+            let problem = (!x.is_finite()).then(|| {
+                format!(
+                    "{f}: {} = {x:?} is not finite at t = {:?} (parameters or inputs out of the model's range; check them)",
+                    fmt_vr(v),
+                    inst.core.t
+                )
+            });
+            (x, problem)
+        })
+    }
+
+    /// The read pass of a getter: the phase, then per row its value by `read(instance, func,
+    /// variable)` (with a problem to log, if any), at most [`MAX_PROBLEMS_LOGGED`] logged.
+    fn get_values<T>(
+        &mut self,
+        func: Func,
+        ty: Type,
+        vrs: &[u32],
+        values: &mut [T],
+        mut read: impl FnMut(&mut Self, &str, &Variable) -> (T, Option<String>),
+    ) -> Status {
+        if let Err(s) = self.require(func) {
+            return s;
+        }
+        let f = self.name(func);
+        let rows = self.rows(vrs);
+        let vars = Arc::clone(&self.vars);
+        let mut problems = 0;
+        for (row, out) in rows.zip(values.iter_mut()) {
+            let problem = match self.lookup(&vars, f, row, ty) {
+                Ok(r) => {
+                    let (x, p) = read(self, f, &vars[r]);
+                    *out = x;
+                    p
+                }
+                Err(e) => Some(e),
+            };
+            if let Some(p) = problem {
+                if self.problem(f, &mut problems, p) {
+                    break;
+                }
+            }
         }
         if problems > 0 {
             Status::Error
@@ -145,39 +152,14 @@ range; check them)",
     /// `values[k]` for the k-th row of `vrs` (FMI 3.0: arrays flattened; the C layer checks
     /// that the counts agree).
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Status {
-        let rows = self.rows(vrs);
-        self.get_integer_rows(rows, values)
-    }
-
-    fn get_integer_rows(&mut self, rows: Rows<'_>, values: &mut [i32]) -> Status {
-        if let Err(s) = self.require(Func::GetInteger) {
-            return s;
-        }
-        let f = self.name(Func::GetInteger);
-        let vars = Arc::clone(&self.vars);
-        let mut problems = 0;
-        for (row, out) in rows.zip(values.iter_mut()) {
-            match self.lookup(&vars, f, row, Type::Integer) {
-                Ok(r) => {
-                    let v = &vars[r];
-                    *out = match v.field {
-                        Field::Mode => self.core.params.mode,
-                        Field::MaxInternalSteps => self.core.params.max_internal_steps,
-                        _ => 0,
-                    }
-                }
-                Err(e) => {
-                    if self.problem(f, &mut problems, e) {
-                        break;
-                    }
-                }
-            }
-        }
-        if problems > 0 {
-            Status::Error
-        } else {
-            Status::Ok
-        }
+        self.get_values(Func::GetInteger, Type::Integer, vrs, values, |inst, _, v| {
+            let x = match v.field {
+                Field::Mode => inst.core.params.mode,
+                Field::MaxInternalSteps => inst.core.params.max_internal_steps,
+                _ => 0,
+            };
+            (x, None)
+        })
     }
 
     /// Types the FMU has no variables of (Boolean, String; in FMI 3.0 also the integer types but
