@@ -16,7 +16,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
-from fmu_helpers import OUT_SCALAR, OUT_VEC, call_status, outputs_of, OK, ERROR
+from fmu_helpers import OUT_SCALAR, OUT_VEC, Fmu, call_status, outputs_of, OK, ERROR
 from me_helpers import ContinuousStates
 from reference.params import Params
 
@@ -63,15 +63,11 @@ def to3(name2: str) -> tuple[str, int | None]:
     raise KeyError(f"no FMI 3.0 name for {name2!r}")
 
 
-class Fmu3:
+class Fmu3(Fmu):
     """An unzipped C3P3.fmu with its model description."""
 
     def __init__(self, path: str):
-        self.path = path
-        self.md = read_model_description(path)
-        self.dir = extract(path)
-        self.vars = {v.name: v for v in self.md.modelVariables}
-        self.vr = {n: v.valueReference for n, v in self.vars.items()}
+        super().__init__(path)
         self.size = {n: int(np.prod([d.start for d in v.dimensions])) if v.dimensions else 1
                      for n, v in self.vars.items()}
         self.by_vr = {v.valueReference: v for v in self.md.modelVariables}

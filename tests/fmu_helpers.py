@@ -135,6 +135,19 @@ class Values:
     def outputs(self) -> dict:
         return outputs_of(self.get)
 
+    # ------------------------------------------------------------------ life cycle
+    def initialize(self, params: dict | None = None, inputs: dict | None = None,
+                   start: float = 0.0):
+        """fmi2SetupExperiment, the parameters, initialization with the inputs."""
+        self.s.setupExperiment(startTime=start)
+        if params:
+            self.set(params)
+        self.s.enterInitializationMode()
+        if inputs:
+            self.set(inputs)
+        self.s.exitInitializationMode()
+        self.t = start
+
 
 class Instance(Values):
     def __init__(self, fmu: Fmu, name: str = "c3p", logging: bool = True):
@@ -150,17 +163,6 @@ class Instance(Values):
         self.s.instantiate(loggingOn=logging, callbacks=cb)
         self.t = 0.0
 
-    # ------------------------------------------------------------------ life cycle
-    def initialize(self, params: dict | None = None, inputs: dict | None = None,
-                   start: float = 0.0):
-        self.s.setupExperiment(startTime=start)
-        if params:
-            self.set(params)
-        self.s.enterInitializationMode()
-        if inputs:
-            self.set(inputs)
-        self.s.exitInitializationMode()
-        self.t = start
 
     def step(self, h: float, t: float | None = None):
         t = self.t if t is None else t

@@ -15,7 +15,7 @@ from ctypes import byref, c_double, c_int, c_uint, c_void_p, POINTER
 import numpy as np
 from fmpy.fmi2 import fmi2EventInfo, fmi2Boolean
 
-from fmi_cases import mentions
+from fmi_cases import expect_error, mentions  # noqa: F401 (expect_error: the same check)
 from fmu_helpers import Fmu, call_status, OK, ERROR
 from me_helpers import MeInstance, me_params, inputs_dict
 from reference import jacobian as RJ
@@ -23,15 +23,6 @@ from reference import jacobian as RJ
 NX = 15
 X0 = np.array([0.1, -0.2, 0.3, 0.4, -1.1, 2.0, 1.0, 2.0, 3.0, 0.1, 0.05, -0.2, 0.01, 0.02, 0.0])
 
-
-def expect_error(inst, fn_name, call, *values):
-    inst.log.clear()
-    st = call_status(call)
-    assert st == ERROR, f"{fn_name}: expected fmi2Error (3), got {st}; log {inst.log}"
-    errs = [m for s, c, m in inst.log if s == ERROR]
-    assert errs, f"{fn_name}: no log line with status fmi2Error; log {inst.log}"
-    ok = [m for m in errs if fn_name in m and all(mentions(m, v) for v in values)]
-    assert ok, f"{fn_name}: no error log line naming the function and {values}: {errs}"
 
 
 def running(fmu, mode=1):

@@ -77,13 +77,8 @@ class MeInstance(FH.Values, ContinuousStates):
 
     # ------------------------------------------------------------------ life cycle
     def initialize(self, params: dict | None = None, inputs: dict | None = None, start=0.0):
-        self.s.setupExperiment(startTime=start)
-        if params:
-            self.set(params)
-        self.s.enterInitializationMode()
-        if inputs:
-            self.set(inputs)
-        self.s.exitInitializationMode()
+        """As in Co-Simulation, then out of Event Mode (no events) into Continuous-Time Mode."""
+        FH.Values.initialize(self, params, inputs, start)
         for _ in range(10):
             need, terminate, *_ = self.s.newDiscreteStates()
             assert not terminate
