@@ -186,11 +186,11 @@ def build(res, args, n):
 
 
 def main(argv=None) -> int:
+    from c3p_fmu import add_io_arguments, fmu_and_out  # noqa: F401 (c3p_fmu imports fmpy)
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--csv", default=None, help="scenario CSV (default <out>/<scenario>.csv)")
     ap.add_argument("--scenario", default="fig9p", help="scenario run through the FMU if the CSV is missing")
-    ap.add_argument("--fmu", default=str(REPO / "target" / "fmu" / "C3P.fmu"), help="path of C3P.fmu")
-    ap.add_argument("--out", default=str(HERE / "out"), help="output directory")
+    add_io_arguments(ap, REPO, HERE)
     ap.add_argument("--t-end", type=float, default=3.0, help="animate up to this time [s] (default 3; 0 = all)")
     ap.add_argument("--speed", type=float, default=0.5, help="simulated seconds per second of animation (0.5)")
     ap.add_argument("--fps", type=float, default=12.0, help="frames per second (12)")

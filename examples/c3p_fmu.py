@@ -196,3 +196,31 @@ def summary(sc: Scenario, res: dict) -> dict:
         "det_final": float(res["det_J_inx"][-1]),
         "pose_final": [float(res["X"][-1]), float(res["Y"][-1]), float(res["phi"][-1])],
     }
+
+
+# ---------------------------------------------------------------------------------------------
+# What the example scripts share: their --fmu/--out arguments, the check that the FMU is there,
+# and printing a vector.
+
+def add_io_arguments(ap, repo, here, fmu_help="path of C3P.fmu"):
+    """The --fmu (default target/fmu/C3P.fmu) and --out (default examples/out) options."""
+    ap.add_argument("--fmu", default=str(repo / "target" / "fmu" / "C3P.fmu"), help=fmu_help)
+    ap.add_argument("--out", default=str(here / "out"), help="output directory")
+
+
+def fmu_and_out(args):
+    """(path of the FMU, output directory, created) or (None, None) with a message on stderr."""
+    import pathlib
+    import sys
+    fmu_path = pathlib.Path(args.fmu)
+    if not fmu_path.is_file():
+        print(f"error: {fmu_path} not found; build it with `cargo xtask fmu` or pass --fmu", file=sys.stderr)
+        return None, None
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    return fmu_path, out
+
+
+def fmt(xs, f="{:.3f}"):
+    """A vector as (x, y, z) for the summaries."""
+    return "(" + ", ".join(f.format(x) for x in xs) + ")"

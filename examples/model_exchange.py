@@ -28,7 +28,7 @@ import numpy as np
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 REPO = HERE.parent
-from c3p_fmu import DEG, SCENARIOS, alignment_times  # noqa: E402
+from c3p_fmu import DEG, SCENARIOS, alignment_times, fmt  # noqa: E402
 
 OUTPUTS = ["X", "Y", "phi"] + [f"v[{k}]" for k in (1, 2, 3)] + [f"theta_s[{i}]" for i in (1, 2, 3)] \
     + [f"tau_applied[{i}]" for i in (1, 2, 3)]
@@ -166,7 +166,6 @@ def main(argv=None) -> int:
     dv = max(np.max(np.abs(me[f"v[{k}]"] - cs[f"v[{k}]"])) for k in (1, 2, 3))
     dtau = max(np.max(np.abs(me[f"tau_applied[{k}]"] - cs[f"tau_applied[{k}]"])) for k in (1, 2, 3))
     dpos = max(np.max(np.abs(me[n] - cs[n])) for n in ("X", "Y"))
-    fmt = lambda xs, f="{:.3f}": "(" + ", ".join(f.format(x) for x in xs) + ")"
     print(f"{sc.id}: {t_end:g} s, outputs every {args.dt:g} s, rel. tol. {args.rel_tol:g}, best of {repeat}")
     print(f"  wall time  ME + fmpy CVode: {wall_me:.3f} s   CS (FMU's own solver): {wall_cs:.3f} s   "
           f"ratio ME/CS = {wall_me / wall_cs:.2f}")

@@ -36,7 +36,7 @@ import numpy as np
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 REPO = HERE.parent
-from c3p_fmu import DEG, SCENARIOS, C3PFmu, alignment_times, vec  # noqa: E402
+from c3p_fmu import add_io_arguments, fmu_and_out, fmt, DEG, SCENARIOS, C3PFmu, alignment_times, vec  # noqa: E402
 
 
 # --------------------------------------------------------------------------------------------
@@ -238,14 +238,11 @@ def plot(path, sc, own, ref, dt):
     plt.close(fig)
 
 
-def fmt(xs, f="{:.3f}"):
-    return "(" + ", ".join(f.format(x) for x in xs) + ")"
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--fmu", default=str(REPO / "target" / "fmu" / "C3P.fmu"), help="path of C3P.fmu")
-    ap.add_argument("--out", default=str(HERE / "out"), help="output directory")
+    add_io_arguments(ap, REPO, HERE)
     ap.add_argument("--scenario", default="fig9p", help="a scenario of c3p_fmu.SCENARIOS (fig9p)")
     ap.add_argument("--t-end", type=float, default=None, help="simulated time [s] (default: the scenario's)")
     ap.add_argument("--dt", type=float, default=0.001, help="controller sample = communication step [s] (0.001)")
@@ -257,12 +254,9 @@ def main(argv=None) -> int:
         ap.error(f"unknown scenario {args.scenario}; known: {list(SCENARIOS)}")
     sc = SCENARIOS[args.scenario]
     t_end = 1.5 if args.smoke else (args.t_end or sc.t_end)
-    fmu_path = pathlib.Path(args.fmu)
-    if not fmu_path.is_file():
-        print(f"error: {fmu_path} not found; build it with `cargo xtask fmu` or pass --fmu", file=sys.stderr)
+    fmu_path, out = fmu_and_out(args)
+    if fmu_path is None:
         return 2
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
 
     with C3PFmu(str(fmu_path)) as f:
         t0 = time.perf_counter()

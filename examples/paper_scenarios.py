@@ -22,7 +22,7 @@ import numpy as np
 
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from c3p_fmu import DEG, SCENARIOS, C3PFmu, summary, vec  # noqa: E402
+from c3p_fmu import add_io_arguments, fmu_and_out, fmt, DEG, SCENARIOS, C3PFmu, summary, vec  # noqa: E402
 
 REPO = HERE.parent
 SMOKE = {"fig6b": 1.5, "fig9p": 1.5}     # scenario -> shortened duration [s]
@@ -131,14 +131,11 @@ def plot(path: pathlib.Path, sc, res: dict, summ: dict):
     plt.close(fig)
 
 
-def fmt_list(xs, f="{:.3f}"):
-    return "(" + ", ".join(f.format(x) for x in xs) + ")"
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--fmu", default=str(REPO / "target" / "fmu" / "C3P.fmu"), help="path of C3P.fmu")
-    ap.add_argument("--out", default=str(HERE / "out"), help="output directory")
+    add_io_arguments(ap, REPO, HERE)
     ap.add_argument("--scenarios", default=None,
                     help="comma-separated ids (default: all of " + ",".join(SCENARIOS) + ")")
     ap.add_argument("--smoke", action="store_true",
@@ -156,12 +153,9 @@ def main(argv=None) -> int:
     unknown = [i for i in ids if i not in SCENARIOS]
     if unknown:
         ap.error(f"unknown scenario(s) {unknown}; known: {list(SCENARIOS)}")
-    fmu_path = pathlib.Path(args.fmu)
-    if not fmu_path.is_file():
-        print(f"error: {fmu_path} not found; build it with `cargo xtask fmu` or pass --fmu", file=sys.stderr)
+    fmu_path, out = fmu_and_out(args)
+    if fmu_path is None:
         return 2
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
 
     rows = []
     with C3PFmu(str(fmu_path)) as f:
@@ -186,8 +180,8 @@ def main(argv=None) -> int:
     print(hdr)
     print("-" * len(hdr))
     for s in rows:
-        al = fmt_list(s["align_t"], "{:.3f}")
-        fin = fmt_list(s["theta_s_final_deg"], "{:.3f}")
+        al = fmt(s["align_t"], "{:.3f}")
+        fin = fmt(s["theta_s_final_deg"], "{:.3f}")
         print(f"{s['id']:7} {s['t_end']:5.1f} {al:>24} {fin:>30} "
               f"{s['tau_peak']:8.4f} @{s['t_tau_peak']:6.3f}  {s['v_err_final']:10.2e} {s['det_final']:10.3g}")
     with open(out / "summary.csv", "w", newline="") as fh:

@@ -233,6 +233,7 @@ def n_unstable(w):
 
 # --------------------------------------------------------------------------------------------
 def main(argv=None) -> int:
+    from c3p_fmu import add_io_arguments, fmu_and_out  # noqa: F401 (c3p_fmu imports fmpy)
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--fmu", default=str(REPO / "target" / "fmu" / "C3P.fmu"),
                     help="path of C3P.fmu with Model Exchange and directional derivatives")
@@ -248,12 +249,9 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.smoke:
         args.gamma_step, args.kp, args.speeds = 90.0, "1,4,16", "0.2,0.7071"
-    fmu_path = pathlib.Path(args.fmu)
-    if not fmu_path.is_file():
-        print(f"error: {fmu_path} not found; build it with `cargo xtask fmu` or pass --fmu", file=sys.stderr)
+    fmu_path, out = fmu_and_out(args)
+    if fmu_path is None:
         return 2
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     from tqdm import tqdm
 
     t_start = time.perf_counter()

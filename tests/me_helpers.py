@@ -171,3 +171,24 @@ def rel_dev(actual, expected, scale):
     """Max |actual - expected| / scale (elementwise scale)."""
     return float(np.max(np.abs(np.asarray(actual) - np.asarray(expected))
                         / np.maximum(scale, 1e-300)))
+
+
+def rk4(inst, t0, n=20, h=0.01, snapshot=None):
+    """A fixed-step RK4 run through an ME instance's interface (states, derivatives, time; a
+    ContinuousStates of either FMI version); one row `snapshot(inst)` after every step."""
+    x = inst.get_x()
+    t = t0
+    rows = []
+    for _ in range(n):
+        ks = []
+        for a, b in ((0, None), (0.5, 0), (0.5, 1), (1.0, 2)):
+            inst.set_time(t + a * h)
+            inst.set_x(x if b is None else x + a * h * ks[b])
+            ks.append(inst.get_dx())
+        x = x + h / 6 * (ks[0] + 2 * ks[1] + 2 * ks[2] + ks[3])
+        t = t + h
+        inst.set_time(t)
+        inst.set_x(x)
+        inst.s.completedIntegratorStep()
+        rows.append(snapshot(inst) if snapshot else inst.get_x())
+    return np.array(rows)

@@ -19,7 +19,7 @@ from conftest import TESTS_DIR
 from fmi3_helpers import (CASTER, DERIVATIVES3, INPUTS3, PLATFORM, STATES3, Fmu3, from2, to3,
                           raw_f64, raw_i32, raw_vrs, call_status, OK)
 from fmu_helpers import OUT_SCALAR, OUT_VEC, expand, run_scenario, scenario_params
-from me_helpers import MeInstance, SINGULAR, inputs_dict, me_params, random_point
+from me_helpers import rk4, MeInstance, SINGULAR, inputs_dict, me_params, random_point
 from reference import jacobian as RJ
 from reference.params import DEFAULT
 from reference.scenarios import SCENARIOS
@@ -240,25 +240,12 @@ def test_fmi3_fmu_state_serialize_into_other_instances(fmu3):
         i.free()
 
 
-def _rk4(inst, t0, n=20, h=0.01):
-    x = inst.get_x()
-    t = t0
-    rows = []
-    for _ in range(n):
-        ks = []
-        for a, b in ((0, None), (0.5, 0), (0.5, 1), (1.0, 2)):
-            inst.set_time(t + a * h)
-            inst.set_x(x if b is None else x + a * h * ks[b])
-            ks.append(inst.get_dx())
-        x = x + h / 6 * (ks[0] + 2 * ks[1] + 2 * ks[2] + ks[3])
-        t = t + h
-        inst.set_time(t)
-        inst.set_x(x)
-        inst.s.completedIntegratorStep()
-        rows.append(np.concatenate([inst.get_x(), inst.get_dx(),
-                                    inst.get3(_unknowns3_me(inst.fmu))]))
-    return np.array(rows)
+def _snapshot3(inst):
+    return np.concatenate([inst.get_x(), inst.get_dx(), inst.get3(_unknowns3_me(inst.fmu))])
 
+
+def _rk4(inst, t0, n=20, h=0.01):
+    return rk4(inst, t0, n, h, _snapshot3)
 
 def test_fmi3_me_fmu_state_bit_for_bit(fmu3):
     c = _fig9p_start()

@@ -23,7 +23,7 @@ import pytest
 import me_cases
 from conftest import TESTS_DIR
 from fmu_helpers import expand
-from me_helpers import (MeInstance, state_names, derivative_names, me_params, inputs_dict,
+from me_helpers import (rk4, MeInstance, state_names, derivative_names, me_params, inputs_dict,
                         fig9p_start, record)
 from reference import jacobian as RJ
 from reference.params import DEFAULT
@@ -197,24 +197,7 @@ def _me_snapshot(inst):
 
 def _rk4(inst, t0, n=20, h=0.01):
     """A fixed-step RK4 run through the ME interface (states, derivatives, time)."""
-    x = inst.get_x()
-    t = t0
-    rows = []
-    for _ in range(n):
-        ks = []
-        for a, b in ((0, None), (0.5, 0), (0.5, 1), (1.0, 2)):
-            xs = x if b is None else x + a * h * ks[b]
-            inst.set_time(t + a * h)
-            inst.set_x(xs)
-            ks.append(inst.get_dx())
-        x = x + h / 6 * (ks[0] + 2 * ks[1] + 2 * ks[2] + ks[3])
-        t = t + h
-        inst.set_time(t)
-        inst.set_x(x)
-        inst.s.completedIntegratorStep()
-        rows.append(_me_snapshot(inst))
-    return np.array(rows)
-
+    return rk4(inst, t0, n, h, _me_snapshot)
 
 def test_me_fmu_state_bit_for_bit(me):
     c = fig9p_start()

@@ -89,13 +89,14 @@ def run_client(binary, fmu_file, args) -> tuple[np.ndarray, list[str], str]:
     return np.array([[float(x) for x in row] for row in body]), header, r.stderr
 
 
-def client_args(name) -> list[str]:
+def client_args(name, outputs=None, rename=lambda k: k) -> list[str]:
+    """The client's arguments for scenario `name` (variables named by `rename`: FMI 3.0 names)."""
     params, inputs, t_end, h = SCENARIOS[name]
-    args = ["--t-end", repr(t_end), "--step", repr(h), "--outputs", ",".join(OUTPUTS)]
+    args = ["--t-end", repr(t_end), "--step", repr(h), "--outputs", ",".join(outputs or OUTPUTS)]
     for k, v in params.items():
-        args += ["--param", f"{k}={v!r}"]
+        args += ["--param", f"{rename(k)}={v!r}"]
     for k, v in inputs.items():
-        args += ["--input", f"{k}={v!r}"]
+        args += ["--input", f"{rename(k)}={v!r}"]
     return args
 
 
@@ -199,13 +200,7 @@ OUTPUTS3_ARG = ["X", "Y", "phi", "X_dot", "Y_dot", "phi_dot", "theta_s",
 
 
 def client_args3(name) -> list[str]:
-    params, inputs, t_end, h = SCENARIOS[name]
-    args = ["--t-end", repr(t_end), "--step", repr(h), "--outputs", ",".join(OUTPUTS3_ARG)]
-    for k, v in params.items():
-        args += ["--param", f"{col3(k)}={v!r}"]
-    for k, v in inputs.items():
-        args += ["--input", f"{col3(k)}={v!r}"]
-    return args
+    return client_args(name, OUTPUTS3_ARG, col3)
 
 
 def run_fmpy3(fmu3, name) -> np.ndarray:
