@@ -114,13 +114,7 @@ struct MeInstance(fmi2Component);
 impl MeInstance {
     fn new() -> Result<MeInstance, String> {
         use c3p_fmu::ffi::*;
-        let cb = fmi2CallbackFunctions {
-            logger: None,
-            allocate_memory: None,
-            free_memory: None,
-            step_finished: None,
-            component_environment: std::ptr::null_mut(),
-        };
+        let cb = fmi2CallbackFunctions::NONE;
         let guid = std::ffi::CString::new(c3p_fmu::guid()).unwrap();
         // SAFETY: valid C strings and callbacks; the instance is freed in Drop.
         unsafe {

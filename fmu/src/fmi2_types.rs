@@ -58,6 +58,18 @@ pub struct fmi2CallbackFunctions {
     pub component_environment: fmi2ComponentEnvironment,
 }
 
+impl fmi2CallbackFunctions {
+    /// No callbacks at all (no logger, the FMU's own memory management): what a tool that only
+    /// checks the library passes.
+    pub const NONE: fmi2CallbackFunctions = fmi2CallbackFunctions {
+        logger: None,
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: std::ptr::null_mut(),
+    };
+}
+
 /// The status of a safe-Rust operation, mapped 1:1 to fmi2Status.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Status {

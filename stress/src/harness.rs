@@ -109,28 +109,32 @@ unsafe extern "C" fn log_callback(
 /// be received by the non-variadic definition above).
 pub const LOGGER_INSTALLED: bool = cfg!(all(target_arch = "x86_64", unix));
 
-/// The callback table handed to fmi2Instantiate, logging into `sink`.
-pub fn callbacks(sink: &LogSink) -> fmi2CallbackFunctions {
+/// A logger that reads the one `"%s"` argument the FMU passes, as the variadic
+/// `fmi2CallbackLogger` (x86-64 SysV: the variadic call passes the six arguments in the
+/// registers this non-variadic definition reads; elsewhere: no logger).
+pub type FixedLogger =
+    unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, *const c_char);
+
+pub fn as_variadic_logger(f: FixedLogger) -> fmi2CallbackLogger {
     #[cfg(all(target_arch = "x86_64", unix))]
-    // SAFETY: see `log_callback` (x86-64 SysV: the variadic call passes the six arguments in
-    // the registers this non-variadic definition reads).
-    let logger: fmi2CallbackLogger = Some(unsafe {
+    // SAFETY: see above: the same registers on x86-64 SysV.
+    return Some(unsafe {
         std::mem::transmute::<
-            unsafe extern "C" fn(
-                fmi2ComponentEnvironment,
-                fmi2String,
-                fmi2Status,
-                fmi2String,
-                fmi2String,
-                *const c_char,
-            ),
+            FixedLogger,
             unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
-        >(log_callback)
+        >(f)
     });
     #[cfg(not(all(target_arch = "x86_64", unix)))]
-    let logger: fmi2CallbackLogger = None;
+    {
+        let _ = f;
+        None
+    }
+}
+
+/// The callback table handed to fmi2Instantiate, logging into `sink`.
+pub fn callbacks(sink: &LogSink) -> fmi2CallbackFunctions {
     fmi2CallbackFunctions {
-        logger,
+        logger: as_variadic_logger(log_callback),
         allocate_memory: None,
         free_memory: None,
         step_finished: None,

@@ -28,13 +28,7 @@ pub fn check_binary(so: &Path, guid: &str, token: &str) -> Result<(), String> {
     }
     // SAFETY: `lib` stays loaded while `api` is used (to the end of this function).
     let api = unsafe { Api::from_library(&lib, "C3P.so") }.map_err(|e| format!("{}: {e}", so.display()))?;
-    let cb = fmi2CallbackFunctions {
-        logger: None,
-        allocate_memory: None,
-        free_memory: None,
-        step_finished: None,
-        component_environment: std::ptr::null_mut(),
-    };
+    let cb = fmi2CallbackFunctions::NONE;
     let g = CString::new(guid).unwrap();
     // SAFETY: valid C strings and callbacks that outlive the instances, each freed once.
     unsafe {

@@ -53,20 +53,7 @@ fn gated_instance(
     });
     let mut cb = callbacks(sink);
     cb.component_environment = &*gate as *const Gate as *mut c_void;
-    // SAFETY: same ABI argument as harness::callbacks (x86-64 SysV).
-    cb.logger = Some(unsafe {
-        std::mem::transmute::<
-            unsafe extern "C" fn(
-                fmi2ComponentEnvironment,
-                fmi2String,
-                fmi2Status,
-                fmi2String,
-                fmi2String,
-                *const c_char,
-            ),
-            unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
-        >(gate_logger)
-    });
+    cb.logger = c3p_stress::harness::as_variadic_logger(gate_logger);
     let api = Api::linked();
     let g = guid();
     let c = unsafe { (api.instantiate)(c"gate".as_ptr(), FMI2_CO_SIMULATION, g.as_ptr(), std::ptr::null(), &cb, 0, 1) };
