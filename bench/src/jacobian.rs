@@ -168,7 +168,15 @@ pub fn run(so: &Path, plan: Plan) -> Result<Measured, String> {
         f.call(&[x.q.as_ptr(), x.pdot.as_ptr(), x.tau.as_ptr(), par.as_ptr()], &[out.as_mut_ptr()])
     };
     let cas1 = |f: &mut crate::casadi_so::CasadiFn, x: &Input, l: &Loop, out: &mut [f64]| {
-        let args = [x.q.as_ptr(), x.pdot.as_ptr(), l.e_int.as_ptr(), l.v_ref.as_ptr(), l.a_ref.as_ptr(), par.as_ptr(), GAINS.as_ptr()];
+        let args = [
+            x.q.as_ptr(),
+            x.pdot.as_ptr(),
+            l.e_int.as_ptr(),
+            l.v_ref.as_ptr(),
+            l.a_ref.as_ptr(),
+            par.as_ptr(),
+            GAINS.as_ptr(),
+        ];
         f.call(&args, &[out.as_mut_ptr()])
     };
 

@@ -103,7 +103,8 @@ fn main() {
 
     // ---- Jacobians (both modes) and the ME right-hand side through the C API ------------------
     eprintln!("bench: Jacobians, generated/runtime vs CasADi jacobian; ME right-hand side through the C API…");
-    let jac = sides::casadi_jacobian_build(&ctx, &py, &alpha_c3p).and_then(|b| Ok((jacobian::run(&b.so, plan)?, b.info)));
+    let jac =
+        sides::casadi_jacobian_build(&ctx, &py, &alpha_c3p).and_then(|b| Ok((jacobian::run(&b.so, plan)?, b.info)));
     let (jac, jac_info) = match jac {
         Ok((m, info)) => (Some(m), info),
         Err(e) => {

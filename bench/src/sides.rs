@@ -23,7 +23,15 @@ pub fn casadi_build(ctx: &Ctx, py: &Python, alpha_deg: &[f64]) -> Result<CasadiB
 /// Runs bench/casadi/casadi_jacobian.py (CasADi's `jacobian` of the right-hand side in both
 /// modes) and compiles it like [`casadi_build`]; cached the same way.
 pub fn casadi_jacobian_build(ctx: &Ctx, py: &Python, alpha_deg: &[f64]) -> Result<CasadiBuild, String> {
-    build_casadi_script(ctx, py, alpha_deg, "casadi_jacobian.py", "casadi-jacobian", "casadi_jac_info.json", "libc3p_casadi_jac.so")
+    build_casadi_script(
+        ctx,
+        py,
+        alpha_deg,
+        "casadi_jacobian.py",
+        "casadi-jacobian",
+        "casadi_jac_info.json",
+        "libc3p_casadi_jac.so",
+    )
 }
 
 /// One CasADi script of bench/casadi/ run for `alpha_deg` (it writes `c3p_casadi.c` and an info

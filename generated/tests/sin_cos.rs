@@ -73,4 +73,3 @@ fn exact_points_lanes_and_fallback() {
     assert_eq!(sin_cos_batch([1e300])[0], 1e300f64.sin_cos());
     assert!(sin_cos_batch([f64::INFINITY])[0].0.is_nan());
 }
-

@@ -8,13 +8,12 @@
 
 use crate::description::Description;
 use crate::emit;
-use crate::{codegen_jacobian, codegen_loop_jacobian};
 use crate::ir::{Ir, Node};
-use crate::expr::ExprId;
 use crate::lower::Lower;
-use crate::mech::{self, Algebra, Arith};
+use crate::mech;
 use crate::model::Model;
 use crate::prepare::{ParamInput, Prepared};
+use crate::{codegen_jacobian, codegen_loop_jacobian};
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 use sha2::{Digest, Sha256};
@@ -104,54 +103,6 @@ pub(crate) fn setup<'a>(model: &'a Model, rates: Rates) -> Lower<'a> {
         Rates::None => {}
     }
     lw
-}
-
-impl Arith for Ir {
-    type V = Node;
-    fn add(&mut self, a: Node, b: Node) -> Node {
-        Ir::add(self, a, b)
-    }
-    fn sub(&mut self, a: Node, b: Node) -> Node {
-        Ir::sub(self, a, b)
-    }
-    fn mul(&mut self, a: Node, b: Node) -> Node {
-        Ir::mul(self, a, b)
-    }
-    fn recip(&mut self, a: Node) -> Node {
-        Ir::recip(self, a)
-    }
-    fn sum(&mut self, xs: &[Node]) -> Node {
-        Ir::sum(self, xs)
-    }
-}
-
-impl Arith for Lower<'_> {
-    type V = Node;
-    fn add(&mut self, a: Node, b: Node) -> Node {
-        self.ir.add(a, b)
-    }
-    fn sub(&mut self, a: Node, b: Node) -> Node {
-        self.ir.sub(a, b)
-    }
-    fn mul(&mut self, a: Node, b: Node) -> Node {
-        self.ir.mul(a, b)
-    }
-    fn recip(&mut self, a: Node) -> Node {
-        self.ir.recip(a)
-    }
-    fn sum(&mut self, xs: &[Node]) -> Node {
-        self.ir.sum(xs)
-    }
-}
-
-/// The method code of [`crate::mech`] runs on the lowering: an expression's value is its node.
-impl Algebra for Lower<'_> {
-    fn zero(&mut self) -> Node {
-        self.ir.constant(0.0)
-    }
-    fn expr(&mut self, e: ExprId) -> Node {
-        self.poly(e)
-    }
 }
 
 /// [`mech::reduced_dynamics`] in the emission graph, as the fixed-size arrays of the emitters.

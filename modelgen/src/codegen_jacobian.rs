@@ -14,8 +14,8 @@ use crate::expr::ExprId;
 use crate::ir::{Ir, Node};
 use crate::lower::Lower;
 use crate::model::Model;
-use crate::prepare::Prepared;
 use crate::partials::Partials;
+use crate::prepare::Prepared;
 use proc_macro2::TokenStream;
 use quote::quote;
 
@@ -75,7 +75,12 @@ pub(crate) fn reduced_partials(lw: &mut Lower, model: &Model, parts: &Partials) 
 }
 
 /// Rows `rows` of `S` and their partials `[row][k][m]`.
-pub(crate) fn s_rows(lw: &mut Lower, model: &Model, parts: &Partials, rows: &[usize]) -> (Vec<Vec<Node>>, Vec<Vec<Vec<Node>>>) {
+pub(crate) fn s_rows(
+    lw: &mut Lower,
+    model: &Model,
+    parts: &Partials,
+    rows: &[usize],
+) -> (Vec<Vec<Node>>, Vec<Vec<Vec<Node>>>) {
     let s = rows.iter().map(|&j| (0..3).map(|k| lw.poly(model.s[j][k])).collect()).collect();
     let ds = rows
         .iter()
@@ -204,7 +209,8 @@ pub(crate) fn rhs_jacobian(model: &Model, parts: &Partials, prep: &mut Prepared)
     let d_txd_dq = rate_partials(ir, &d_jx, nq);
     // The rates exactly as `rhs` forms them (same nodes, same bits).
     let sys = &model.robot.system;
-    let definition = |j: usize| model.dependent_rates.iter().find(|d| d.0 == sys.coords[j].qdot).expect("dependent rate").1;
+    let definition =
+        |j: usize| model.dependent_rates.iter().find(|d| d.0 == sys.coords[j].qdot).expect("dependent rate").1;
     let tsd: Vec<Node> = ts.iter().map(|&j| lw.poly(definition(j))).collect();
     let txd: Vec<Node> = tx.iter().map(|&j| lw.poly(definition(j))).collect();
 
@@ -378,9 +384,14 @@ pub(crate) fn parameter_dependencies(model: &mut Model, parts: &Partials) -> Tok
     let ts = model.robot.theta_s.clone();
     let j_inx = rows(model, &tx);
     let j_ins = rows(model, &ts);
-    let m_r: Vec<ExprId> = model.proj.groups.iter().flat_map(|g| std::iter::once(g.inertia).chain(g.base.clone())).collect();
-    let h_r: Vec<ExprId> =
-        model.proj.groups.iter().flat_map(|g| std::iter::once(g.inertia).chain(g.base.clone()).chain([g.bias])).collect();
+    let m_r: Vec<ExprId> =
+        model.proj.groups.iter().flat_map(|g| std::iter::once(g.inertia).chain(g.base.clone())).collect();
+    let h_r: Vec<ExprId> = model
+        .proj
+        .groups
+        .iter()
+        .flat_map(|g| std::iter::once(g.inertia).chain(g.base.clone()).chain([g.bias]))
+        .collect();
     let sets = [("j_inx", j_inx), ("j_ins", j_ins), ("m_r", m_r), ("h_r", h_r), ("g_cs", parts.g_cs.clone())];
     let fields: Vec<TokenStream> = sets
         .iter()

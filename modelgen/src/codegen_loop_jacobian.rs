@@ -14,8 +14,8 @@ use crate::codegen::{finish, matrix_tokens, solve_spd3, Func};
 use crate::codegen_jacobian::{lowered_terms, pattern_matrix, rate_partials, LoweredTerms};
 use crate::ir::{Ir, Node};
 use crate::model::Model;
-use crate::prepare::Prepared;
 use crate::partials::Partials;
+use crate::prepare::Prepared;
 use quote::quote;
 
 /// `L D Lᵀ` solve of the symmetric positive definite `n×n` system `A x = b`.
@@ -87,11 +87,12 @@ fn vadd(ir: &mut Ir, a: &[Node], b: &[Node]) -> Vec<Node> {
 
 /// `Jᵀ x` for `J` with rows over casters.
 fn mat_t_vec(ir: &mut Ir, j: &[Vec<Node>], x: &[Node]) -> Vec<Node> {
-    (0..3).map(|k| {
-        let col: Vec<Node> = j.iter().map(|row| row[k]).collect();
-        dot(ir, &col, x)
-    })
-    .collect()
+    (0..3)
+        .map(|k| {
+            let col: Vec<Node> = j.iter().map(|row| row[k]).collect();
+            dot(ir, &col, x)
+        })
+        .collect()
 }
 
 /// One known's partials: `dJ_inx` (rows over casters), `dM_r`, `dh_r`, `dp̈_d`.
@@ -102,7 +103,11 @@ struct Seed {
     dpdd_d: Vec<Node>,
 }
 
-pub(crate) fn loop_jacobian(model: &Model, parts: &Partials, prep: &mut Prepared) -> crate::codegen_jacobian::JacobianFunc {
+pub(crate) fn loop_jacobian(
+    model: &Model,
+    parts: &Partials,
+    prep: &mut Prepared,
+) -> crate::codegen_jacobian::JacobianFunc {
     let n = model.n_casters();
     let nq = model.robot.system.coords.len();
     let LoweredTerms { mut lw, mr, hr, rp, jx, d_jx, d_js, .. } = lowered_terms(model, parts);
@@ -162,10 +167,17 @@ pub(crate) fn loop_jacobian(model: &Model, parts: &Partials, prep: &mut Prepared
             dpdd_d: z3.clone(),
         });
     }
-    let unit = |ir: &mut Ir, k: usize, x: Node| -> Vec<Node> { (0..3).map(|j| if j == k { x } else { ir.constant(0.0) }).collect() };
+    let unit = |ir: &mut Ir, k: usize, x: Node| -> Vec<Node> {
+        (0..3).map(|j| if j == k { x } else { ir.constant(0.0) }).collect()
+    };
     for k in 0..3 {
         let nkp = ir.neg(kp);
-        seeds.push(Seed { dj: zj.clone(), dm: vec![z3.clone(); 3], dh: (0..3).map(|a| rp.d_h_r_dpdot[a][k]).collect(), dpdd_d: unit(ir, k, nkp) });
+        seeds.push(Seed {
+            dj: zj.clone(),
+            dm: vec![z3.clone(); 3],
+            dh: (0..3).map(|a| rp.d_h_r_dpdot[a][k]).collect(),
+            dpdd_d: unit(ir, k, nkp),
+        });
     }
     let one = ir.constant(1.0);
     for gain in [ki, kp, one] {

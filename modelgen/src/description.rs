@@ -205,8 +205,10 @@ mod tests {
         let bad = GOOD.replace("value = 0.5,    unit = \"kg\"", "value = \"heavy\", unit = \"kg\"");
         let e = Description::parse(&bad).unwrap_err();
         assert!(e.contains("m_w"), "{e}");
-        let bad =
-            GOOD.replace("range = [1.0e-10, 1.0e3], description = \"wheel spin", "range = [1.0e-10, 1.0e3], about = \"wheel spin");
+        let bad = GOOD.replace(
+            "range = [1.0e-10, 1.0e3], description = \"wheel spin",
+            "range = [1.0e-10, 1.0e3], about = \"wheel spin",
+        );
         let e = Description::parse(&bad).unwrap_err();
         assert!(e.contains("I_wx") && e.contains("about"), "{e}");
         let bad = GOOD.replace(

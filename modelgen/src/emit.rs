@@ -51,7 +51,8 @@ fn input_tokens(src: &str) -> TokenStream {
 /// function, overlaps the work that does not wait for them, and every argument is known before
 /// the first pair (for the range check, see [`Trig`]).
 fn trigonometry_first(ir: &Ir, order: &[Node], given: &HashMap<Node, TokenStream>) -> Vec<Node> {
-    let trig: Vec<Node> = order.iter().copied().filter(|&n| matches!(ir.ops[n.index()], Op::Sin(_) | Op::Cos(_))).collect();
+    let trig: Vec<Node> =
+        order.iter().copied().filter(|&n| matches!(ir.ops[n.index()], Op::Sin(_) | Op::Cos(_))).collect();
     let args: Vec<Node> = trig.iter().flat_map(|&n| ir.children(n)).collect();
     let mut first = ir.schedule_to(&args, &|n| given.contains_key(&n));
     first.extend(&trig);
@@ -179,7 +180,12 @@ struct RawFn {
 
 impl syn::parse::Parse for RawFn {
     fn parse(input: syn::parse::ParseStream) -> syn::Result<RawFn> {
-        Ok(RawFn { attrs: input.call(syn::Attribute::parse_outer)?, vis: input.parse()?, sig: input.parse()?, body: input.parse()? })
+        Ok(RawFn {
+            attrs: input.call(syn::Attribute::parse_outer)?,
+            vis: input.parse()?,
+            sig: input.parse()?,
+            body: input.parse()?,
+        })
     }
 }
 

@@ -311,6 +311,26 @@ impl Ir {
     }
 }
 
+/// The method code of [`crate::mech`] runs on the emission graph.
+impl crate::mech::Arith for Ir {
+    type V = Node;
+    fn add(&mut self, a: Node, b: Node) -> Node {
+        Ir::add(self, a, b)
+    }
+    fn sub(&mut self, a: Node, b: Node) -> Node {
+        Ir::sub(self, a, b)
+    }
+    fn mul(&mut self, a: Node, b: Node) -> Node {
+        Ir::mul(self, a, b)
+    }
+    fn recip(&mut self, a: Node) -> Node {
+        Ir::recip(self, a)
+    }
+    fn sum(&mut self, xs: &[Node]) -> Node {
+        Ir::sum(self, xs)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

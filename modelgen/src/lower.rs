@@ -319,6 +319,35 @@ impl<'a> Lower<'a> {
     }
 }
 
+impl crate::mech::Arith for Lower<'_> {
+    type V = Node;
+    fn add(&mut self, a: Node, b: Node) -> Node {
+        self.ir.add(a, b)
+    }
+    fn sub(&mut self, a: Node, b: Node) -> Node {
+        self.ir.sub(a, b)
+    }
+    fn mul(&mut self, a: Node, b: Node) -> Node {
+        self.ir.mul(a, b)
+    }
+    fn recip(&mut self, a: Node) -> Node {
+        self.ir.recip(a)
+    }
+    fn sum(&mut self, xs: &[Node]) -> Node {
+        self.ir.sum(xs)
+    }
+}
+
+/// The method code of [`crate::mech`] runs on the lowering: an expression's value is its node.
+impl crate::mech::Algebra for Lower<'_> {
+    fn zero(&mut self) -> Node {
+        self.ir.constant(0.0)
+    }
+    fn expr(&mut self, e: crate::expr::ExprId) -> Node {
+        self.poly(e)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -83,8 +83,10 @@ impl Model {
             })
             .collect();
         let s = self.s.clone();
-        let d_s_dq =
-            s.iter().map(|row| row.iter().map(|&e| q.iter().map(|&qm| self.ctx.diff(e, qm)).collect()).collect()).collect();
+        let d_s_dq = s
+            .iter()
+            .map(|row| row.iter().map(|&e| q.iter().map(|&qm| self.ctx.diff(e, qm)).collect()).collect())
+            .collect();
         let g_cs = self.g_cs_rows();
         let d_g_cs_dq = g_cs.iter().map(|&e| q.iter().map(|&qm| self.total_partial(e, qm)).collect()).collect();
         let d_g_cs_dpdot = g_cs.iter().map(|&e| u.iter().map(|&uk| self.total_partial(e, uk)).collect()).collect();
@@ -144,7 +146,10 @@ impl Model {
         let tx = self.robot.theta_x.clone();
         let q = self.coordinate_syms();
         if tx.len() != 3 {
-            return q.iter().map(|&s| tx.iter().any(|&r| self.s[r].iter().any(|&e| self.ctx.depends_on(e, s)))).collect();
+            return q
+                .iter()
+                .map(|&s| tx.iter().any(|&r| self.s[r].iter().any(|&e| self.ctx.depends_on(e, s))))
+                .collect();
         }
         let j: Vec<Vec<ExprId>> = tx.iter().map(|&r| self.s[r].clone()).collect();
         let c = &mut self.ctx;

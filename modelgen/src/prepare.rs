@@ -107,7 +107,11 @@ impl Prepared {
         let whole = ir.eval(outputs, &state_input, &HashMap::new());
         let split = ir.eval(outputs, &state_input, &given);
         for (k, (a, b)) in whole.iter().zip(&split).enumerate() {
-            assert_eq!(a.to_bits(), b.to_bits(), "output {k}: {a:e} computed whole, {b:e} from the prepared parameters");
+            assert_eq!(
+                a.to_bits(),
+                b.to_bits(),
+                "output {k}: {a:e} computed whole, {b:e} from the prepared parameters"
+            );
         }
     }
 

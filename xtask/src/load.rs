@@ -83,13 +83,39 @@ fn check_token(lib: &Library, token: &str) -> Result<(), String> {
     let null = std::ptr::null_mut();
     // SAFETY: valid C strings, no callbacks; each instance freed once.
     unsafe {
-        let c = inst(c"xtask".as_ptr(), t.as_ptr(), std::ptr::null(), false, false, false, false, std::ptr::null(), 0, null, None, None);
+        let c = inst(
+            c"xtask".as_ptr(),
+            t.as_ptr(),
+            std::ptr::null(),
+            false,
+            false,
+            false,
+            false,
+            std::ptr::null(),
+            0,
+            null,
+            None,
+            None,
+        );
         if c.is_null() {
             return Err(format!("the built library refuses the instantiationToken {token} of C3P3.fmu"));
         }
         free(c);
         let bad = c"{not-the-token}";
-        let c = inst(c"xtask".as_ptr(), bad.as_ptr(), std::ptr::null(), false, false, false, false, std::ptr::null(), 0, null, None, None);
+        let c = inst(
+            c"xtask".as_ptr(),
+            bad.as_ptr(),
+            std::ptr::null(),
+            false,
+            false,
+            false,
+            false,
+            std::ptr::null(),
+            0,
+            null,
+            None,
+            None,
+        );
         if !c.is_null() {
             free(c);
             return Err("the built library accepts a wrong instantiationToken".into());

@@ -61,7 +61,10 @@ pub fn read_back3(xml: &str, n_vars: usize, token: &str) -> Result<String, Strin
         return Err(format!("fmi-schema: fmiVersion {:?}, expected \"3.0\"", md.fmi_version));
     }
     if md.instantiation_token != token {
-        return Err(format!("fmi-schema: instantiationToken {} differs from the binary's {token}", md.instantiation_token));
+        return Err(format!(
+            "fmi-schema: instantiationToken {} differs from the binary's {token}",
+            md.instantiation_token
+        ));
     }
     if md.model_exchange.is_none() || md.co_simulation.is_none() {
         return Err("fmi-schema: C3P3.fmu must declare <ModelExchange> and <CoSimulation>".into());

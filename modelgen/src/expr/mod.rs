@@ -376,7 +376,6 @@ impl Ctx {
         let c = c.recip();
         Some(self.intern(vec![(inv, c)]))
     }
-
 }
 
 #[cfg(test)]
