@@ -26,7 +26,11 @@ pub const N_CASTERS: usize = 3;
 /// Number of generalized coordinates `(X, Y, φ, θs_1..N, θx_1..N)`.
 pub const N_Q: usize = 9;
 /// Hip angles `α_i` (rad) in the platform frame, baked in from the description.
-pub const ALPHA: [f64; N_CASTERS] = [0.5235987755982988, 2.6179938779914944, 4.71238898038469];
+pub const ALPHA: [f64; N_CASTERS] = [
+    0.5235987755982988,
+    2.6179938779914944,
+    4.71238898038469,
+];
 /// Name of the robot description.
 pub const ROBOT_NAME: &str = "C3P";
 /// SHA-256 of the robot description this file was generated from.
@@ -90,7 +94,19 @@ impl Params {
     };
     /// The values, in the order of [`PARAMS`].
     pub const fn to_array(&self) -> [f64; N_PARAMS] {
-        [self.h, self.d, self.r, self.m_p, self.i_p, self.m_w, self.i_wx, self.i_wz, self.m_l, self.i_l, self.e_l]
+        [
+            self.h,
+            self.d,
+            self.r,
+            self.m_p,
+            self.i_p,
+            self.m_w,
+            self.i_wx,
+            self.i_wz,
+            self.m_l,
+            self.i_l,
+            self.e_l,
+        ]
     }
     /// The parameters with values `v`, in the order of [`PARAMS`].
     pub const fn from_array(v: [f64; N_PARAMS]) -> Params {
@@ -149,7 +165,14 @@ pub const PARAMS: [ParamInfo; N_PARAMS] = [
         max: 10.0,
         description: "caster offset (steering axis to wheel centre)",
     },
-    ParamInfo { name: "r", unit: "m", default: 0.04, min: 0.0001, max: 10.0, description: "wheel radius" },
+    ParamInfo {
+        name: "r",
+        unit: "m",
+        default: 0.04,
+        min: 0.0001,
+        max: 10.0,
+        description: "wheel radius",
+    },
     ParamInfo {
         name: "M_p",
         unit: "kg",
@@ -166,7 +189,14 @@ pub const PARAMS: [ParamInfo; N_PARAMS] = [
         max: 100000.0,
         description: "platform yaw inertia about its centre",
     },
-    ParamInfo { name: "m_w", unit: "kg", default: 0.5, min: 1e-6, max: 10000.0, description: "wheel mass" },
+    ParamInfo {
+        name: "m_w",
+        unit: "kg",
+        default: 0.5,
+        min: 1e-6,
+        max: 10000.0,
+        description: "wheel mass",
+    },
     ParamInfo {
         name: "I_wx",
         unit: "kg.m2",
@@ -183,7 +213,14 @@ pub const PARAMS: [ParamInfo; N_PARAMS] = [
         max: 1000.0,
         description: "wheel yaw inertia",
     },
-    ParamInfo { name: "m_l", unit: "kg", default: 1.0, min: 1e-6, max: 10000.0, description: "steering link mass" },
+    ParamInfo {
+        name: "m_l",
+        unit: "kg",
+        default: 1.0,
+        min: 1e-6,
+        max: 10000.0,
+        description: "steering link mass",
+    },
     ParamInfo {
         name: "I_l",
         unit: "kg.m2",
@@ -334,11 +371,7 @@ fn sin_cos_near<const K: usize>(x: [f64; K]) -> [(f64, f64); K] {
 /// kernel once the body has checked that its arguments are [`near`].
 #[inline(always)]
 fn sin_cos_in<const FAR: bool, const K: usize>(x: [f64; K]) -> [(f64, f64); K] {
-    if FAR {
-        sin_cos_batch(x)
-    } else {
-        sin_cos_near(x)
-    }
+    if FAR { sin_cos_batch(x) } else { sin_cos_near(x) }
 }
 /// Are all of `x` within the kernel's range? (`false` for NaN; one branch for all.)
 #[inline(always)]
@@ -453,30 +486,30 @@ pub const TERMS_JACOBIAN_NZ: TermsJacobian<bool> = TermsJacobian {
 pub const LOOP_JACOBIAN_NZ: LoopJacobian<bool> = LoopJacobian {
     d_pdd: [
         [
-            false, false, true, true, true, true, false, false, false, true, true, true, true, true, true, true, true,
-            true, true, true, true,
+            false, false, true, true, true, true, false, false, false, true, true, true,
+            true, true, true, true, true, true, true, true, true,
         ],
         [
-            false, false, true, true, true, true, false, false, false, true, true, true, true, true, true, true, true,
-            true, true, true, true,
+            false, false, true, true, true, true, false, false, false, true, true, true,
+            true, true, true, true, true, true, true, true, true,
         ],
         [
-            false, false, true, true, true, true, false, false, false, true, true, true, true, true, true, true, true,
-            true, true, true, true,
+            false, false, true, true, true, true, false, false, false, true, true, true,
+            true, true, true, true, true, true, true, true, true,
         ],
     ],
     d_tau: [
         [
-            false, false, true, true, true, true, false, false, false, true, true, true, true, true, true, true, true,
-            true, true, true, true,
+            false, false, true, true, true, true, false, false, false, true, true, true,
+            true, true, true, true, true, true, true, true, true,
         ],
         [
-            false, false, true, true, true, true, false, false, false, true, true, true, true, true, true, true, true,
-            true, true, true, true,
+            false, false, true, true, true, true, false, false, false, true, true, true,
+            true, true, true, true, true, true, true, true, true,
         ],
         [
-            false, false, true, true, true, true, false, false, false, true, true, true, true, true, true, true, true,
-            true, true, true, true,
+            false, false, true, true, true, true, false, false, false, true, true, true,
+            true, true, true, true, true, true, true, true, true,
         ],
     ],
     d_theta_s_dot_dq: [
@@ -491,7 +524,19 @@ pub const LOOP_JACOBIAN_NZ: LoopJacobian<bool> = LoopJacobian {
     ],
 };
 /// FMU names of the physical parameters, in the order of [`PARAM_DEPS`].
-pub const PARAM_NAMES: [&str; 11] = ["h", "d", "r", "M_p", "I_p", "m_w", "I_wx", "I_wz", "m_l", "I_l", "e_l"];
+pub const PARAM_NAMES: [&str; 11] = [
+    "h",
+    "d",
+    "r",
+    "M_p",
+    "I_p",
+    "m_w",
+    "I_wx",
+    "I_wz",
+    "m_l",
+    "I_l",
+    "e_l",
+];
 /// Which physical parameters (order of [`PARAM_NAMES`]) each model term depends on.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ParamDeps {
@@ -510,7 +555,9 @@ pub const PARAM_DEPS: ParamDeps = ParamDeps {
     g_cs: [true, true, true, false, false, false, false, false, false, false, false],
 };
 /// The coordinates `det J_inx` depends on (formed symbolically; not the yaw).
-pub const DET_J_INX_NZ: [bool; N_Q] = [false, false, false, true, true, true, false, false, false];
+pub const DET_J_INX_NZ: [bool; N_Q] = [
+    false, false, false, true, true, true, false, false, false,
+];
 /// Operations of [`Params::prepare`] (the parameter-only work of all the functions).
 pub const PREPARE_OPS: usize = 73;
 /// Number of values in [`PreparedParams`] besides the parameters.
@@ -725,7 +772,10 @@ pub fn j_inx(p: &PreparedParams, q: &[f64; N_Q]) -> [[f64; 3]; N_CASTERS] {
     j_inx_body::<false>(p, q)
 }
 #[inline(always)]
-fn j_inx_body<const FAR: bool>(p: &PreparedParams, q: &[f64; N_Q]) -> [[f64; 3]; N_CASTERS] {
+fn j_inx_body<const FAR: bool>(
+    p: &PreparedParams,
+    q: &[f64; N_Q],
+) -> [[f64; 3]; N_CASTERS] {
     let t0: f64 = q[2] + q[3];
     let t1: f64 = q[2] + q[4];
     let t2: f64 = q[2] + q[5];
@@ -777,7 +827,10 @@ pub fn j_ins(p: &PreparedParams, q: &[f64; N_Q]) -> [[f64; 3]; N_CASTERS] {
     j_ins_body::<false>(p, q)
 }
 #[inline(always)]
-fn j_ins_body<const FAR: bool>(p: &PreparedParams, q: &[f64; N_Q]) -> [[f64; 3]; N_CASTERS] {
+fn j_ins_body<const FAR: bool>(
+    p: &PreparedParams,
+    q: &[f64; N_Q],
+) -> [[f64; 3]; N_CASTERS] {
     let t0: f64 = q[2] + q[3];
     let t1: f64 = q[2] + q[4];
     let t2: f64 = q[2] + q[5];
@@ -834,11 +887,19 @@ fn j_ins_body<const FAR: bool>(p: &PreparedParams, q: &[f64; N_Q]) -> [[f64; 3];
     [[t12, t14, t27], [t29, t31, t42], [t44, t46, t53]]
 }
 /// Reduced mass matrix `M_r(q)` and bias `h_r(q, ṗ)` of `M_r p̈ + h_r = J_inxᵀ τ` (spec §5).
-pub fn mr_hr(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3]) -> ([[f64; 3]; 3], [f64; 3]) {
+pub fn mr_hr(
+    p: &PreparedParams,
+    q: &[f64; N_Q],
+    pdot: &[f64; 3],
+) -> ([[f64; 3]; 3], [f64; 3]) {
     mr_hr_body::<false>(p, q, pdot)
 }
 #[inline(always)]
-fn mr_hr_body<const FAR: bool>(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3]) -> ([[f64; 3]; 3], [f64; 3]) {
+fn mr_hr_body<const FAR: bool>(
+    p: &PreparedParams,
+    q: &[f64; N_Q],
+    pdot: &[f64; 3],
+) -> ([[f64; 3]; 3], [f64; 3]) {
     let t0: f64 = q[2] + q[3];
     let t1: f64 = q[2] + q[4];
     let t2: f64 = q[2] + q[5];
@@ -1118,11 +1179,21 @@ fn mr_hr_body<const FAR: bool>(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 
     ([[t28, t45, t96], [t45, t108, t119], [t96, t119, t131]], [t254, t265, t276])
 }
 /// The right-hand side: `p̈ = M_r⁻¹ (J_inxᵀ τ − h_r)` (solved by the adjugate), `θ̇s = J_ins ṗ`, `θ̇x = J_inx ṗ`.
-pub fn rhs(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3], tau: &[f64; N_CASTERS]) -> Rhs {
+pub fn rhs(
+    p: &PreparedParams,
+    q: &[f64; N_Q],
+    pdot: &[f64; 3],
+    tau: &[f64; N_CASTERS],
+) -> Rhs {
     rhs_body::<false>(p, q, pdot, tau)
 }
 #[inline(always)]
-fn rhs_body<const FAR: bool>(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3], tau: &[f64; N_CASTERS]) -> Rhs {
+fn rhs_body<const FAR: bool>(
+    p: &PreparedParams,
+    q: &[f64; N_Q],
+    pdot: &[f64; 3],
+    tau: &[f64; N_CASTERS],
+) -> Rhs {
     let t0: f64 = q[2] + q[3];
     let t1: f64 = q[2] + q[4];
     let t2: f64 = q[2] + q[5];
@@ -1482,14 +1553,22 @@ fn rhs_body<const FAR: bool>(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3]
     let t357: f64 = -t356;
     let t358: f64 = p.k0 * t136;
     let t359: f64 = -t358;
-    Rhs { pdd: [t329, t342, t351], theta_s_dot: [t352, t353, t354], theta_x_dot: [t355, t357, t359] }
+    Rhs {
+        pdd: [t329, t342, t351],
+        theta_s_dot: [t352, t353, t354],
+        theta_x_dot: [t355, t357, t359],
+    }
 }
 /// `J_inx`, `J_ins`, `M_r` and `h_r` in one pass (shared trigonometry and subexpressions).
 pub fn dynamics_terms(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3]) -> Terms {
     dynamics_terms_body::<false>(p, q, pdot)
 }
 #[inline(always)]
-fn dynamics_terms_body<const FAR: bool>(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3]) -> Terms {
+fn dynamics_terms_body<const FAR: bool>(
+    p: &PreparedParams,
+    q: &[f64; N_Q],
+    pdot: &[f64; 3],
+) -> Terms {
     let t0: f64 = q[2] + q[3];
     let t1: f64 = q[2] + q[4];
     let t2: f64 = q[2] + q[5];
@@ -1813,11 +1892,19 @@ fn dynamics_terms_body<const FAR: bool>(p: &PreparedParams, q: &[f64; N_Q], pdot
     }
 }
 /// `g_cs(q, ṗ)` of eq. (7): `[q̈x; q̈s] = [J_inx; J_ins] p̈ − g_cs`, rows `[wheel; steer]`.
-pub fn g_cs(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3]) -> [f64; 2 * N_CASTERS] {
+pub fn g_cs(
+    p: &PreparedParams,
+    q: &[f64; N_Q],
+    pdot: &[f64; 3],
+) -> [f64; 2 * N_CASTERS] {
     g_cs_body::<false>(p, q, pdot)
 }
 #[inline(always)]
-fn g_cs_body<const FAR: bool>(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3]) -> [f64; 2 * N_CASTERS] {
+fn g_cs_body<const FAR: bool>(
+    p: &PreparedParams,
+    q: &[f64; N_Q],
+    pdot: &[f64; 3],
+) -> [f64; 2 * N_CASTERS] {
     let t0: f64 = q[2] + q[3];
     let t1: f64 = q[2] + q[4];
     let t2: f64 = q[2] + q[5];
@@ -1937,7 +2024,12 @@ fn g_cs_body<const FAR: bool>(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3
 }
 /// [`rhs`] and its exact Jacobian with respect to `q`, `ṗ` and `τ` (torque mode):
 /// `dp̈ = M_r⁻¹ (dJ_inxᵀ τ − dh_r − dM_r p̈)`, sharing the factor of `M_r`.
-pub fn rhs_jacobian(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3], tau: &[f64; N_CASTERS]) -> (Rhs, RhsJacobian) {
+pub fn rhs_jacobian(
+    p: &PreparedParams,
+    q: &[f64; N_Q],
+    pdot: &[f64; 3],
+    tau: &[f64; N_CASTERS],
+) -> (Rhs, RhsJacobian) {
     rhs_jacobian_body::<false>(p, q, pdot, tau)
 }
 #[inline(always)]
@@ -3694,27 +3786,47 @@ fn rhs_jacobian_body<const FAR: bool>(
     let t1745: f64 = -t319;
     let t1746: f64 = -t321;
     (
-        Rhs { pdd: [t329, t342, t351], theta_s_dot: [t352, t353, t354], theta_x_dot: [t355, t357, t359] },
+        Rhs {
+            pdd: [t329, t342, t351],
+            theta_s_dot: [t352, t353, t354],
+            theta_x_dot: [t355, t357, t359],
+        },
         RhsJacobian {
             d_pdd_dq: [
                 [0.0, 0.0, t698, t868, t1034, t1198, 0.0, 0.0, 0.0],
                 [0.0, 0.0, t1203, t1209, t1215, t1221, 0.0, 0.0, 0.0],
                 [0.0, 0.0, t1226, t1232, t1238, t1244, 0.0, 0.0, 0.0],
             ],
-            d_pdd_dpdot: [[t1311, t1413, t1596], [t1602, t1608, t1614], [t1620, t1626, t1632]],
-            d_pdd_dtau: [[t1637, t1642, t1647], [t1652, t1657, t1662], [t1667, t1672, t1677]],
+            d_pdd_dpdot: [
+                [t1311, t1413, t1596],
+                [t1602, t1608, t1614],
+                [t1620, t1626, t1632],
+            ],
+            d_pdd_dtau: [
+                [t1637, t1642, t1647],
+                [t1652, t1657, t1662],
+                [t1667, t1672, t1677],
+            ],
             d_theta_s_dot_dq: [
                 [0.0, 0.0, t1682, t1686, 0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, t1691, 0.0, t1695, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, t1700, 0.0, 0.0, t1704, 0.0, 0.0, 0.0],
             ],
-            d_theta_s_dot_dpdot: [[t1705, t1706, t1710], [t1711, t1712, t1716], [t1717, t1718, t1722]],
+            d_theta_s_dot_dpdot: [
+                [t1705, t1706, t1710],
+                [t1711, t1712, t1716],
+                [t1717, t1718, t1722],
+            ],
             d_theta_x_dot_dq: [
                 [0.0, 0.0, t1726, t1729, 0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, t1733, 0.0, t1736, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, t1740, 0.0, 0.0, t1743, 0.0, 0.0, 0.0],
             ],
-            d_theta_x_dot_dpdot: [[t1744, t284, t21], [t1745, t286, t31], [t1746, t288, t37]],
+            d_theta_x_dot_dpdot: [
+                [t1744, t284, t21],
+                [t1745, t286, t31],
+                [t1746, t288, t37],
+            ],
         },
     )
 }
@@ -5676,7 +5788,11 @@ fn terms_jacobian_body<const FAR: bool>(
                 [0.0, 0.0, t1056, t1061, t1066, t1071, 0.0, 0.0, 0.0],
                 [0.0, 0.0, t1082, t1089, t1096, t1103, 0.0, 0.0, 0.0],
             ],
-            d_h_r_dpdot: [[t1142, t1216, t1371], [t1382, t1393, t1404], [t1415, t1426, t1437]],
+            d_h_r_dpdot: [
+                [t1142, t1216, t1371],
+                [t1382, t1393, t1404],
+                [t1415, t1426, t1437],
+            ],
             d_g_cs_dq: [
                 [0.0, 0.0, t1464, t1490, 0.0, 0.0, 0.0, 0.0, 0.0],
                 [0.0, 0.0, t1514, 0.0, t1543, 0.0, 0.0, 0.0, 0.0],
@@ -5724,7 +5840,9 @@ fn loop_jacobian_body<const FAR: bool>(
     let t1: f64 = q[2] + q[4];
     let t2: f64 = q[2] + q[5];
     if !FAR && !near([t0, t1, t2, q[2]]) {
-        return far(|| loop_jacobian_body::<true>(p, q, pdot, e_int, v_ref, a_ref, gains));
+        return far(|| loop_jacobian_body::<
+            true,
+        >(p, q, pdot, e_int, v_ref, a_ref, gains));
     }
     let [(t3, t4)] = sin_cos_in::<FAR, 1>([t0]);
     let [(t5, t6)] = sin_cos_in::<FAR, 1>([t1]);
@@ -9177,30 +9295,144 @@ fn loop_jacobian_body<const FAR: bool>(
     LoopJacobian {
         d_pdd: [
             [
-                0.0, 0.0, t1125, t1543, t1957, t2369, 0.0, 0.0, 0.0, t2499, t2664, t2910, t2948, t2986, t3024, t3062,
-                t3100, t3138, t3173, t3208, t3243,
+                0.0,
+                0.0,
+                t1125,
+                t1543,
+                t1957,
+                t2369,
+                0.0,
+                0.0,
+                0.0,
+                t2499,
+                t2664,
+                t2910,
+                t2948,
+                t2986,
+                t3024,
+                t3062,
+                t3100,
+                t3138,
+                t3173,
+                t3208,
+                t3243,
             ],
             [
-                0.0, 0.0, t3248, t3253, t3258, t3263, 0.0, 0.0, 0.0, t3268, t3273, t3278, t3283, t3288, t3293, t3298,
-                t3303, t3308, t3313, t3318, t3323,
+                0.0,
+                0.0,
+                t3248,
+                t3253,
+                t3258,
+                t3263,
+                0.0,
+                0.0,
+                0.0,
+                t3268,
+                t3273,
+                t3278,
+                t3283,
+                t3288,
+                t3293,
+                t3298,
+                t3303,
+                t3308,
+                t3313,
+                t3318,
+                t3323,
             ],
             [
-                0.0, 0.0, t3328, t3333, t3338, t3343, 0.0, 0.0, 0.0, t3348, t3353, t3358, t3363, t3368, t3373, t3378,
-                t3383, t3388, t3393, t3398, t3403,
+                0.0,
+                0.0,
+                t3328,
+                t3333,
+                t3338,
+                t3343,
+                0.0,
+                0.0,
+                0.0,
+                t3348,
+                t3353,
+                t3358,
+                t3363,
+                t3368,
+                t3373,
+                t3378,
+                t3383,
+                t3388,
+                t3393,
+                t3398,
+                t3403,
             ],
         ],
         d_tau: [
             [
-                0.0, 0.0, t1051, t1498, t1912, t2324, 0.0, 0.0, 0.0, t2476, t2641, t2887, t3404, t2966, t3004, t3405,
-                t3080, t3118, t3406, t3188, t3223,
+                0.0,
+                0.0,
+                t1051,
+                t1498,
+                t1912,
+                t2324,
+                0.0,
+                0.0,
+                0.0,
+                t2476,
+                t2641,
+                t2887,
+                t3404,
+                t2966,
+                t3004,
+                t3405,
+                t3080,
+                t3118,
+                t3406,
+                t3188,
+                t3223,
             ],
             [
-                0.0, 0.0, t1047, t1494, t1908, t2320, 0.0, 0.0, 0.0, t2472, t2637, t2883, t2923, t2962, t3000, t3037,
-                t3076, t3114, t3148, t3184, t3219,
+                0.0,
+                0.0,
+                t1047,
+                t1494,
+                t1908,
+                t2320,
+                0.0,
+                0.0,
+                0.0,
+                t2472,
+                t2637,
+                t2883,
+                t2923,
+                t2962,
+                t3000,
+                t3037,
+                t3076,
+                t3114,
+                t3148,
+                t3184,
+                t3219,
             ],
             [
-                0.0, 0.0, t1045, t1492, t1906, t2318, 0.0, 0.0, 0.0, t2470, t2635, t2881, t2921, t2960, t2998, t3035,
-                t3074, t3112, t3146, t3182, t3217,
+                0.0,
+                0.0,
+                t1045,
+                t1492,
+                t1906,
+                t2318,
+                0.0,
+                0.0,
+                0.0,
+                t2470,
+                t2635,
+                t2881,
+                t2921,
+                t2960,
+                t2998,
+                t3035,
+                t3074,
+                t3112,
+                t3146,
+                t3182,
+                t3217,
             ],
         ],
         d_theta_s_dot_dq: [
@@ -9220,7 +9452,11 @@ pub fn kinetic_energy(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3]) -> f6
     kinetic_energy_body::<false>(p, q, pdot)
 }
 #[inline(always)]
-fn kinetic_energy_body<const FAR: bool>(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3]) -> f64 {
+fn kinetic_energy_body<const FAR: bool>(
+    p: &PreparedParams,
+    q: &[f64; N_Q],
+    pdot: &[f64; 3],
+) -> f64 {
     let t0: f64 = q[2] + q[5];
     let t1: f64 = q[2] + q[3];
     let t2: f64 = q[2] + q[4];
@@ -9384,7 +9620,10 @@ pub fn mass_matrix(p: &PreparedParams, q: &[f64; N_Q]) -> [[f64; N_Q]; N_Q] {
     mass_matrix_body::<false>(p, q)
 }
 #[inline(always)]
-fn mass_matrix_body<const FAR: bool>(p: &PreparedParams, q: &[f64; N_Q]) -> [[f64; N_Q]; N_Q] {
+fn mass_matrix_body<const FAR: bool>(
+    p: &PreparedParams,
+    q: &[f64; N_Q],
+) -> [[f64; N_Q]; N_Q] {
     let t0: f64 = q[2] + q[3];
     let t1: f64 = q[2] + q[4];
     let t2: f64 = q[2] + q[5];
@@ -9464,7 +9703,11 @@ pub fn coriolis(p: &PreparedParams, q: &[f64; N_Q], qdot: &[f64; N_Q]) -> [f64; 
     coriolis_body::<false>(p, q, qdot)
 }
 #[inline(always)]
-fn coriolis_body<const FAR: bool>(p: &PreparedParams, q: &[f64; N_Q], qdot: &[f64; N_Q]) -> [f64; N_Q] {
+fn coriolis_body<const FAR: bool>(
+    p: &PreparedParams,
+    q: &[f64; N_Q],
+    qdot: &[f64; N_Q],
+) -> [f64; N_Q] {
     let t0: f64 = q[2] + q[3];
     let t1: f64 = q[2] + q[4];
     let t2: f64 = q[2] + q[5];

@@ -16,5 +16,7 @@
 //! assert!(j_inx(&p, &q).iter().all(|row| row[0] == 0.0)); // no wheel pushes along X: singular
 //! ```
 
+// Written by modelgen, formatted by prettyplease: `cargo fmt` must leave it as emitted.
+#[rustfmt::skip]
 mod c3p;
 pub use c3p::*;
