@@ -8,8 +8,8 @@
 //! * `cargo xtask regen [--check]` — regenerate (or check) `generated/src/c3p.rs`.
 //! * `cargo xtask platforms [--packages]` — the three-platform FMU and only the platform tests
 //!   (`--packages`: print the Debian packages they need).
-//! * `cargo xtask lint` — `cargo doc --workspace --no-deps` and `cargo clippy --workspace
-//!   --all-targets`, warnings denied.
+//! * `cargo xtask lint` — `cargo fmt --check`, `cargo doc --workspace --no-deps` and `cargo
+//!   clippy --workspace --all-targets`, warnings denied.
 //! * `cargo xtask test`  — cargo test --workspace, regen --check, lint, set up `tests/.venv` from
 //!   `tests/requirements.txt` (and `examples/requirements.txt`), build and validate the FMU, run
 //!   the Python suite; with the cross tools installed (`platforms::PLATFORM_PACKAGES`) the FMU
@@ -255,11 +255,13 @@ fn task_test() -> Result<(), String> {
     Ok(())
 }
 
-/// `cargo xtask lint`: rustdoc and clippy over the whole workspace, warnings denied (so they stay
-/// at zero). Rustdoc's usual one: a unit in brackets such as `[kg]` is read as a link; write
+/// `cargo xtask lint`: formatting, rustdoc and clippy over the whole workspace, warnings denied
+/// (so they stay at zero; the generated module is `#[rustfmt::skip]`, prettyplease formats it). Rustdoc's usual one: a unit in brackets such as `[kg]` is read as a link; write
 /// `(kg)`, or `\[P\]` for a citation.
 fn task_lint() -> Result<(), String> {
     let root = workspace_root();
+    stage("cargo fmt --all --check");
+    run(Command::new(cargo()).current_dir(&root).args(["fmt", "--all", "--check"]))?;
     stage("cargo doc --workspace --no-deps, warnings denied (RUSTDOCFLAGS=-D warnings)");
     run(Command::new(cargo())
         .current_dir(&root)
