@@ -37,63 +37,10 @@ def derivative_names(fmu: Fmu):
     return [u.variable.name for u in fmu.md.derivatives]
 
 
-class MeInstance:
-    """One ME instance of the FMU (FMU2Model) with a log list like fmu_helpers.Instance."""
-
-    def __init__(self, fmu: Fmu, name: str = "c3p_me", logging: bool = True):
-        self.fmu = fmu
-        self.log: list[tuple[int, str, str]] = []
-        self._key = FH._NEXT_KEY[0]
-        FH._NEXT_KEY[0] += 1
-        FH._LOG_TARGETS[self._key] = self.log
-        cb = fmi2CallbackFunctions()
-        cb.logger = FH._LOGGER_C
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        cb.componentEnvironment = self._key
-        addLoggerProxy(byref(cb))
-        self._cb = cb
-        md = fmu.md
-        assert md.modelExchange is not None, "the FMU declares no <ModelExchange>"
-        self.s = FMU2Model(guid=md.guid, unzipDirectory=fmu.dir,
-                           modelIdentifier=md.modelExchange.modelIdentifier, instanceName=name)
-        self.s.instantiate(loggingOn=logging, callbacks=cb)
-        self.nx = md.numberOfContinuousStates
-        self.t = 0.0
-
-    # ------------------------------------------------------------------ values
-    def vr(self, names):
-        return [self.fmu.vr[n] for n in names]
-
-    def set(self, values: dict):
-        values = expand(values)
-        reals, ints = {}, {}
-        for k, v in values.items():
-            (ints if self.fmu.vars[k].type == "Integer" else reals)[k] = v
-        if reals:
-            self.s.setReal(self.vr(reals), [float(x) for x in reals.values()])
-        if ints:
-            self.s.setInteger(self.vr(ints), [int(x) for x in ints.values()])
-
-    def get(self, names):
-        return np.array(self.s.getReal(self.vr(names)))
-
-    # ------------------------------------------------------------------ life cycle
-    def initialize(self, params: dict | None = None, inputs: dict | None = None, start=0.0):
-        self.s.setupExperiment(startTime=start)
-        if params:
-            self.set(params)
-        self.s.enterInitializationMode()
-        if inputs:
-            self.set(inputs)
-        self.s.exitInitializationMode()
-        for _ in range(10):
-            need, terminate, *_ = self.s.newDiscreteStates()
-            assert not terminate
-            if not need:
-                break
-        self.s.enterContinuousTimeMode()
-        self.t = start
+class ContinuousStates:
+    """The continuous states of a Model Exchange instance `self.s` (fmpy FMU2Model or FMU3Model,
+    `self.nx` states); `DERIVATIVES` names the version's derivative function."""
+    DERIVATIVES = "getDerivatives"
 
     def set_x(self, x):
         arr = (c_double * self.nx)(*[float(v) for v in x])
@@ -106,17 +53,44 @@ class MeInstance:
 
     def get_dx(self):
         arr = (c_double * self.nx)()
-        self.s.getDerivatives(arr, self.nx)
-        return np.array(arr[:])
-
-    def nominals(self):
-        arr = (c_double * self.nx)()
-        self.s.getNominalsOfContinuousStates(arr, self.nx)
+        getattr(self.s, self.DERIVATIVES)(arr, self.nx)
         return np.array(arr[:])
 
     def set_time(self, t):
         self.s.setTime(t)
         self.t = t
+
+
+class MeInstance(FH.Values, ContinuousStates):
+    """One ME instance of the FMU (FMU2Model) with a log list like fmu_helpers.Instance."""
+
+    def __init__(self, fmu: Fmu, name: str = "c3p_me", logging: bool = True):
+        self.fmu = fmu
+        cb = FH.logging_callbacks(self)
+        md = fmu.md
+        assert md.modelExchange is not None, "the FMU declares no <ModelExchange>"
+        self.s = FMU2Model(guid=md.guid, unzipDirectory=fmu.dir,
+                           modelIdentifier=md.modelExchange.modelIdentifier, instanceName=name)
+        self.s.instantiate(loggingOn=logging, callbacks=cb)
+        self.nx = md.numberOfContinuousStates
+        self.t = 0.0
+
+    # ------------------------------------------------------------------ life cycle
+    def initialize(self, params: dict | None = None, inputs: dict | None = None, start=0.0):
+        """As in Co-Simulation, then out of Event Mode (no events) into Continuous-Time Mode."""
+        FH.Values.initialize(self, params, inputs, start)
+        for _ in range(10):
+            need, terminate, *_ = self.s.newDiscreteStates()
+            assert not terminate
+            if not need:
+                break
+        self.s.enterContinuousTimeMode()
+        self.t = start
+
+    def nominals(self):
+        arr = (c_double * self.nx)()
+        self.s.getNominalsOfContinuousStates(arr, self.nx)
+        return np.array(arr[:])
 
     def dd(self, unknowns, knowns, seed):
         return np.array(self.s.getDirectionalDerivative(self.vr(unknowns), self.vr(knowns),
@@ -197,3 +171,24 @@ def rel_dev(actual, expected, scale):
     """Max |actual - expected| / scale (elementwise scale)."""
     return float(np.max(np.abs(np.asarray(actual) - np.asarray(expected))
                         / np.maximum(scale, 1e-300)))
+
+
+def rk4(inst, t0, n=20, h=0.01, snapshot=None):
+    """A fixed-step RK4 run through an ME instance's interface (states, derivatives, time; a
+    ContinuousStates of either FMI version); one row `snapshot(inst)` after every step."""
+    x = inst.get_x()
+    t = t0
+    rows = []
+    for _ in range(n):
+        ks = []
+        for a, b in ((0, None), (0.5, 0), (0.5, 1), (1.0, 2)):
+            inst.set_time(t + a * h)
+            inst.set_x(x if b is None else x + a * h * ks[b])
+            ks.append(inst.get_dx())
+        x = x + h / 6 * (ks[0] + 2 * ks[1] + 2 * ks[2] + ks[3])
+        t = t + h
+        inst.set_time(t)
+        inst.set_x(x)
+        inst.s.completedIntegratorStep()
+        rows.append(snapshot(inst) if snapshot else inst.get_x())
+    return np.array(rows)

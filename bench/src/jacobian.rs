@@ -114,13 +114,7 @@ struct MeInstance(fmi2Component);
 impl MeInstance {
     fn new() -> Result<MeInstance, String> {
         use c3p_fmu::ffi::*;
-        let cb = fmi2CallbackFunctions {
-            logger: None,
-            allocate_memory: None,
-            free_memory: None,
-            step_finished: None,
-            component_environment: std::ptr::null_mut(),
-        };
+        let cb = fmi2CallbackFunctions::NONE;
         let guid = std::ffi::CString::new(c3p_fmu::guid()).unwrap();
         // SAFETY: valid C strings and callbacks; the instance is freed in Drop.
         unsafe {
@@ -174,7 +168,15 @@ pub fn run(so: &Path, plan: Plan) -> Result<Measured, String> {
         f.call(&[x.q.as_ptr(), x.pdot.as_ptr(), x.tau.as_ptr(), par.as_ptr()], &[out.as_mut_ptr()])
     };
     let cas1 = |f: &mut crate::casadi_so::CasadiFn, x: &Input, l: &Loop, out: &mut [f64]| {
-        let args = [x.q.as_ptr(), x.pdot.as_ptr(), l.e_int.as_ptr(), l.v_ref.as_ptr(), l.a_ref.as_ptr(), par.as_ptr(), GAINS.as_ptr()];
+        let args = [
+            x.q.as_ptr(),
+            x.pdot.as_ptr(),
+            l.e_int.as_ptr(),
+            l.v_ref.as_ptr(),
+            l.a_ref.as_ptr(),
+            par.as_ptr(),
+            GAINS.as_ptr(),
+        ];
         f.call(&args, &[out.as_mut_ptr()])
     };
 
