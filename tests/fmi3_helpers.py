@@ -13,7 +13,6 @@ from ctypes import c_double, c_int32, c_uint
 
 import numpy as np
 from fmpy import extract, read_model_description
-from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
 from fmu_helpers import OUT_SCALAR, OUT_VEC, Fmu, call_status, outputs_of, OK, ERROR
@@ -233,13 +232,8 @@ class Instance3(ContinuousStates):
         if inputs:
             self.set(inputs)
         self.s.exitInitializationMode()
-        if self.kind == "me":       # Event Mode after initialization: no events, on to CT mode
-            for _ in range(10):
-                need, terminate, *_ = self.s.updateDiscreteStates()
-                assert not terminate
-                if not need:
-                    break
-            self.s.enterContinuousTimeMode()
+        if self.kind == "me":
+            self.enter_continuous_time_mode(self.s.updateDiscreteStates)
         self.t = start
 
     def step(self, h: float, t: float | None = None):
@@ -273,12 +267,6 @@ class Instance3(ContinuousStates):
             [self.fmu.vr[n] for n in unknowns], [self.fmu.vr[n] for n in knowns],
             [float(v) for v in seed], n_k))
 
-    def free(self):
-        try:
-            self.s.terminate()
-        except FMICallException:
-            pass
-        self.s.freeInstance()
 
 
 def raw_vrs(*vrs):

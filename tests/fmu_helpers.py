@@ -107,7 +107,19 @@ def outputs_of(get) -> dict:
     return out
 
 
-class Values:
+class Lifecycle:
+    """What every helper instance (`self.s`: an fmpy slave or model of either version) ends with."""
+
+    def free(self):
+        """fmiTerminate (refused in some states after a bad call: ignored), then fmiFreeInstance."""
+        try:
+            self.s.terminate()
+        except FMICallException:
+            pass
+        self.s.freeInstance()
+
+
+class Values(Lifecycle):
     """Values by FMI 2.0 name of an fmpy FMU2Slave or FMU2Model `self.s` (`self.fmu`: Fmu)."""
 
     def vr(self, names):
@@ -171,13 +183,6 @@ class Instance(Values):
 
     def last_successful_time(self) -> float:
         return self.s.getRealStatus(fmi2LastSuccessfulTime)
-
-    def free(self):
-        try:
-            self.s.terminate()
-        except FMICallException:
-            pass
-        self.s.freeInstance()
 
 
 def call_status(fn, *args, **kw) -> int:

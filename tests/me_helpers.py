@@ -8,7 +8,6 @@ import math
 from ctypes import byref, c_double
 
 import numpy as np
-from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (FMU2Model, fmi2CallbackFunctions, fmi2CallbackAllocateMemoryTYPE,
                        fmi2CallbackFreeMemoryTYPE)
 from fmpy import calloc, free
@@ -37,7 +36,7 @@ def derivative_names(fmu: Fmu):
     return [u.variable.name for u in fmu.md.derivatives]
 
 
-class ContinuousStates:
+class ContinuousStates(FH.Lifecycle):
     """The continuous states of a Model Exchange instance `self.s` (fmpy FMU2Model or FMU3Model,
     `self.nx` states); `DERIVATIVES` names the version's derivative function."""
     DERIVATIVES = "getDerivatives"
@@ -60,6 +59,17 @@ class ContinuousStates:
         self.s.setTime(t)
         self.t = t
 
+    def enter_continuous_time_mode(self, update_discrete_states):
+        """Out of the Event Mode after initialization (C3P has no events: the first update says
+        no more are needed) into Continuous-Time Mode; `update_discrete_states` is the version's
+        fmi2NewDiscreteStates / fmi3UpdateDiscreteStates."""
+        for _ in range(10):
+            need, terminate, *_ = update_discrete_states()
+            assert not terminate
+            if not need:
+                break
+        self.s.enterContinuousTimeMode()
+
 
 class MeInstance(FH.Values, ContinuousStates):
     """One ME instance of the FMU (FMU2Model) with a log list like fmu_helpers.Instance."""
@@ -79,12 +89,7 @@ class MeInstance(FH.Values, ContinuousStates):
     def initialize(self, params: dict | None = None, inputs: dict | None = None, start=0.0):
         """As in Co-Simulation, then out of Event Mode (no events) into Continuous-Time Mode."""
         FH.Values.initialize(self, params, inputs, start)
-        for _ in range(10):
-            need, terminate, *_ = self.s.newDiscreteStates()
-            assert not terminate
-            if not need:
-                break
-        self.s.enterContinuousTimeMode()
+        self.enter_continuous_time_mode(self.s.newDiscreteStates)
         self.t = start
 
     def nominals(self):
@@ -96,12 +101,6 @@ class MeInstance(FH.Values, ContinuousStates):
         return np.array(self.s.getDirectionalDerivative(self.vr(unknowns), self.vr(knowns),
                                                         [float(v) for v in seed]))
 
-    def free(self):
-        try:
-            self.s.terminate()
-        except FMICallException:
-            pass
-        self.s.freeInstance()
 
 
 def me_params(P=DEFAULT, mode=0, K_p=4.0, K_i=4.0, lambda2=1e-2, extra=None):

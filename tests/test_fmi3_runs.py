@@ -286,26 +286,8 @@ def test_fmi3_me_run_equals_fmi2_me_run(fmu3, fmu):
     U3 = _unknowns3_me(fmu3)
     names2 = fmu3.flat_names(U3)
 
-    def rk4_2(n=100, h=0.01):
-        x = i2.get_x()
-        t = 0.0
-        rows = []
-        for _ in range(n):
-            ks = []
-            for a, b in ((0, None), (0.5, 0), (0.5, 1), (1.0, 2)):
-                i2.set_time(t + a * h)
-                i2.set_x(x if b is None else x + a * h * ks[b])
-                ks.append(i2.get_dx())
-            x = x + h / 6 * (ks[0] + 2 * ks[1] + 2 * ks[2] + ks[3])
-            t = t + h
-            i2.set_time(t)
-            i2.set_x(x)
-            i2.s.completedIntegratorStep()
-            rows.append(np.concatenate([i2.get_x(), i2.get_dx(), i2.get(names2)]))
-        return np.array(rows)
-
     a = _rk4(i3, 0.0, n=100)
-    b = rk4_2()
+    b = rk4(i2, 0.0, 100, 0.01, lambda i: np.concatenate([i.get_x(), i.get_dx(), i.get(names2)]))
     d = _rel_dev(a, b)
     print(f"\nME RK4 1 s of fig9p, FMI 3.0 vs FMI 2.0: {d:.2e}, "
           f"{int(np.count_nonzero(a != b))} values not bit-identical")

@@ -101,10 +101,11 @@ def client_args(name, outputs=None, rename=lambda k: k) -> list[str]:
 
 
 def run_fmpy(fmu, name) -> np.ndarray:
-    """The same calls as the Rust client, through fmpy: setup, parameters, init mode, inputs,
-    exit init, then doStep(k*h, h) and a row of outputs after init and after every step."""
+    """The same calls as the Rust client, through fmpy (C3P.fmu's FMU2Slave or C3P3.fmu's
+    FMU3Slave; the helpers map FMI 2.0 names): setup, parameters, init mode, inputs, exit init,
+    then doStep(k*h, h) and a row of OUTPUTS after init and after every step."""
     params, inputs, t_end, h = SCENARIOS[name]
-    inst = fmu.instance(name="c3p-fmpy")
+    inst = fmu.instance("c3p-fmpy")
     try:
         inst.initialize(params, inputs)
         n = round(t_end / h)
@@ -203,23 +204,6 @@ def client_args3(name) -> list[str]:
     return client_args(name, OUTPUTS3_ARG, col3)
 
 
-def run_fmpy3(fmu3, name) -> np.ndarray:
-    """The client's calls through fmpy's FMU3Slave: parameters, fmi3EnterInitializationMode,
-    inputs, exit, then fmi3DoStep(k*h, h); outputs as the FMI 2.0 OUTPUTS (mapped)."""
-    params, inputs, t_end, h = SCENARIOS[name]
-    inst = fmu3.instance("c3p3-fmpy")
-    try:
-        inst.initialize(params, inputs)
-        n = round(t_end / h)
-        rows = [[0.0, *inst.get(OUTPUTS)]]
-        for k in range(n):
-            inst.s.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
-            rows.append([(k + 1) * h, *inst.get(OUTPUTS)])
-    finally:
-        inst.free()
-    return np.array(rows)
-
-
 @pytest.mark.parametrize("name", sorted(SCENARIOS))
 def test_rust_fmi3_agrees_with_fmpy_fmi3_and_fmi2(rust_client, fmu3_file, fmu3, fmu, name):
     data, header, stderr = run_client(rust_client, fmu3_file, client_args3(name))
@@ -228,7 +212,7 @@ def test_rust_fmi3_agrees_with_fmpy_fmi3_and_fmi2(rust_client, fmu3_file, fmu3, 
     _, _, t_end, h = SCENARIOS[name]
     assert data.shape == (round(t_end / h) + 1, len(OUTPUTS) + 1)
     assert np.all(np.isfinite(data))
-    for label, ref in (("fmpy C3P3.fmu", run_fmpy3(fmu3, name)), ("fmpy C3P.fmu", run_fmpy(fmu, name))):
+    for label, ref in (("fmpy C3P3.fmu", run_fmpy(fmu3, name)), ("fmpy C3P.fmu", run_fmpy(fmu, name))):
         rel, n_diff = compare(data, ref)
         print(f"{name}: rust-fmi fmi3 vs {label}: {data.size} values, {n_diff} not bit-identical, "
               f"max rel diff {rel:.3g}")

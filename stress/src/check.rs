@@ -174,23 +174,12 @@ pub fn residuals(p: &Params, s: &Snapshot) -> Residuals {
 
 /// Physical parameters as the FMU reports them (fmi2GetReal of the parameters).
 pub fn params_of(f: &mut Fmu) -> Result<Params, String> {
-    let names = ["h", "d", "r", "M_p", "I_p", "m_w", "I_wx", "I_wz", "m_l", "I_l", "e_l"];
-    let vrs: Vec<u32> = names.iter().map(|n| vr(n)).collect();
+    // In the order of Params's fields (gen::PARAMS), so the values convert with from_array.
+    let vrs: Vec<u32> = gen::PARAMS.iter().map(|p| vr(p.name)).collect();
     let (s, v) = f.get_reals(&vrs);
     if s != FMI2_OK {
         return Err(format!("fmi2GetReal of the parameters returned {s}"));
     }
-    Ok(Params {
-        h: v[0],
-        d: v[1],
-        r: v[2],
-        m_p: v[3],
-        i_p: v[4],
-        m_w: v[5],
-        i_wx: v[6],
-        i_wz: v[7],
-        m_l: v[8],
-        i_l: v[9],
-        e_l: v[10],
-    })
+    let v: [f64; gen::N_PARAMS] = v.try_into().map_err(|v: Vec<f64>| format!("{} parameter values", v.len()))?;
+    Ok(Params::from_array(v))
 }

@@ -80,12 +80,11 @@ fn check_token(lib: &Library, token: &str) -> Result<(), String> {
         )
     };
     let t = CString::new(token).unwrap();
-    let null = std::ptr::null_mut();
     // SAFETY: valid C strings, no callbacks; each instance freed once.
-    unsafe {
-        let c = inst(
+    let instantiate = |token: &std::ffi::CStr| unsafe {
+        inst(
             c"xtask".as_ptr(),
-            t.as_ptr(),
+            token.as_ptr(),
             std::ptr::null(),
             false,
             false,
@@ -93,33 +92,22 @@ fn check_token(lib: &Library, token: &str) -> Result<(), String> {
             false,
             std::ptr::null(),
             0,
-            null,
+            std::ptr::null_mut(),
             None,
             None,
-        );
-        if c.is_null() {
-            return Err(format!("the built library refuses the instantiationToken {token} of C3P3.fmu"));
-        }
-        free(c);
-        let bad = c"{not-the-token}";
-        let c = inst(
-            c"xtask".as_ptr(),
-            bad.as_ptr(),
-            std::ptr::null(),
-            false,
-            false,
-            false,
-            false,
-            std::ptr::null(),
-            0,
-            null,
-            None,
-            None,
-        );
-        if !c.is_null() {
-            free(c);
-            return Err("the built library accepts a wrong instantiationToken".into());
-        }
+        )
+    };
+    let c = instantiate(&t);
+    if c.is_null() {
+        return Err(format!("the built library refuses the instantiationToken {token} of C3P3.fmu"));
+    }
+    // SAFETY: c is a live instance, freed once.
+    unsafe { free(c) };
+    let c = instantiate(c"{not-the-token}");
+    if !c.is_null() {
+        // SAFETY: as above.
+        unsafe { free(c) };
+        return Err("the built library accepts a wrong instantiationToken".into());
     }
     Ok(())
 }

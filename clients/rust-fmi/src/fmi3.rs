@@ -291,31 +291,15 @@ fn run_me(cfg: &Config, import: &Fmi3Import) -> Result<(), String> {
             .map_err(|e| format!("fmi3GetContinuousStateDerivatives at t = {t}: {e}"))?;
         Ok(dx)
     };
-    let n = (cfg.t_end / cfg.step).round() as u64;
-    let h = cfg.step / cfg.substeps as f64;
-    let axpy = |x: &[f64], a: f64, k: &[f64]| -> Vec<f64> { x.iter().zip(k).map(|(x, k)| x + a * k).collect() };
-    for k in 0..n {
-        for j in 0..cfg.substeps {
-            let t = k as f64 * cfg.step + j as f64 * h;
-            let k1 = f(&mut inst, t, &x)?;
-            let k2 = f(&mut inst, t + h / 2.0, &axpy(&x, h / 2.0, &k1))?;
-            let k3 = f(&mut inst, t + h / 2.0, &axpy(&x, h / 2.0, &k2))?;
-            let k4 = f(&mut inst, t + h, &axpy(&x, h, &k3))?;
-            for i in 0..nx {
-                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-            }
-            let t_end = k as f64 * cfg.step + (j + 1) as f64 * h;
-            ModelExchange::set_time(&mut inst, t_end).map_err(|e| format!("fmi3SetTime: {e}"))?;
-            ModelExchange::set_continuous_states(&mut inst, &x).map_err(|e| format!("fmi3SetContinuousStates: {e}"))?;
-            let (mut event, mut stop) = (false, false);
-            ModelExchange::completed_integrator_step(&mut inst, true, &mut event, &mut stop)
-                .map_err(|e| format!("fmi3CompletedIntegratorStep: {e}"))?;
-            if event || stop {
-                return Err(format!("the FMU asked for an event or to stop at t = {t_end}; C3P has none"));
-            }
-        }
-        table.row(&mut inst, import, (k + 1) as f64 * cfg.step)?;
-    }
+    let accept = |inst: &mut Me, t: f64, x: &[f64]| -> Result<bool, String> {
+        ModelExchange::set_time(inst, t).map_err(|e| format!("fmi3SetTime: {e}"))?;
+        ModelExchange::set_continuous_states(inst, x).map_err(|e| format!("fmi3SetContinuousStates: {e}"))?;
+        let (mut event, mut stop) = (false, false);
+        ModelExchange::completed_integrator_step(inst, true, &mut event, &mut stop)
+            .map_err(|e| format!("fmi3CompletedIntegratorStep: {e}"))?;
+        Ok(event || stop)
+    };
+    crate::rk4::integrate(&mut inst, &mut x, cfg, f, accept, |inst, t| table.row(inst, import, t))?;
     Common::terminate(&mut inst).map_err(|e| format!("fmi3Terminate: {e}"))?;
     print!("{}", table.text);
     Ok(())

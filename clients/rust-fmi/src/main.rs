@@ -34,9 +34,10 @@
 use std::process::ExitCode;
 
 mod fmi3;
+mod rk4;
 
-use fmi::fmi2::import::Fmi2Import;
 use fmi::EventFlags;
+use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, ModelExchange};
 use fmi::fmi2::schema::ScalarVariableElement;
 use fmi::traits::FmiImport;
@@ -106,11 +107,7 @@ fn preset(cfg: &mut Config, name: &str, fmi3: bool) -> Result<(), String> {
     let deg = |x: f64| x.to_radians();
     let v_ref = if fmi3 { ["X_dot_ref", "Y_dot_ref", "phi_dot_ref"] } else { ["v_ref[1]", "v_ref[2]", "v_ref[3]"] };
     let (mode, th, inputs): (f64, [f64; 3], Vec<(&str, f64)>) = match name {
-        "torque" => (
-            0.0,
-            [deg(45.0), deg(-45.0), deg(90.0)],
-            vec![("tau[1]", 0.5), ("tau[2]", -0.3), ("tau[3]", 0.2)],
-        ),
+        "torque" => (0.0, [deg(45.0), deg(-45.0), deg(90.0)], vec![("tau[1]", 0.5), ("tau[2]", -0.3), ("tau[3]", 0.2)]),
         "fig9p" => (1.0, [deg(135.0), deg(135.5), deg(134.5)], vec![(v_ref[0], 0.5), (v_ref[1], 0.5), (v_ref[2], 0.0)]),
         other => return Err(format!("unknown scenario {other:?} (torque, fig9p)")),
     };
@@ -127,13 +124,8 @@ fn preset(cfg: &mut Config, name: &str, fmi3: bool) -> Result<(), String> {
 }
 
 fn parse_kv(s: &str) -> Result<(String, f64), String> {
-    let (n, v) = s
-        .split_once('=')
-        .ok_or_else(|| format!("expected NAME=VALUE, got {s:?}"))?;
-    let v: f64 = v
-        .trim()
-        .parse()
-        .map_err(|e| format!("bad value in {s:?}: {e}"))?;
+    let (n, v) = s.split_once('=').ok_or_else(|| format!("expected NAME=VALUE, got {s:?}"))?;
+    let v: f64 = v.trim().parse().map_err(|e| format!("bad value in {s:?}: {e}"))?;
     Ok((n.trim().to_owned(), v))
 }
 
@@ -235,10 +227,7 @@ enum Kind {
 }
 
 fn lookup(import: &Fmi2Import, name: &str) -> Result<(u32, Kind), String> {
-    let var = import
-        .model_description()
-        .model_variable_by_name(name)
-        .map_err(|e| format!("{name}: {e}"))?;
+    let var = import.model_description().model_variable_by_name(name).map_err(|e| format!("{name}: {e}"))?;
     let kind = match var.elem {
         ScalarVariableElement::Real(_) => Kind::Real,
         ScalarVariableElement::Integer(_) => Kind::Integer,
@@ -247,12 +236,7 @@ fn lookup(import: &Fmi2Import, name: &str) -> Result<(u32, Kind), String> {
     Ok((var.value_reference, kind))
 }
 
-fn set_values(
-    inst: &mut impl Common,
-    import: &Fmi2Import,
-    values: &[(String, f64)],
-    what: &str,
-) -> Result<(), String> {
+fn set_values(inst: &mut impl Common, import: &Fmi2Import, values: &[(String, f64)], what: &str) -> Result<(), String> {
     for (name, v) in values {
         let (vr, kind) = lookup(import, name)?;
         match kind {
@@ -278,11 +262,7 @@ struct Table {
 
 impl Table {
     fn new(import: &Fmi2Import, cfg: &Config) -> Result<Table, String> {
-        let vrs = cfg
-            .outputs
-            .iter()
-            .map(|n| lookup(import, n).map(|(vr, _)| vr))
-            .collect::<Result<Vec<_>, _>>()?;
+        let vrs = cfg.outputs.iter().map(|n| lookup(import, n).map(|(vr, _)| vr)).collect::<Result<Vec<_>, _>>()?;
         let mut text = String::from("time");
         for name in &cfg.outputs {
             text.push(',');
@@ -293,8 +273,7 @@ impl Table {
     }
 
     fn row(&mut self, inst: &mut impl Common, t: f64) -> Result<(), String> {
-        inst.get_real(&self.vrs, &mut self.vals)
-            .map_err(|e| format!("fmi2GetReal at t = {t}: {e}"))?;
+        inst.get_real(&self.vrs, &mut self.vals).map_err(|e| format!("fmi2GetReal at t = {t}: {e}"))?;
         self.text.push_str(&format!("{t:?}"));
         for v in &self.vals {
             self.text.push_str(&format!(",{v:?}"));
@@ -311,28 +290,26 @@ fn run_me(cfg: &Config, import: &Fmi2Import) -> Result<(), String> {
         .instantiate_me("c3p-rust-fmi", false, true)
         .map_err(|e| format!("fmi2Instantiate (ModelExchange): {e}"))?;
     let nx = import.model_description().num_states();
-    eprintln!("fmi {} loaded {} as Model Exchange, {nx} states", fmi::built_info::PKG_VERSION, import.model_description().model_name);
-    inst.setup_experiment(None, 0.0, None)
-        .map_err(|e| format!("fmi2SetupExperiment: {e}"))?;
+    eprintln!(
+        "fmi {} loaded {} as Model Exchange, {nx} states",
+        fmi::built_info::PKG_VERSION,
+        import.model_description().model_name
+    );
+    inst.setup_experiment(None, 0.0, None).map_err(|e| format!("fmi2SetupExperiment: {e}"))?;
     set_values(&mut inst, import, &cfg.params, "parameter")?;
-    Common::enter_initialization_mode(&mut inst)
-        .map_err(|e| format!("fmi2EnterInitializationMode: {e}"))?;
+    Common::enter_initialization_mode(&mut inst).map_err(|e| format!("fmi2EnterInitializationMode: {e}"))?;
     set_values(&mut inst, import, &cfg.inputs, "input")?;
-    Common::exit_initialization_mode(&mut inst)
-        .map_err(|e| format!("fmi2ExitInitializationMode: {e}"))?;
+    Common::exit_initialization_mode(&mut inst).map_err(|e| format!("fmi2ExitInitializationMode: {e}"))?;
     let mut flags = EventFlags::default();
     loop {
-        ModelExchange::new_discrete_states(&mut inst, &mut flags)
-            .map_err(|e| format!("fmi2NewDiscreteStates: {e}"))?;
+        ModelExchange::new_discrete_states(&mut inst, &mut flags).map_err(|e| format!("fmi2NewDiscreteStates: {e}"))?;
         if !flags.discrete_states_need_update {
             break;
         }
     }
-    ModelExchange::enter_continuous_time_mode(&mut inst)
-        .map_err(|e| format!("fmi2EnterContinuousTimeMode: {e}"))?;
+    ModelExchange::enter_continuous_time_mode(&mut inst).map_err(|e| format!("fmi2EnterContinuousTimeMode: {e}"))?;
     let mut x = vec![0.0; nx];
-    ModelExchange::get_continuous_states(&mut inst, &mut x)
-        .map_err(|e| format!("fmi2GetContinuousStates: {e}"))?;
+    ModelExchange::get_continuous_states(&mut inst, &mut x).map_err(|e| format!("fmi2GetContinuousStates: {e}"))?;
     table.row(&mut inst, 0.0)?;
     let f = |inst: &mut fmi::fmi2::instance::InstanceME, t: f64, x: &[f64]| -> Result<Vec<f64>, String> {
         ModelExchange::set_time(inst, t).map_err(|e| format!("fmi2SetTime({t}): {e}"))?;
@@ -342,40 +319,22 @@ fn run_me(cfg: &Config, import: &Fmi2Import) -> Result<(), String> {
         ModelExchange::get_derivatives(inst, &mut dx).map_err(|e| format!("fmi2GetDerivatives at t = {t}: {e}"))?;
         Ok(dx)
     };
-    let n = (cfg.t_end / cfg.step).round() as u64;
-    let h = cfg.step / cfg.substeps as f64;
-    let axpy = |x: &[f64], a: f64, k: &[f64]| -> Vec<f64> { x.iter().zip(k).map(|(x, k)| x + a * k).collect() };
-    for k in 0..n {
-        for j in 0..cfg.substeps {
-            let t = k as f64 * cfg.step + j as f64 * h;
-            let k1 = f(&mut inst, t, &x)?;
-            let k2 = f(&mut inst, t + h / 2.0, &axpy(&x, h / 2.0, &k1))?;
-            let k3 = f(&mut inst, t + h / 2.0, &axpy(&x, h / 2.0, &k2))?;
-            let k4 = f(&mut inst, t + h, &axpy(&x, h, &k3))?;
-            for i in 0..nx {
-                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-            }
-            let t_end = k as f64 * cfg.step + (j + 1) as f64 * h;
-            ModelExchange::set_time(&mut inst, t_end).map_err(|e| format!("fmi2SetTime: {e}"))?;
-            ModelExchange::set_continuous_states(&mut inst, &x).map_err(|e| format!("fmi2SetContinuousStates: {e}"))?;
-            let (mut event, mut stop) = (false, false);
-            ModelExchange::completed_integrator_step(&mut inst, true, &mut event, &mut stop)
-                .map_err(|e| format!("fmi2CompletedIntegratorStep: {e}"))?;
-            if event || stop {
-                return Err(format!("the FMU asked for an event or to stop at t = {t_end}; C3P has none"));
-            }
-        }
-        table.row(&mut inst, (k + 1) as f64 * cfg.step)?;
-    }
+    let accept = |inst: &mut fmi::fmi2::instance::InstanceME, t: f64, x: &[f64]| -> Result<bool, String> {
+        ModelExchange::set_time(inst, t).map_err(|e| format!("fmi2SetTime: {e}"))?;
+        ModelExchange::set_continuous_states(inst, x).map_err(|e| format!("fmi2SetContinuousStates: {e}"))?;
+        let (mut event, mut stop) = (false, false);
+        ModelExchange::completed_integrator_step(inst, true, &mut event, &mut stop)
+            .map_err(|e| format!("fmi2CompletedIntegratorStep: {e}"))?;
+        Ok(event || stop)
+    };
+    rk4::integrate(&mut inst, &mut x, cfg, f, accept, |inst, t| table.row(inst, t))?;
     Common::terminate(&mut inst).map_err(|e| format!("fmi2Terminate: {e}"))?;
     print!("{}", table.text);
     Ok(())
 }
 
 fn run(args: &Args) -> Result<(), String> {
-    let version = fmi::import::peek_descr_path(&args.fmu)
-        .map_err(|e| format!("read {}: {e}", args.fmu))?
-        .fmi_version;
+    let version = fmi::import::peek_descr_path(&args.fmu).map_err(|e| format!("read {}: {e}", args.fmu))?.fmi_version;
     match version.split('.').next() {
         Some("3") => fmi3::run(&args.config(true)?),
         Some("2") => run_fmi2(&args.config(false)?),
@@ -384,16 +343,13 @@ fn run(args: &Args) -> Result<(), String> {
 }
 
 fn run_fmi2(cfg: &Config) -> Result<(), String> {
-    let import: Fmi2Import =
-        fmi::import::from_path(&cfg.fmu).map_err(|e| format!("import {}: {e}", cfg.fmu))?;
+    let import: Fmi2Import = fmi::import::from_path(&cfg.fmu).map_err(|e| format!("import {}: {e}", cfg.fmu))?;
     if cfg.model_exchange {
         return run_me(cfg, &import);
     }
     let mut table = Table::new(&import, cfg)?;
 
-    let mut inst = import
-        .instantiate_cs("c3p-rust-fmi", false, true)
-        .map_err(|e| format!("fmi2Instantiate: {e}"))?;
+    let mut inst = import.instantiate_cs("c3p-rust-fmi", false, true).map_err(|e| format!("fmi2Instantiate: {e}"))?;
     eprintln!(
         "fmi {} loaded {} (FMI {}, guid {}), platform {}",
         fmi::built_info::PKG_VERSION,
@@ -403,21 +359,17 @@ fn run_fmi2(cfg: &Config) -> Result<(), String> {
         inst.get_types_platform()
     );
 
-    inst.setup_experiment(None, 0.0, None)
-        .map_err(|e| format!("fmi2SetupExperiment: {e}"))?;
+    inst.setup_experiment(None, 0.0, None).map_err(|e| format!("fmi2SetupExperiment: {e}"))?;
     set_values(&mut inst, &import, &cfg.params, "parameter")?;
-    Common::enter_initialization_mode(&mut inst)
-        .map_err(|e| format!("fmi2EnterInitializationMode: {e}"))?;
+    Common::enter_initialization_mode(&mut inst).map_err(|e| format!("fmi2EnterInitializationMode: {e}"))?;
     set_values(&mut inst, &import, &cfg.inputs, "input")?;
-    Common::exit_initialization_mode(&mut inst)
-        .map_err(|e| format!("fmi2ExitInitializationMode: {e}"))?;
+    Common::exit_initialization_mode(&mut inst).map_err(|e| format!("fmi2ExitInitializationMode: {e}"))?;
 
     let n = (cfg.t_end / cfg.step).round() as u64;
     table.row(&mut inst, 0.0)?;
     for k in 0..n {
         let t = k as f64 * cfg.step;
-        inst.do_step(t, cfg.step, true)
-            .map_err(|e| format!("fmi2DoStep({t}, {}): {e}", cfg.step))?;
+        inst.do_step(t, cfg.step, true).map_err(|e| format!("fmi2DoStep({t}, {}): {e}", cfg.step))?;
         table.row(&mut inst, (k + 1) as f64 * cfg.step)?;
     }
     Common::terminate(&mut inst).map_err(|e| format!("fmi2Terminate: {e}"))?;
