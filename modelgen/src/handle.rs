@@ -172,28 +172,23 @@ impl fmt::Debug for Expr<'_> {
     }
 }
 
-impl<'c> Add for Expr<'c> {
-    type Output = Expr<'c>;
+/// `a + b`, `a - b`, `a * b` on handles: the context's canonicalising constructor.
+macro_rules! binary_op {
+    ($($trait:ident, $method:ident => $ctor:path;)*) => {$(
+        impl<'c> $trait for Expr<'c> {
+            type Output = Expr<'c>;
 
-    fn add(self, o: Expr<'c>) -> Expr<'c> {
-        self.binary(o, Ctx::add)
-    }
+            fn $method(self, o: Expr<'c>) -> Expr<'c> {
+                self.binary(o, $ctor)
+            }
+        }
+    )*};
 }
 
-impl<'c> Sub for Expr<'c> {
-    type Output = Expr<'c>;
-
-    fn sub(self, o: Expr<'c>) -> Expr<'c> {
-        self.binary(o, Ctx::sub)
-    }
-}
-
-impl<'c> Mul for Expr<'c> {
-    type Output = Expr<'c>;
-
-    fn mul(self, o: Expr<'c>) -> Expr<'c> {
-        self.binary(o, Ctx::mul)
-    }
+binary_op! {
+    Add, add => Ctx::add;
+    Sub, sub => Ctx::sub;
+    Mul, mul => Ctx::mul;
 }
 
 impl<'c> Neg for Expr<'c> {
