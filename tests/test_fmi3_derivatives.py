@@ -37,6 +37,14 @@ RTOL_DD_FMI2 = 1e-13      # vs C3P.fmu's fmi2GetDirectionalDerivative (same code
 DD_POINTS = ["random0", "random1", "random2", "zero", "radial", "equal_mod_180", "fig9p_start"]
 
 
+def _record_deviations(interface, mode, devs):
+    """The three figures of a derivative test for the summary: directional vs the reference,
+    directional FMI 3.0 vs FMI 2.0, adjoint vs the reference."""
+    for what, d in zip(("directional mode {} vs reference", "directional mode {} FMI 3.0 vs FMI 2.0",
+                        "adjoint mode {} vs reference"), devs):
+        _record(f"{interface} {what.format(mode)}", d)
+
+
 def _point(name):
     if name.startswith("random"):
         return random_point(1300 + int(name[6:]))
@@ -126,9 +134,7 @@ def test_fmi3_directional_and_adjoint_derivatives_me(fmu3, fmu, mode, name):
     finally:
         inst.free()
         i2.free()
-    _record(f"ME directional mode {mode} vs reference", devs[0])
-    _record(f"ME directional mode {mode} FMI 3.0 vs FMI 2.0", devs[1])
-    _record(f"ME adjoint mode {mode} vs reference", devs[2])
+    _record_deviations("ME", mode, devs)
     print(f"ME mode {mode} {name}: vs reference {devs[0]:.2e}, vs FMI 2.0 {devs[1]:.2e}, "
           f"adjoint vs reference {devs[2]:.2e}")
 
@@ -176,9 +182,7 @@ def test_fmi3_directional_and_adjoint_derivatives_cs(fmu3, fmu, mode, name):
     finally:
         inst.free()
         i2.free()
-    _record(f"CS directional mode {mode} vs reference", worst[0])
-    _record(f"CS directional mode {mode} FMI 3.0 vs FMI 2.0", worst[1])
-    _record(f"CS adjoint mode {mode} vs reference", worst[2])
+    _record_deviations("CS", mode, worst)
 
 
 def test_fmi3_cs_da_dtau_array_seed(fmu3):

@@ -127,6 +127,15 @@ def compare(a: np.ndarray, b: np.ndarray) -> tuple[float, int]:
     return float(rel.max()), int(np.count_nonzero(a != b))
 
 
+def assert_refused(rust_client, fmu_file, args, where, what):
+    """The client exits with 1 and its log has an [ERROR line from `where` naming `what`."""
+    r = subprocess.run([str(rust_client), fmu_file, "--scenario", "torque", *args],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 1, (args, r.returncode, r.stderr)
+    log = [line for line in r.stderr.splitlines() if line.startswith("[ERROR")]
+    assert any(where in line and what in line for line in log), (args, r.stderr)
+
+
 @pytest.mark.parametrize("name", sorted(SCENARIOS))
 def test_rust_fmi_agrees_with_fmpy(rust_client, fmu_file, fmu, name):
     data, header, stderr = run_client(rust_client, fmu_file, client_args(name))
@@ -180,11 +189,7 @@ def test_rust_fmi_sees_the_fmus_refusals(rust_client, fmu_file):
         (["--param", "mode=7"], "fmi2SetInteger", "mode"),
         (["--param", "d=-1"], "fmi2ExitInitializationMode", "d"),
     ):
-        r = subprocess.run([str(rust_client), fmu_file, "--scenario", "torque", *args],
-                           capture_output=True, text=True, timeout=120)
-        assert r.returncode == 1, (args, r.returncode, r.stderr)
-        log = [line for line in r.stderr.splitlines() if line.startswith("[ERROR")]
-        assert any(where in line and what in line for line in log), (args, r.stderr)
+        assert_refused(rust_client, fmu_file, args, where, what)
 
 
 # ====================================================================== FMI 3.0 (C3P3.fmu)
@@ -256,11 +261,7 @@ def test_rust_fmi3_sees_the_fmus_refusals(rust_client, fmu3_file):
         (["--param", "mode=7"], "fmi3SetInt32", "mode"),
         (["--param", "d=-1"], "fmi3ExitInitializationMode", "d"),
     ):
-        r = subprocess.run([str(rust_client), fmu3_file, "--scenario", "torque", *args],
-                           capture_output=True, text=True, timeout=120)
-        assert r.returncode == 1, (args, r.returncode, r.stderr)
-        log = [line for line in r.stderr.splitlines() if line.startswith("[ERROR")]
-        assert any(where in line and what in line for line in log), (args, r.stderr)
+        assert_refused(rust_client, fmu3_file, args, where, what)
     data, header, _ = run_client(rust_client, fmu3_file,
                                  ["--param", "theta_s_0[2]=0.5", "--t-end", "0", "--outputs",
                                   "theta_s,theta_s_0"])
