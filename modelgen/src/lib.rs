@@ -46,8 +46,6 @@
 #![allow(clippy::needless_range_loop, clippy::redundant_guards, clippy::suspicious_arithmetic_impl)]
 
 pub mod codegen;
-pub mod codegen_jacobian;
-pub mod codegen_loop_jacobian;
 pub mod description;
 pub mod diff;
 pub mod emit;

@@ -10,8 +10,8 @@
 //! generation time and every factor is shared. It assumes `G` positive definite (`λ² > 0`, or
 //! a regular `J_inx`); the runtime's chained tangents also cover `λ² = 0` at a singularity.
 
-use crate::codegen::{finish, matrix_tokens, solve_spd3, Func};
-use crate::codegen_jacobian::{lowered_terms, pattern_matrix, rate_partials, LoweredTerms};
+use super::function::{finish, matrix_tokens, solve_spd3, Func};
+use super::jacobian::{lowered_terms, pattern_matrix, rate_partials, LoweredTerms};
 use crate::ir::{Ir, Node};
 use crate::model::Model;
 use crate::partials::Partials;
@@ -103,11 +103,7 @@ struct Seed {
     dpdd_d: Vec<Node>,
 }
 
-pub(crate) fn loop_jacobian(
-    model: &Model,
-    parts: &Partials,
-    prep: &mut Prepared,
-) -> crate::codegen_jacobian::JacobianFunc {
+pub(crate) fn loop_jacobian(model: &Model, parts: &Partials, prep: &mut Prepared) -> super::jacobian::JacobianFunc {
     let n = model.n_casters();
     let nq = model.robot.system.coords.len();
     let LoweredTerms { mut lw, mr, hr, rp, jx, d_jx, d_js, .. } = lowered_terms(model, parts);
@@ -254,7 +250,7 @@ pub(crate) fn loop_jacobian(
         });
         quote!(LoopJacobian { #(#fields),* })
     });
-    crate::codegen_jacobian::JacobianFunc {
+    super::jacobian::JacobianFunc {
         func: Func {
             tokens: quote! {
                 /// The exact Jacobian of the mode-1 right-hand side (PI velocity loop + damped

@@ -9,7 +9,7 @@
 //! With each function goes a `const` of the same shape holding `true` where an entry is not
 //! structurally zero; the FMU's `ModelStructure` is derived from these patterns.
 
-use crate::codegen::{assemble, finish, matrix_tokens, setup, solve_spd3, torque_balance, vector_tokens, Func, Rates};
+use super::function::{assemble, finish, matrix_tokens, setup, solve_spd3, torque_balance, vector_tokens, Func, Rates};
 use crate::expr::ExprId;
 use crate::ir::{Ir, Node};
 use crate::lower::Lower;

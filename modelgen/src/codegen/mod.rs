@@ -5,15 +5,23 @@
 //! Every function takes the prepared parameters (`p: &PreparedParams`, see [`crate::prepare`]):
 //! its parameter-only work is done once in `Params::prepare`, and its operation count is the
 //! work per state evaluation, with the hoisted part counted apart.
+//!
+//! The emitters: `model_functions` (Jacobians of the casters, `M_r` and `h_r`, the right-hand
+//! side, the inverse-dynamics terms, the energy), [`jacobian`] (the exact Jacobians of the
+//! right-hand side and the terms, the parameter dependencies), [`loop_jacobian`] (that of the
+//! velocity loop), [`function`] (what they share); this module assembles the file.
+
+pub mod function;
+pub mod jacobian;
+pub mod loop_jacobian;
+mod model_functions;
 
 use crate::description::Description;
 use crate::emit;
-use crate::ir::{Ir, Node};
-use crate::lower::Lower;
-use crate::mech;
 use crate::model::Model;
-use crate::prepare::{ParamInput, Prepared};
-use crate::{codegen_jacobian, codegen_loop_jacobian};
+use crate::prepare::Prepared;
+use function::{param_inputs, Func};
+use model_functions::*;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 use sha2::{Digest, Sha256};
@@ -47,280 +55,8 @@ pub struct Generated {
     pub model_hash: String,
 }
 
-#[derive(Clone, Copy, PartialEq)]
-pub(crate) enum Rates {
-    /// Independent speeds `pdot[k]`; dependent rates computed from them.
-    Reduced,
-    /// Every coordinate rate is an input `qdot[k]`.
-    Full,
-    /// No rates at all.
-    None,
-}
-
 fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
-}
-
-/// How the per-state functions read physical parameter `field`.
-fn param_source(field: &str) -> String {
-    format!("p.params.{field}")
-}
-
-/// The physical parameters as [`Prepared`] sees them.
-fn param_inputs(desc: &Description) -> Vec<ParamInput> {
-    desc.parameters
-        .physical
-        .iter()
-        .map(|p| ParamInput { field: p.field(), state_source: param_source(&p.field()), name: p.name.clone() })
-        .collect()
-}
-
-pub(crate) fn setup<'a>(model: &'a Model, rates: Rates) -> Lower<'a> {
-    let ctx = &model.ctx;
-    let mut lw = Lower::new(ctx);
-    for (param, sym) in &model.robot.params {
-        lw.bind_input(*sym, &param_source(&param.field()));
-    }
-    let sys = &model.robot.system;
-    for (k, c) in sys.coords.iter().enumerate() {
-        lw.bind_input(c.q, &format!("q[{k}]"));
-    }
-    match rates {
-        Rates::Full => {
-            for (k, c) in sys.coords.iter().enumerate() {
-                lw.bind_input(c.qdot, &format!("qdot[{k}]"));
-            }
-        }
-        Rates::Reduced => {
-            for (k, &i) in sys.independent.iter().enumerate() {
-                lw.bind_input(sys.coords[i].qdot, &format!("pdot[{k}]"));
-            }
-            for &(s, d) in model.dependent_rates.iter().chain(&model.group_speeds) {
-                let n = lw.poly(d);
-                lw.bind_node(s, n);
-            }
-        }
-        Rates::None => {}
-    }
-    lw
-}
-
-/// [`mech::reduced_dynamics`] in the emission graph, as the fixed-size arrays of the emitters.
-pub(crate) fn assemble(lw: &mut Lower, model: &Model) -> ([[Node; 3]; 3], [Node; 3]) {
-    let (mr, hr) = mech::reduced_dynamics(lw, &model.proj);
-    (mr.iter().map(|r| array3(r)).collect::<Vec<_>>().try_into().expect("3 speeds"), array3(&hr))
-}
-
-fn array3(v: &[Node]) -> [Node; 3] {
-    v.try_into().expect("3 speeds")
-}
-
-/// [`mech::torque_balance`] in the emission graph.
-pub(crate) fn torque_balance(ir: &mut Ir, jx: &[Vec<Node>], tau: &[Node], hr: &[Node; 3]) -> [Node; 3] {
-    array3(&mech::torque_balance(ir, jx, tau, hr))
-}
-
-/// [`mech::solve_spd`] in the emission graph for the 3×3 `M_r`.
-pub(crate) fn solve_spd3(ir: &mut Ir, m: &[[Node; 3]; 3], b: &[Node; 3]) -> [Node; 3] {
-    let rows: Vec<Vec<Node>> = m.iter().map(|r| r.to_vec()).collect();
-    array3(&mech::solve_spd(ir, &rows, b))
-}
-
-/// Operations of one function: per state evaluation, and hoisted into `Params::prepare`.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct FuncOps {
-    pub(crate) per_state: usize,
-    pub(crate) prepare: usize,
-}
-
-pub(crate) struct Func {
-    pub(crate) tokens: TokenStream,
-    pub(crate) ops: FuncOps,
-}
-
-/// The statements and the returned expression of the function computing `outputs`, its
-/// parameter-only work hoisted into `prep`.
-pub(crate) fn finish(
-    lw: &Lower,
-    prep: &mut Prepared,
-    outputs: &[Node],
-    build: impl Fn(&dyn Fn(Node) -> TokenStream) -> TokenStream,
-) -> (Vec<TokenStream>, TokenStream, FuncOps) {
-    let hoisted = prep.hoist(&lw.ir, outputs);
-    let body = emit::body(&lw.ir, outputs, &hoisted, emit::Trig::Checked);
-    let r = |n: Node| body.refer(&lw.ir, n);
-    let ret = build(&r);
-    let per_state = lw.ir.op_count_to(outputs, &|n| hoisted.contains_key(&n));
-    let prepare = lw.ir.op_count(outputs) - per_state;
-    (body.stmts, ret, FuncOps { per_state, prepare })
-}
-
-pub(crate) fn matrix_tokens(r: &dyn Fn(Node) -> TokenStream, m: &[Vec<Node>]) -> TokenStream {
-    let rows = m.iter().map(|row| {
-        let xs = row.iter().map(|&n| r(n));
-        quote!([#(#xs),*])
-    });
-    quote!([#(#rows),*])
-}
-
-pub(crate) fn vector_tokens(r: &dyn Fn(Node) -> TokenStream, v: &[Node]) -> TokenStream {
-    let xs = v.iter().map(|&n| r(n));
-    quote!([#(#xs),*])
-}
-
-fn jacobian_rows(model: &Model, prep: &mut Prepared, rows: &[usize], doc: &str, name: &str) -> Func {
-    let mut lw = setup(model, Rates::None);
-    let m: Vec<Vec<Node>> = rows.iter().map(|&j| (0..3).map(|k| lw.poly(model.s[j][k])).collect()).collect();
-    let flat: Vec<Node> = m.iter().flatten().copied().collect();
-    let (stmts, ret, ops) = finish(&lw, prep, &flat, |r| matrix_tokens(r, &m));
-    let name = format_ident!("{}", name);
-    Func {
-        tokens: quote! {
-            #[doc = #doc]
-            pub fn #name(p: &PreparedParams, q: &[f64; N_Q]) -> [[f64; 3]; N_CASTERS] { #(#stmts)* #ret }
-        },
-        ops,
-    }
-}
-
-fn mr_hr(model: &Model, prep: &mut Prepared) -> Func {
-    let mut lw = setup(model, Rates::Reduced);
-    let (mr, hr) = assemble(&mut lw, model);
-    let mut outs: Vec<Node> = mr.iter().flatten().copied().collect();
-    outs.extend(hr);
-    let mrv: Vec<Vec<Node>> = mr.iter().map(|r| r.to_vec()).collect();
-    let (stmts, ret, ops) = finish(&lw, prep, &outs, |r| {
-        let m = matrix_tokens(r, &mrv);
-        let h = vector_tokens(r, &hr);
-        quote!((#m, #h))
-    });
-    Func {
-        tokens: quote! {
-            /// Reduced mass matrix `M_r(q)` and bias `h_r(q, ṗ)` of `M_r p̈ + h_r = J_inxᵀ τ` (spec §5).
-            pub fn mr_hr(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3]) -> ([[f64; 3]; 3], [f64; 3]) { #(#stmts)* #ret }
-        },
-        ops,
-    }
-}
-
-fn rhs(model: &Model, prep: &mut Prepared) -> Func {
-    let n = model.n_casters();
-    let ts = model.robot.theta_s.clone();
-    let tx = model.robot.theta_x.clone();
-    let (tsd_syms, txd_syms): (Vec<_>, Vec<_>) = {
-        let sys = &model.robot.system;
-        (ts.iter().map(|&j| sys.coords[j].qdot).collect(), tx.iter().map(|&j| sys.coords[j].qdot).collect())
-    };
-    let mut lw = setup(model, Rates::Reduced);
-    let (mr, hr) = mech::reduced_dynamics(&mut lw, &model.proj);
-    let nu = hr.len();
-    let jx: Vec<Vec<Node>> = tx.iter().map(|&j| (0..nu).map(|k| lw.poly(model.s[j][k])).collect()).collect();
-    let tau: Vec<Node> = (0..n).map(|i| lw.ir.input(&format!("tau[{i}]"))).collect();
-    let b = mech::torque_balance(&mut lw.ir, &jx, &tau, &hr);
-    let pdd = mech::solve_spd(&mut lw.ir, &mr, &b);
-    let definition = |s| model.dependent_rates.iter().find(|d| d.0 == s).expect("dependent rate").1;
-    let tsd: Vec<Node> = tsd_syms.iter().map(|&s| lw.poly(definition(s))).collect();
-    let txd: Vec<Node> = txd_syms.iter().map(|&s| lw.poly(definition(s))).collect();
-    let mut outs = pdd.to_vec();
-    outs.extend(&tsd);
-    outs.extend(&txd);
-    let (stmts, ret, ops) = finish(&lw, prep, &outs, |r| {
-        let a = vector_tokens(r, &pdd);
-        let s = vector_tokens(r, &tsd);
-        let x = vector_tokens(r, &txd);
-        quote!(Rhs { pdd: #a, theta_s_dot: #s, theta_x_dot: #x })
-    });
-    Func {
-        tokens: quote! {
-            /// The right-hand side: `p̈ = M_r⁻¹ (J_inxᵀ τ − h_r)` (solved by the adjugate), `θ̇s = J_ins ṗ`, `θ̇x = J_inx ṗ`.
-            pub fn rhs(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3], tau: &[f64; N_CASTERS]) -> Rhs { #(#stmts)* #ret }
-        },
-        ops,
-    }
-}
-
-/// J_inx, J_ins, M_r and h_r from one emission graph, so the trigonometry and the shared
-/// subexpressions are computed once (what the closed loop needs at every stage).
-fn dynamics_terms(model: &Model, prep: &mut Prepared) -> Func {
-    let tx = model.robot.theta_x.clone();
-    let ts = model.robot.theta_s.clone();
-    let mut lw = setup(model, Rates::Reduced);
-    let (mr, hr) = assemble(&mut lw, model);
-    let jx: Vec<Vec<Node>> = tx.iter().map(|&j| (0..3).map(|k| lw.poly(model.s[j][k])).collect()).collect();
-    let js: Vec<Vec<Node>> = ts.iter().map(|&j| (0..3).map(|k| lw.poly(model.s[j][k])).collect()).collect();
-    let mut outs: Vec<Node> = mr.iter().flatten().copied().collect();
-    outs.extend(hr);
-    outs.extend(jx.iter().flatten());
-    outs.extend(js.iter().flatten());
-    let mrv: Vec<Vec<Node>> = mr.iter().map(|r| r.to_vec()).collect();
-    let (stmts, ret, ops) = finish(&lw, prep, &outs, |r| {
-        let m = matrix_tokens(r, &mrv);
-        let h = vector_tokens(r, &hr);
-        let x = matrix_tokens(r, &jx);
-        let s = matrix_tokens(r, &js);
-        quote!(Terms { j_inx: #x, j_ins: #s, m_r: #m, h_r: #h })
-    });
-    Func {
-        tokens: quote! {
-            /// `J_inx`, `J_ins`, `M_r` and `h_r` in one pass (shared trigonometry and subexpressions).
-            pub fn dynamics_terms(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3]) -> Terms { #(#stmts)* #ret }
-        },
-        ops,
-    }
-}
-
-fn g_cs(model: &mut Model, prep: &mut Prepared) -> Func {
-    let exprs = model.g_cs_rows();
-    let mut lw = setup(model, Rates::Reduced);
-    let outs: Vec<Node> = exprs.iter().map(|&e| lw.poly(e)).collect();
-    let (stmts, ret, ops) = finish(&lw, prep, &outs, |r| vector_tokens(r, &outs));
-    Func {
-        tokens: quote! {
-            /// `g_cs(q, ṗ)` of eq. (7): `[q̈x; q̈s] = [J_inx; J_ins] p̈ − g_cs`, rows `[wheel; steer]`.
-            pub fn g_cs(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3]) -> [f64; 2 * N_CASTERS] { #(#stmts)* #ret }
-        },
-        ops,
-    }
-}
-
-fn kinetic_energy(model: &Model, prep: &mut Prepared) -> Func {
-    let mut lw = setup(model, Rates::Reduced);
-    let t = lw.poly(model.t);
-    let (stmts, ret, ops) = finish(&lw, prep, &[t], |r| r(t));
-    Func {
-        tokens: quote! {
-            /// Kinetic energy `T` (J) on the constraint manifold (`q̇ = S(q) ṗ`).
-            pub fn kinetic_energy(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3]) -> f64 { #(#stmts)* #ret }
-        },
-        ops,
-    }
-}
-
-fn mass_matrix(model: &Model, prep: &mut Prepared) -> Func {
-    let mut lw = setup(model, Rates::None);
-    let m: Vec<Vec<Node>> = model.m.iter().map(|row| row.iter().map(|&e| lw.poly(e)).collect()).collect();
-    let flat: Vec<Node> = m.iter().flatten().copied().collect();
-    let (stmts, ret, ops) = finish(&lw, prep, &flat, |r| matrix_tokens(r, &m));
-    Func {
-        tokens: quote! {
-            /// Unconstrained mass matrix `M(q) = ∂²T/∂q̇²` of eq. (12), coordinates `(X, Y, φ, θs…, θx…)`.
-            pub fn mass_matrix(p: &PreparedParams, q: &[f64; N_Q]) -> [[f64; N_Q]; N_Q] { #(#stmts)* #ret }
-        },
-        ops,
-    }
-}
-
-fn coriolis(model: &Model, prep: &mut Prepared) -> Func {
-    let mut lw = setup(model, Rates::Full);
-    let g: Vec<Node> = model.g.iter().map(|&e| lw.poly(e)).collect();
-    let (stmts, ret, ops) = finish(&lw, prep, &g, |r| vector_tokens(r, &g));
-    Func {
-        tokens: quote! {
-            /// `G(q, q̇) = (∂(M q̇)/∂q) q̇ − ∂T/∂q` of eq. (12).
-            pub fn coriolis(p: &PreparedParams, q: &[f64; N_Q], qdot: &[f64; N_Q]) -> [f64; N_Q] { #(#stmts)* #ret }
-        },
-        ops,
-    }
 }
 
 /// Derives the model of `desc` and emits the Rust source of `c3p.rs`.
@@ -346,10 +82,10 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
         ("dynamics_terms", dynamics_terms(&model, prep)),
         ("g_cs", g_cs(&mut model, prep)),
     ];
-    let rhs_jac = codegen_jacobian::rhs_jacobian(&model, &parts, prep);
-    let terms_jac = codegen_jacobian::terms_jacobian(&model, &parts, prep);
-    let loop_jac = codegen_loop_jacobian::loop_jacobian(&model, &parts, prep);
-    let param_deps = codegen_jacobian::parameter_dependencies(&mut model, &parts);
+    let rhs_jac = jacobian::rhs_jacobian(&model, &parts, prep);
+    let terms_jac = jacobian::terms_jacobian(&model, &parts, prep);
+    let loop_jac = loop_jacobian::loop_jacobian(&model, &parts, prep);
+    let param_deps = jacobian::parameter_dependencies(&mut model, &parts);
     let patterns = [rhs_jac.pattern, terms_jac.pattern, loop_jac.pattern, param_deps];
     funcs.extend([
         ("rhs_jacobian", rhs_jac.func),
@@ -404,8 +140,8 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
     let loop_jac_ops = proc_macro2::Literal::usize_unsuffixed(ops.get("loop_jacobian"));
     let n_lit = proc_macro2::Literal::usize_unsuffixed(n);
     let name = &desc.name;
-    let jacobian_types = codegen_jacobian::types();
-    let loop_types = codegen_loop_jacobian::types();
+    let jacobian_types = jacobian::types();
+    let loop_types = loop_jacobian::types();
     let sin_cos_kernel = crate::sin_cos::kernel();
     let file = quote! {
         #![allow(unused_variables, clippy::all)]
