@@ -26,7 +26,6 @@ from the FMU's modelDescription (start values), so the controller matches the pl
 from __future__ import annotations
 
 import argparse
-import math
 import pathlib
 import sys
 import time

@@ -12,10 +12,9 @@ import shutil
 from ctypes import c_double, c_int32, c_uint
 
 import numpy as np
-from fmpy import extract, read_model_description
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
-from fmu_helpers import OUT_SCALAR, OUT_VEC, Fmu, call_status, outputs_of, OK, ERROR
+from fmu_helpers import Fmu, call_status, outputs_of, OK, ERROR
 from me_helpers import ContinuousStates
 from reference.params import Params
 

@@ -10,12 +10,12 @@ from __future__ import annotations
 import math
 import re
 import sys
-from ctypes import byref, c_double, c_int, c_uint, c_size_t, c_char_p, c_void_p, POINTER
+from ctypes import c_double, c_int, c_uint, c_char_p
 
 import numpy as np
 
 from fmu_helpers import Fmu, Instance, call_status, OK, DISCARD, ERROR, FATAL
-from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2FMUstate
+from fmpy.fmi2 import fmi2LastSuccessfulTime
 
 NUM = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|[-+]?(?:nan|NaN|inf|Inf|infinity|Infinity)")
 

@@ -2,7 +2,6 @@
 step-by-step scenario driver.  Values come from the FMU; nothing here computes model equations."""
 from __future__ import annotations
 
-import math
 import shutil
 from ctypes import byref
 

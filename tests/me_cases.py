@@ -16,7 +16,7 @@ import numpy as np
 from fmpy.fmi2 import fmi2EventInfo, fmi2Boolean
 
 from fmi_cases import expect_error, mentions  # noqa: F401 (expect_error: the same check)
-from fmu_helpers import Fmu, call_status, OK, ERROR
+from fmu_helpers import Fmu, call_status, OK
 from me_helpers import MeInstance, me_params, inputs_dict
 from reference import jacobian as RJ
 

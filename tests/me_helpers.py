@@ -5,16 +5,13 @@ model equations."""
 from __future__ import annotations
 
 import math
-from ctypes import byref, c_double
+from ctypes import c_double
 
 import numpy as np
-from fmpy.fmi2 import (FMU2Model, fmi2CallbackFunctions, fmi2CallbackAllocateMemoryTYPE,
-                       fmi2CallbackFreeMemoryTYPE)
-from fmpy import calloc, free
-from fmpy.logging import addLoggerProxy
+from fmpy.fmi2 import (FMU2Model)
 
 import fmu_helpers as FH
-from fmu_helpers import expand, Fmu
+from fmu_helpers import Fmu
 from reference.params import DEFAULT, random_params
 from reference.scenarios import SCENARIOS
 

@@ -3,29 +3,15 @@ and fmi3GetAdjointDerivative (= seedᵀ J) against the independent reference (re
 and against C3P.fmu's fmi2GetDirectionalDerivative, ME and CS."""
 from __future__ import annotations
 
-import subprocess
-import sys
-import xml.etree.ElementTree as ET
-import zipfile
 import zlib
 
 import numpy as np
 import pytest
-from fmpy import simulate_fmu
-from fmpy.validation import validate_fmu
 
-import fmi3_cases
-from conftest import TESTS_DIR
-from fmi3_helpers import (CASTER, DERIVATIVES3, INPUTS3, PLATFORM, STATES3, Fmu3, from2, to3,
-                          raw_f64, raw_i32, raw_vrs, call_status, OK)
-from fmu_helpers import OUT_SCALAR, OUT_VEC, expand, run_scenario, scenario_params
+from fmi3_helpers import (INPUTS3, STATES3)
 from me_helpers import MeInstance, SINGULAR, inputs_dict, me_params, random_point
 from reference import jacobian as RJ
-from reference.params import DEFAULT
-from reference.scenarios import SCENARIOS
-from test_fmi_behaviour import DEFAULTS, EXPECTED_UNITS, VEC_UNITS
-from traj_common import fmu_run
-from fmi3_helpers import record as _record, raw_md as _raw_md, fig9p_start as _fig9p_start, outputs3 as _outputs3, unknowns3_me as _unknowns3_me
+from fmi3_helpers import record as _record, fig9p_start as _fig9p_start, outputs3 as _outputs3, unknowns3_me as _unknowns3_me
 
 
 # ====================================================================== directional derivatives

@@ -14,7 +14,7 @@ from fmpy.validation import validate_fmu
 
 import fmi_cases
 from conftest import TESTS_DIR
-from fmu_helpers import Fmu, OUT_VEC, OUT_SCALAR
+from fmu_helpers import OUT_VEC, OUT_SCALAR
 from reference.scenarios import SCENARIOS
 from reference.simulate import simulate
 

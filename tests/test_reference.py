@@ -12,7 +12,7 @@ from reference import kinematics as K
 from reference import closed_form as C
 from reference import inverse as INV
 from reference import dynamics_sympy as DS
-from reference.params import DEFAULT, Params, random_params
+from reference.params import DEFAULT, random_params
 from reference.spec_values import STATES, VALUES, TAU, PDD_DES, LAMBDA2
 from reference.scenarios import SCENARIOS
 from reference.simulate import simulate

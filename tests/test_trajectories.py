@@ -3,7 +3,6 @@ against scipy DOP853 (rtol 1e-10, atol 1e-12, max step 2 ms, restarted at ramp k
 reference equations, and the §7 reference outcomes read from the FMU's outputs."""
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest

@@ -8,7 +8,7 @@ restarted at every segment boundary (ramp kink).  Torque runs (mode 0) give a li
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 A_RAMP = 0.17   # m/s^2 (spec §7 DEFAULT)
 T_RAMP = 3.2    # s
