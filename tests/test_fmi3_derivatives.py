@@ -3,29 +3,15 @@ and fmi3GetAdjointDerivative (= seedᵀ J) against the independent reference (re
 and against C3P.fmu's fmi2GetDirectionalDerivative, ME and CS."""
 from __future__ import annotations
 
-import subprocess
-import sys
-import xml.etree.ElementTree as ET
-import zipfile
 import zlib
 
 import numpy as np
 import pytest
-from fmpy import simulate_fmu
-from fmpy.validation import validate_fmu
 
-import fmi3_cases
-from conftest import TESTS_DIR
-from fmi3_helpers import (CASTER, DERIVATIVES3, INPUTS3, PLATFORM, STATES3, Fmu3, from2, to3,
-                          raw_f64, raw_i32, raw_vrs, call_status, OK)
-from fmu_helpers import OUT_SCALAR, OUT_VEC, expand, run_scenario, scenario_params
+from fmi3_helpers import (INPUTS3, STATES3)
 from me_helpers import MeInstance, SINGULAR, inputs_dict, me_params, random_point
 from reference import jacobian as RJ
-from reference.params import DEFAULT
-from reference.scenarios import SCENARIOS
-from test_fmi_behaviour import DEFAULTS, EXPECTED_UNITS, VEC_UNITS
-from traj_common import fmu_run
-from fmi3_helpers import record as _record, raw_md as _raw_md, fig9p_start as _fig9p_start, outputs3 as _outputs3, unknowns3_me as _unknowns3_me
+from fmi3_helpers import record as _record, fig9p_start as _fig9p_start, outputs3 as _outputs3, unknowns3_me as _unknowns3_me
 
 
 # ====================================================================== directional derivatives
@@ -35,6 +21,14 @@ RTOL_DD_FMI2 = 1e-13      # vs C3P.fmu's fmi2GetDirectionalDerivative (same code
 
 
 DD_POINTS = ["random0", "random1", "random2", "zero", "radial", "equal_mod_180", "fig9p_start"]
+
+
+def _record_deviations(interface, mode, devs):
+    """The three figures of a derivative test for the summary: directional vs the reference,
+    directional FMI 3.0 vs FMI 2.0, adjoint vs the reference."""
+    for what, d in zip(("directional mode {} vs reference", "directional mode {} FMI 3.0 vs FMI 2.0",
+                        "adjoint mode {} vs reference"), devs):
+        _record(f"{interface} {what.format(mode)}", d)
 
 
 def _point(name):
@@ -126,9 +120,7 @@ def test_fmi3_directional_and_adjoint_derivatives_me(fmu3, fmu, mode, name):
     finally:
         inst.free()
         i2.free()
-    _record(f"ME directional mode {mode} vs reference", devs[0])
-    _record(f"ME directional mode {mode} FMI 3.0 vs FMI 2.0", devs[1])
-    _record(f"ME adjoint mode {mode} vs reference", devs[2])
+    _record_deviations("ME", mode, devs)
     print(f"ME mode {mode} {name}: vs reference {devs[0]:.2e}, vs FMI 2.0 {devs[1]:.2e}, "
           f"adjoint vs reference {devs[2]:.2e}")
 
@@ -176,9 +168,7 @@ def test_fmi3_directional_and_adjoint_derivatives_cs(fmu3, fmu, mode, name):
     finally:
         inst.free()
         i2.free()
-    _record(f"CS directional mode {mode} vs reference", worst[0])
-    _record(f"CS directional mode {mode} FMI 3.0 vs FMI 2.0", worst[1])
-    _record(f"CS adjoint mode {mode} vs reference", worst[2])
+    _record_deviations("CS", mode, worst)
 
 
 def test_fmi3_cs_da_dtau_array_seed(fmu3):

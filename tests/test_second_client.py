@@ -101,10 +101,11 @@ def client_args(name, outputs=None, rename=lambda k: k) -> list[str]:
 
 
 def run_fmpy(fmu, name) -> np.ndarray:
-    """The same calls as the Rust client, through fmpy: setup, parameters, init mode, inputs,
-    exit init, then doStep(k*h, h) and a row of outputs after init and after every step."""
+    """The same calls as the Rust client, through fmpy (C3P.fmu's FMU2Slave or C3P3.fmu's
+    FMU3Slave; the helpers map FMI 2.0 names): setup, parameters, init mode, inputs, exit init,
+    then doStep(k*h, h) and a row of OUTPUTS after init and after every step."""
     params, inputs, t_end, h = SCENARIOS[name]
-    inst = fmu.instance(name="c3p-fmpy")
+    inst = fmu.instance("c3p-fmpy")
     try:
         inst.initialize(params, inputs)
         n = round(t_end / h)
@@ -124,6 +125,15 @@ def compare(a: np.ndarray, b: np.ndarray) -> tuple[float, int]:
     scale = np.maximum(np.abs(a), np.abs(b))
     rel = np.where(diff == 0.0, 0.0, diff / np.where(scale == 0.0, 1.0, scale))
     return float(rel.max()), int(np.count_nonzero(a != b))
+
+
+def assert_refused(rust_client, fmu_file, args, where, what):
+    """The client exits with 1 and its log has an [ERROR line from `where` naming `what`."""
+    r = subprocess.run([str(rust_client), fmu_file, "--scenario", "torque", *args],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 1, (args, r.returncode, r.stderr)
+    log = [line for line in r.stderr.splitlines() if line.startswith("[ERROR")]
+    assert any(where in line and what in line for line in log), (args, r.stderr)
 
 
 @pytest.mark.parametrize("name", sorted(SCENARIOS))
@@ -179,11 +189,7 @@ def test_rust_fmi_sees_the_fmus_refusals(rust_client, fmu_file):
         (["--param", "mode=7"], "fmi2SetInteger", "mode"),
         (["--param", "d=-1"], "fmi2ExitInitializationMode", "d"),
     ):
-        r = subprocess.run([str(rust_client), fmu_file, "--scenario", "torque", *args],
-                           capture_output=True, text=True, timeout=120)
-        assert r.returncode == 1, (args, r.returncode, r.stderr)
-        log = [line for line in r.stderr.splitlines() if line.startswith("[ERROR")]
-        assert any(where in line and what in line for line in log), (args, r.stderr)
+        assert_refused(rust_client, fmu_file, args, where, what)
 
 
 # ====================================================================== FMI 3.0 (C3P3.fmu)
@@ -203,23 +209,6 @@ def client_args3(name) -> list[str]:
     return client_args(name, OUTPUTS3_ARG, col3)
 
 
-def run_fmpy3(fmu3, name) -> np.ndarray:
-    """The client's calls through fmpy's FMU3Slave: parameters, fmi3EnterInitializationMode,
-    inputs, exit, then fmi3DoStep(k*h, h); outputs as the FMI 2.0 OUTPUTS (mapped)."""
-    params, inputs, t_end, h = SCENARIOS[name]
-    inst = fmu3.instance("c3p3-fmpy")
-    try:
-        inst.initialize(params, inputs)
-        n = round(t_end / h)
-        rows = [[0.0, *inst.get(OUTPUTS)]]
-        for k in range(n):
-            inst.s.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
-            rows.append([(k + 1) * h, *inst.get(OUTPUTS)])
-    finally:
-        inst.free()
-    return np.array(rows)
-
-
 @pytest.mark.parametrize("name", sorted(SCENARIOS))
 def test_rust_fmi3_agrees_with_fmpy_fmi3_and_fmi2(rust_client, fmu3_file, fmu3, fmu, name):
     data, header, stderr = run_client(rust_client, fmu3_file, client_args3(name))
@@ -228,7 +217,7 @@ def test_rust_fmi3_agrees_with_fmpy_fmi3_and_fmi2(rust_client, fmu3_file, fmu3, 
     _, _, t_end, h = SCENARIOS[name]
     assert data.shape == (round(t_end / h) + 1, len(OUTPUTS) + 1)
     assert np.all(np.isfinite(data))
-    for label, ref in (("fmpy C3P3.fmu", run_fmpy3(fmu3, name)), ("fmpy C3P.fmu", run_fmpy(fmu, name))):
+    for label, ref in (("fmpy C3P3.fmu", run_fmpy(fmu3, name)), ("fmpy C3P.fmu", run_fmpy(fmu, name))):
         rel, n_diff = compare(data, ref)
         print(f"{name}: rust-fmi fmi3 vs {label}: {data.size} values, {n_diff} not bit-identical, "
               f"max rel diff {rel:.3g}")
@@ -272,11 +261,7 @@ def test_rust_fmi3_sees_the_fmus_refusals(rust_client, fmu3_file):
         (["--param", "mode=7"], "fmi3SetInt32", "mode"),
         (["--param", "d=-1"], "fmi3ExitInitializationMode", "d"),
     ):
-        r = subprocess.run([str(rust_client), fmu3_file, "--scenario", "torque", *args],
-                           capture_output=True, text=True, timeout=120)
-        assert r.returncode == 1, (args, r.returncode, r.stderr)
-        log = [line for line in r.stderr.splitlines() if line.startswith("[ERROR")]
-        assert any(where in line and what in line for line in log), (args, r.stderr)
+        assert_refused(rust_client, fmu3_file, args, where, what)
     data, header, _ = run_client(rust_client, fmu3_file,
                                  ["--param", "theta_s_0[2]=0.5", "--t-end", "0", "--outputs",
                                   "theta_s,theta_s_0"])
