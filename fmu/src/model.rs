@@ -16,13 +16,13 @@ pub const I_PDOT: usize = N_Q;
 /// Offset of the PI integrator in the state vector.
 pub const I_EINT: usize = N_Q + 3;
 
-/// Defaults of the non-physics parameters (robots/c3p.toml `[parameters.runtime]`; a test checks them).
-pub const DEFAULT_K_P: f64 = 4.0;
-pub const DEFAULT_K_I: f64 = 4.0;
-pub const DEFAULT_LAMBDA2: f64 = 1.0e-2;
-pub const DEFAULT_REL_TOL: f64 = 1.0e-8;
-pub const DEFAULT_ABS_TOL: f64 = 1.0e-10;
-pub const DEFAULT_MAX_STEP: f64 = 0.05;
+/// Defaults of the controller and solver parameters: robots/c3p.toml `[parameters.runtime]`.
+pub const DEFAULT_K_P: f64 = gen::runtime_param("K_p").default;
+pub const DEFAULT_K_I: f64 = gen::runtime_param("K_i").default;
+pub const DEFAULT_LAMBDA2: f64 = gen::runtime_param("lambda2").default;
+pub const DEFAULT_REL_TOL: f64 = gen::runtime_param("rel_tol").default;
+pub const DEFAULT_ABS_TOL: f64 = gen::runtime_param("abs_tol").default;
+pub const DEFAULT_MAX_STEP: f64 = gen::runtime_param("max_step").default;
 /// Not in the robot description: limit of attempted internal steps per communication step.
 pub const DEFAULT_MAX_INTERNAL_STEPS: i32 = 100_000;
 

@@ -198,6 +198,13 @@ mod tests {
         assert!(e.contains("parameters.physical.d") && e.contains("[0.0001, 10]"), "{e}");
         let bad = GOOD.replace("abs_tol  = { value = 1.0e-10", "abs_tol  = { value = -1.0e-10");
         let e = Description::parse(&bad).unwrap_err();
+        assert!(
+            e.contains("parameters.runtime.abs_tol") && e.contains("must lie in [0.00000000000000000001, 1]"),
+            "{e}"
+        );
+        // without a range, a parameter must be positive
+        let bad = bad.replace("range = [1.0e-20, 1.0],   ", "");
+        let e = Description::parse(&bad).unwrap_err();
         assert!(e.contains("parameters.runtime.abs_tol") && e.contains("> 0"), "{e}");
         let bad = GOOD.replace("value = 0.5,    unit = \"1\"", "value = 1.5, unit = \"1\"");
         let e = Description::parse(&bad).unwrap_err();

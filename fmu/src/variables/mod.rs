@@ -5,7 +5,8 @@
 //! Value references are the positions in the table (0-based); the ModelVariables index used by
 //! ModelStructure is `vr + 1`. The rows are declared in `rows.rs`, the units and log categories
 //! in `units.rs`; the physical parameters come from the robot description through the generated
-//! `PARAMS` table, so adding one to `robots/c3p.toml` adds its row here.
+//! `PARAMS` table, so adding one to `robots/c3p.toml` adds its row here, and the controller and
+//! solver settings take their unit, description, default and range from its `RUNTIME_PARAMS`.
 
 use crate::model::{ModelParams, Outputs};
 use c3p_generated::{Params, ALPHA, N_CASTERS as N, N_PARAMS, PARAMS};
@@ -27,16 +28,24 @@ pub const E_INT_NO_LIMIT: f64 = f64::MAX;
 pub const fn param_range(f: Field) -> Option<(f64, f64)> {
     Some(match f {
         Field::Phys(i) => (PARAMS[i].min, PARAMS[i].max),
-        Field::Kp | Field::Ki | Field::Lambda2 => (0.0, 1e8),
+        Field::Kp => runtime_range("K_p"),
+        Field::Ki => runtime_range("K_i"),
+        Field::Lambda2 => runtime_range("lambda2"),
         Field::X0 | Field::Y0 => (-1e9, 1e9),
         Field::Phi0 | Field::ThetaS0(_) | Field::ThetaX0(_) => (-1e6, 1e6),
         Field::V0(_) => (-1e3, 1e3),
-        Field::RelTol => (1e-15, 1e-1),
-        Field::AbsTol => (1e-20, 1.0),
-        Field::MaxStep => (1e-9, 1e3),
+        Field::RelTol => runtime_range("rel_tol"),
+        Field::AbsTol => runtime_range("abs_tol"),
+        Field::MaxStep => runtime_range("max_step"),
         Field::EIntMax(_) => (0.0, E_INT_NO_LIMIT),
         _ => return None,
     })
+}
+
+/// The range of a controller or solver setting, from the robot description.
+const fn runtime_range(name: &str) -> (f64, f64) {
+    let p = c3p_generated::runtime_param(name);
+    (p.min, p.max)
 }
 
 /// Every Real parameter field, in table order.

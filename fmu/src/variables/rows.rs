@@ -69,6 +69,11 @@ impl Row {
     const fn param(name: &'static str, unit: Unit, shape: Shape, description: &'static str) -> Row {
         Row::new(name, Causality::Parameter, unit, shape, description)
     }
+    /// A controller or solver setting: name, unit and description from the robot description.
+    const fn runtime(name: &'static str, shape: Shape) -> Row {
+        let p = c3p_generated::runtime_param(name);
+        Row::param(p.name, Unit::All(p.unit), shape, p.description)
+    }
     const fn int_param(name: &'static str, field: Field, description: &'static str) -> Row {
         let r = Row::new(name, Causality::Parameter, Unit::None, Shape::One(field), description);
         Row { ty: Type::Integer, display: false, ..r }
@@ -101,18 +106,18 @@ const fn u(s: &'static str) -> Unit {
 const ROWS: &[Row] = &[
     Row::int_param("mode", Field::Mode, "0 = torque input (plant only); 1 = velocity control loop of [P] Fig. 4 inside the FMU"),
     Row::physical(),
-    Row::param("K_p", u("1/s"), One(Field::Kp), "PI velocity controller, proportional gain (all three axes)"),
-    Row::param("K_i", u("1/s2"), One(Field::Ki), "PI velocity controller, integral gain (all three axes)"),
-    Row::param("lambda2", u("1/(kg.m2)"), One(Field::Lambda2), "damping of the inverse dynamics (spec section 6)"),
+    Row::runtime("K_p", One(Field::Kp)),
+    Row::runtime("K_i", One(Field::Ki)),
+    Row::runtime("lambda2", One(Field::Lambda2)),
     Row::param("X_0", u("m"), One(Field::X0), "initial X position"),
     Row::param("Y_0", u("m"), One(Field::Y0), "initial Y position"),
     Row::param("phi_0", u("rad"), One(Field::Phi0), "initial yaw angle"),
     Row::param("theta_s_0", u("rad"), PerCaster(Field::ThetaS0), "initial steering angle of caster {i}"),
     Row::param("theta_x_0", u("rad"), PerCaster(Field::ThetaX0), "initial wheel angle of caster {i}"),
     Row::param("v_0", V, PerAxis(Field::V0), "initial platform velocity d{axis}/dt (world frame)"),
-    Row::param("rel_tol", u("1"), One(Field::RelTol), "internal solver relative tolerance"),
-    Row::param("abs_tol", u("1"), One(Field::AbsTol), "internal solver absolute tolerance"),
-    Row::param("max_step", u("s"), One(Field::MaxStep), "largest internal step (the communication step bounds it too)"),
+    Row::runtime("rel_tol", One(Field::RelTol)),
+    Row::runtime("abs_tol", One(Field::AbsTol)),
+    Row::runtime("max_step", One(Field::MaxStep)),
     Row::int_param("max_internal_steps", Field::MaxInternalSteps, "largest number of internal solver steps per communication step (then fmi2Discard)"),
     Row::constant("alpha", u("rad"), PerCaster(Field::Alpha), "hip angle of caster {i} (structural, from robots/c3p.toml)"),
     Row::input("tau", u("N.m"), PerCaster(Field::Tau), "wheel torque of caster {i} (mode 0)"),

@@ -119,16 +119,16 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
         })
         .collect();
     let values: Vec<_> = physical.iter().map(|p| emit::float_literal(p.value)).collect();
-    let table: Vec<_> = physical
-        .iter()
-        .zip(&values)
-        .map(|(p, v)| {
-            let (name, unit, about) = (&p.name, &p.unit, &p.description);
-            let [lo, hi] = p.admissible().map(emit::float_literal);
-            quote!(ParamInfo { name: #name, unit: #unit, default: #v, min: #lo, max: #hi, description: #about })
-        })
-        .collect();
+    let info = |p: &crate::description::Param| {
+        let (name, unit, about) = (&p.name, &p.unit, &p.description);
+        let v = emit::float_literal(p.value);
+        let [lo, hi] = p.admissible().map(emit::float_literal);
+        quote!(ParamInfo { name: #name, unit: #unit, default: #v, min: #lo, max: #hi, description: #about })
+    };
+    let table: Vec<_> = physical.iter().map(info).collect();
     let n_params = proc_macro2::Literal::usize_unsuffixed(physical.len());
+    let runtime_table: Vec<_> = desc.parameters.runtime.iter().map(info).collect();
+    let n_runtime = proc_macro2::Literal::usize_unsuffixed(runtime_table.len());
     let index = (0..physical.len()).map(proc_macro2::Literal::usize_unsuffixed);
     let n_q = proc_macro2::Literal::usize_unsuffixed(3 + 2 * n);
     let mr_hr_ops = proc_macro2::Literal::usize_unsuffixed(ops.get("mr_hr"));
@@ -194,13 +194,13 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
         /// Number of physical parameters (fields of [`Params`]).
         pub const N_PARAMS: usize = #n_params;
 
-        /// One physical parameter of the robot description.
+        /// One parameter of the robot description.
         #[derive(Clone, Copy, Debug, PartialEq)]
         pub struct ParamInfo {
             /// FMU name.
             pub name: &'static str,
             pub unit: &'static str,
-            /// The value in [`Params::DEFAULT`].
+            /// The description's value (for a physical parameter, that in [`Params::DEFAULT`]).
             pub default: f64,
             /// The admissible closed interval (the description's `range`; without one, the
             /// positive doubles).
@@ -212,6 +212,41 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
         /// The physical parameters of the robot description, in the order of the fields of
         /// [`Params`] (and of [`PARAM_NAMES`]).
         pub const PARAMS: [ParamInfo; N_PARAMS] = [#(#table),*];
+
+        /// Number of controller and solver settings in the robot description.
+        pub const N_RUNTIME_PARAMS: usize = #n_runtime;
+
+        /// The controller and solver settings of the robot description (`[parameters.runtime]`):
+        /// parameters of the FMU, not symbols of the equations; see [`runtime_param`].
+        pub const RUNTIME_PARAMS: [ParamInfo; N_RUNTIME_PARAMS] = [#(#runtime_table),*];
+
+        /// The entry of [`RUNTIME_PARAMS`] called `name`; in a const context, a name the
+        /// description lacks is a compile error.
+        pub const fn runtime_param(name: &str) -> &'static ParamInfo {
+            let mut i = 0;
+            while i < N_RUNTIME_PARAMS {
+                if str_eq(RUNTIME_PARAMS[i].name, name) {
+                    return &RUNTIME_PARAMS[i];
+                }
+                i += 1;
+            }
+            panic!("no such parameter in [parameters.runtime] of the robot description")
+        }
+
+        const fn str_eq(a: &str, b: &str) -> bool {
+            let (a, b) = (a.as_bytes(), b.as_bytes());
+            if a.len() != b.len() {
+                return false;
+            }
+            let mut i = 0;
+            while i < a.len() {
+                if a[i] != b[i] {
+                    return false;
+                }
+                i += 1;
+            }
+            true
+        }
 
         /// Output of [`rhs`].
         #[derive(Clone, Copy, Debug, PartialEq)]
