@@ -70,7 +70,7 @@ fn differential3(api: Api, lib: Option<&str>, seed: u64, ops: u64, t0: Instant) 
             break;
         }
         let n = ROUND.min(ops - done);
-        let r = c3p_stress::fuzz::fmi3::differential(api.clone(), api3.clone(), seed.wrapping_add(round), n);
+        let r = c3p_stress::fuzz::fmi3::differential(api, api3, seed.wrapping_add(round), n);
         done += n;
         calls += r.calls;
         findings.extend(
