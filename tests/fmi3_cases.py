@@ -15,7 +15,7 @@ import sys
 from ctypes import byref, c_bool, c_char_p, c_double, c_int32, c_size_t, c_void_p, POINTER
 
 import numpy as np
-from fmpy.fmi3 import (FMU3Model, FMU3ScheduledExecution, FMU3Slave, fmi3Boolean, fmi3Float64)
+from fmpy.fmi3 import FMU3Model, FMU3ScheduledExecution, FMU3Slave, fmi3Boolean, fmi3Float64
 
 from fmi3_helpers import Fmu3, call_status, raw_f64, raw_i32, raw_vrs, OK, ERROR
 from fmu_helpers import FATAL

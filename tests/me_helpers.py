@@ -8,7 +8,7 @@ import math
 from ctypes import c_double
 
 import numpy as np
-from fmpy.fmi2 import (FMU2Model)
+from fmpy.fmi2 import FMU2Model
 
 import fmu_helpers as FH
 from fmu_helpers import Fmu

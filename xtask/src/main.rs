@@ -256,8 +256,9 @@ fn task_test() -> Result<(), String> {
 }
 
 /// `cargo xtask lint`: formatting, rustdoc and clippy over the whole workspace, warnings denied
-/// (so they stay at zero; the generated module is `#[rustfmt::skip]`, prettyplease formats it). Rustdoc's usual one: a unit in brackets such as `[kg]` is read as a link; write
-/// `(kg)`, or `\[P\]` for a citation.
+/// (so they stay at zero; the generated module is `#[rustfmt::skip]`, prettyplease formats it).
+/// Rustdoc's usual one: a unit in brackets such as `[kg]` is read as a link; write `(kg)`, or
+/// `\[P\]` for a citation.
 fn task_lint() -> Result<(), String> {
     let root = workspace_root();
     stage("cargo fmt --all --check");

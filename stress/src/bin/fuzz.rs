@@ -65,10 +65,7 @@ fn differential3(api: Api, lib: Option<&str>, seed: u64, ops: u64, t0: Instant) 
     };
     println!("fuzzing {ops} FMI 3.0 operations against FMI 2.0, seed {seed}, functions from {}", api.origin);
     let (mut done, mut calls, mut findings) = (0, 0, Vec::new());
-    for round in 0.. {
-        if done >= ops {
-            break;
-        }
+    for round in 0..ops.div_ceil(ROUND) {
         let n = ROUND.min(ops - done);
         let r = c3p_stress::fuzz::fmi3::differential(api, api3, seed.wrapping_add(round), n);
         done += n;
