@@ -222,16 +222,16 @@ numberOfEventIndicators=\"0\">",
     );
     let _ = writeln!(
         o,
-        "  <CoSimulation modelIdentifier=\"{MODEL_IDENTIFIER}\" needsExecutionTool=\"false\" \
-canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" \
-canRunAsynchronuously=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" \
+        "  <ModelExchange modelIdentifier=\"{MODEL_IDENTIFIER}\" needsExecutionTool=\"false\" \
+completedIntegratorStepNotNeeded=\"true\" canBeInstantiatedOnlyOncePerProcess=\"false\" \
 canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" \
 providesDirectionalDerivative=\"true\"/>"
     );
     let _ = writeln!(
         o,
-        "  <ModelExchange modelIdentifier=\"{MODEL_IDENTIFIER}\" needsExecutionTool=\"false\" \
-completedIntegratorStepNotNeeded=\"true\" canBeInstantiatedOnlyOncePerProcess=\"false\" \
+        "  <CoSimulation modelIdentifier=\"{MODEL_IDENTIFIER}\" needsExecutionTool=\"false\" \
+canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" \
+canRunAsynchronuously=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" \
 canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" \
 providesDirectionalDerivative=\"true\"/>"
     );
@@ -408,9 +408,91 @@ component. Value reference 0 of C3P3.fmu is <code>time</code>; <code>v_body[3]</
     o
 }
 
+/// The element names directly under `<fmiModelDescription>`, in document order (a scanner for
+/// the XML written here: tags, quoted attribute values, no CDATA).
+#[cfg(test)]
+pub(crate) fn root_children(xml: &str) -> Vec<&str> {
+    let mut names = Vec::new();
+    let mut depth = 0usize;
+    let mut rest = xml;
+    while let Some(at) = rest.find('<') {
+        rest = &rest[at + 1..];
+        if rest.starts_with('?') || rest.starts_with('!') {
+            continue;
+        }
+        if rest.starts_with('/') {
+            depth -= 1;
+            continue;
+        }
+        let name_len = rest.find(|c: char| c.is_whitespace() || c == '/' || c == '>').unwrap_or(rest.len());
+        let mut quoted = false;
+        let end = rest.find(|c: char| {
+            quoted ^= c == '"';
+            c == '>' && !quoted
+        });
+        let end = end.expect("every tag is closed");
+        if depth == 1 {
+            names.push(&rest[..name_len]);
+        }
+        if !rest[..end].ends_with('/') {
+            depth += 1;
+        }
+        rest = &rest[end..];
+    }
+    names
+}
+
+/// Whether `children` appear in `sequence`'s order, each at most once and none missing from it.
+#[cfg(test)]
+pub(crate) fn in_schema_order(children: &[&str], sequence: &[&str]) -> bool {
+    let mut next = 0;
+    children.iter().all(|c| match sequence[next..].iter().position(|s| s == c) {
+        Some(k) => {
+            next += k + 1;
+            true
+        }
+        None => false,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The children of `fmiModelDescription` in `fmi2ModelDescription.xsd` (FMI 2.0.x). The XSD
+    /// wraps ModelExchange and CoSimulation in a `sequence maxOccurs="2"`, which formally also
+    /// admits CoSimulation first; FMI Library reads them in this order only and skips the rest.
+    const FMI2_SEQUENCE: [&str; 9] = [
+        "ModelExchange",
+        "CoSimulation",
+        "UnitDefinitions",
+        "TypeDefinitions",
+        "LogCategories",
+        "DefaultExperiment",
+        "VendorAnnotations",
+        "ModelVariables",
+        "ModelStructure",
+    ];
+
+    #[test]
+    fn the_elements_follow_the_fmi2_schema_sequence() {
+        let xml = model_description_xml();
+        let children = root_children(&xml);
+        assert_eq!(
+            children,
+            [
+                "ModelExchange",
+                "CoSimulation",
+                "UnitDefinitions",
+                "LogCategories",
+                "DefaultExperiment",
+                "ModelVariables",
+                "ModelStructure"
+            ]
+        );
+        assert!(in_schema_order(&children, &FMI2_SEQUENCE), "{children:?}");
+        assert!(!in_schema_order(&["CoSimulation", "ModelExchange"], &FMI2_SEQUENCE), "the check can fail");
+    }
 
     #[test]
     fn guid_is_stable_and_in_xml() {

@@ -246,6 +246,42 @@ providesIntermediateUpdate=\"false\"/>"
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::description::{in_schema_order, root_children};
+
+    /// The children of `fmiModelDescription` in `fmi3ModelDescription.xsd` (FMI 3.0): one
+    /// sequence; FMI 3.0 has no `VendorAnnotations`, its `Annotations` come last.
+    const FMI3_SEQUENCE: [&str; 10] = [
+        "ModelExchange",
+        "CoSimulation",
+        "ScheduledExecution",
+        "UnitDefinitions",
+        "TypeDefinitions",
+        "LogCategories",
+        "DefaultExperiment",
+        "ModelVariables",
+        "ModelStructure",
+        "Annotations",
+    ];
+
+    #[test]
+    fn the_elements_follow_the_fmi3_schema_sequence() {
+        let xml = model_description_xml();
+        let children = root_children(&xml);
+        assert_eq!(
+            children,
+            [
+                "ModelExchange",
+                "CoSimulation",
+                "UnitDefinitions",
+                "TypeDefinitions",
+                "LogCategories",
+                "DefaultExperiment",
+                "ModelVariables",
+                "ModelStructure"
+            ]
+        );
+        assert!(in_schema_order(&children, &FMI3_SEQUENCE), "{children:?}");
+    }
 
     #[test]
     fn the_description_declares_arrays_states_and_the_token() {
