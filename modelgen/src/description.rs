@@ -5,8 +5,16 @@
 //! `[parameters.runtime]` (controller and solver settings of the FMU). The
 //! physical ones, in their order in the file, become the fields of the
 //! generated `Params` and its `PARAMS` table: adding one to the file needs no
-//! edit here. Every error names the file, the key and what is wrong; nothing
-//! here panics on bad input.
+//! edit here. The runtime ones are exactly the settings the FMU reads
+//! ([`RUNTIME_NAMES`]). Every error names the file, the key and what is wrong;
+//! nothing here panics on bad input, and a description that passes
+//! [`Description::validate`] derives and emits without a panic.
+//!
+//! Bounds are finite: the FMU contract (fmu-interface.md, "Robustness guarantees") has every
+//! Real parameter carry `min`/`max` in modelDescription.xml, matching what the binary accepts,
+//! so an infinite bound (`inf`) is refused with the key named, not read as "unbounded"; a
+//! setting without a limit takes a large finite bound (as `e_int_max` does with the largest
+//! double).
 
 use serde::Deserialize;
 use std::path::Path;
@@ -53,10 +61,9 @@ impl Parameters {
         self.physical.iter().chain(&self.runtime).find(|p| p.name == name)
     }
 
-    /// The default of the parameter called `name`; panics if there is none (for tests and
-    /// code that has checked the names).
-    pub fn value(&self, name: &str) -> f64 {
-        self.get(name).unwrap_or_else(|| panic!("no parameter {name}")).value
+    /// The default of the parameter called `name`, if there is one.
+    pub fn value(&self, name: &str) -> Option<f64> {
+        self.get(name).map(|p| p.value)
     }
 }
 
@@ -80,7 +87,7 @@ pub struct Description {
 struct Raw {
     name: String,
     parameters: RawParameters,
-    casters: Vec<Caster>,
+    casters: Vec<toml::Value>,
 }
 
 #[derive(Deserialize)]
@@ -89,6 +96,21 @@ struct RawParameters {
     physical: toml::Table,
     runtime: toml::Table,
 }
+
+/// The controller and solver settings of the FMU (`[parameters.runtime]`): the FMU reads each
+/// of them from the generated `RUNTIME_PARAMS` (`runtime_param("K_p")`, …), and nothing else.
+pub const RUNTIME_NAMES: [&str; 6] = ["K_p", "K_i", "lambda2", "rel_tol", "abs_tol", "max_step"];
+
+/// Rust keywords (strict and reserved, 2021 edition): not usable as a field of `Params`.
+const RUST_KEYWORDS: [&str; 50] = [
+    "as", "break", "const", "continue", "crate", "else", "enum", "extern", "false", "fn", "for", "if", "impl", "in",
+    "let", "loop", "match", "mod", "move", "mut", "pub", "ref", "return", "self", "static", "struct", "super", "trait",
+    "true", "type", "unsafe", "use", "where", "while", "async", "await", "dyn", "abstract", "become", "box", "do",
+    "final", "macro", "override", "priv", "typeof", "unsized", "virtual", "yield", "try",
+];
+
+/// Hip angles further apart than this (deg, modulo 360) are distinct casters.
+const HIP_TOLERANCE_DEG: f64 = 1e-9;
 
 fn params(table: toml::Table, section: &str) -> Result<Vec<Param>, String> {
     table
@@ -117,14 +139,28 @@ impl Description {
             physical: params(raw.parameters.physical, "physical")?,
             runtime: params(raw.parameters.runtime, "runtime")?,
         };
-        let d = Description { name: raw.name, parameters, casters: raw.casters };
+        let casters = raw
+            .casters
+            .into_iter()
+            .enumerate()
+            .map(|(i, v)| {
+                v.try_into()
+                    .map_err(|e: toml::de::Error| format!("key `casters[{i}]`: {}", e.message().trim_end()))
+            })
+            .collect::<Result<Vec<Caster>, String>>()?;
+        let d = Description { name: raw.name, parameters, casters };
         d.validate()?;
         Ok(d)
     }
 
-    fn validate(&self) -> Result<(), String> {
+    /// Checks everything the generator relies on; [`crate::codegen::generate`] calls it too, so
+    /// a description built in code cannot bypass it. The error names the key and the problem.
+    pub fn validate(&self) -> Result<(), String> {
         if self.name.trim().is_empty() {
             return Err("key `name`: must not be empty".into());
+        }
+        if self.name.chars().any(char::is_control) {
+            return Err("key `name`: must be one line without control characters".into());
         }
         let sections = [("physical", &self.parameters.physical), ("runtime", &self.parameters.runtime)];
         for (section, list) in sections {
@@ -135,21 +171,29 @@ impl Description {
                 if !ident {
                     return Err(format!("key `{key}`: a name is a letter, then letters, digits and `_`"));
                 }
+                if RUST_KEYWORDS.contains(&p.field().as_str()) {
+                    return Err(format!("key `{key}`: `{}` is a Rust keyword (the field of `Params`)", p.field()));
+                }
                 if let Some(o) = list[..i].iter().find(|o| o.field() == p.field()) {
                     return Err(format!("key `{key}`: same field `{}` as `{}`", p.field(), o.name));
                 }
-                let v = p.value;
-                if !v.is_finite() {
-                    return Err(format!("key `{key}` = {v}: must be finite"));
-                }
-                match p.range {
-                    Some([lo, hi]) if !(lo <= v && v <= hi) => {
-                        return Err(format!("key `{key}` = {v}: must lie in [{lo}, {hi}]"));
-                    }
-                    None if v <= 0.0 => return Err(format!("key `{key}` = {v}: must be > 0")),
-                    _ => {}
-                }
+                check_value(&key, p)?;
             }
+        }
+        let physical = &self.parameters.physical;
+        if let Some(p) = self.parameters.runtime.iter().find(|p| physical.iter().any(|o| o.name == p.name)) {
+            return Err(format!("key `parameters.runtime.{}`: also a physical parameter", p.name));
+        }
+        let runtime = &self.parameters.runtime;
+        if let Some(p) = runtime.iter().find(|p| !RUNTIME_NAMES.contains(&p.name.as_str())) {
+            return Err(format!(
+                "key `parameters.runtime.{}`: not a setting of the FMU (those are {})",
+                p.name,
+                RUNTIME_NAMES.join(", ")
+            ));
+        }
+        if let Some(name) = RUNTIME_NAMES.iter().find(|&&n| !runtime.iter().any(|p| p.name == n)) {
+            return Err(format!("key `parameters.runtime.{name}`: missing (the FMU reads it)"));
         }
         if self.casters.len() < 3 {
             return Err(format!(
@@ -158,16 +202,39 @@ impl Description {
             ));
         }
         for (i, c) in self.casters.iter().enumerate() {
-            if !c.alpha_deg.is_finite() {
-                return Err(format!("key `casters[{i}].alpha_deg` = {}: must be finite", c.alpha_deg));
+            let a = c.alpha_deg;
+            if !(-360.0..=360.0).contains(&a) {
+                return Err(format!("key `casters[{i}].alpha_deg` = {a}: must be a number in [-360, 360]"));
             }
             for (j, o) in self.casters.iter().enumerate().take(i) {
-                if ((c.alpha_deg - o.alpha_deg).rem_euclid(360.0)).abs() < 1e-9 {
-                    return Err(format!("key `casters[{i}].alpha_deg` = {}: same hip as casters[{j}]", c.alpha_deg));
+                let apart = (a - o.alpha_deg).rem_euclid(360.0);
+                if apart.min(360.0 - apart) < HIP_TOLERANCE_DEG {
+                    return Err(format!(
+                        "key `casters[{i}].alpha_deg` = {a}: same hip as casters[{j}] ({}; hips are angles modulo 360)",
+                        o.alpha_deg
+                    ));
                 }
             }
         }
         Ok(())
+    }
+}
+
+/// The default of one parameter against its range: finite bounds, not empty, holding it.
+fn check_value(key: &str, p: &Param) -> Result<(), String> {
+    let v = p.value;
+    if !v.is_finite() {
+        return Err(format!("key `{key}` = {v}: must be finite"));
+    }
+    match p.range {
+        Some([lo, hi]) if !lo.is_finite() || !hi.is_finite() => Err(format!(
+            "key `{key}.range` = [{lo}, {hi}]: bounds must be finite numbers (they are the FMU's min/max; \
+             for no practical limit give a large finite bound such as 1.0e300)"
+        )),
+        Some([lo, hi]) if lo > hi => Err(format!("key `{key}.range` = [{lo}, {hi}]: empty (min > max)")),
+        Some([lo, hi]) if !(lo <= v && v <= hi) => Err(format!("key `{key}` = {v}: must lie in [{lo}, {hi}]")),
+        None if v <= 0.0 => Err(format!("key `{key}` = {v}: must be > 0 (it has no range)")),
+        _ => Ok(()),
     }
 }
 
@@ -181,7 +248,7 @@ mod tests {
     fn the_c3p_description_parses_in_order() {
         let d = Description::parse(GOOD).unwrap();
         assert_eq!(d.casters.len(), 3);
-        assert_eq!(d.parameters.value("h"), 0.343);
+        assert_eq!(d.parameters.value("h"), Some(0.343));
         let names: Vec<&str> = d.parameters.physical.iter().map(|p| p.name.as_str()).collect();
         assert_eq!(names, ["h", "d", "r", "M_p", "I_p", "m_w", "I_wx", "I_wz", "m_l", "I_l", "e_l"]);
         assert_eq!(d.parameters.get("I_p").unwrap().unit, "kg.m2");

@@ -73,12 +73,14 @@ pub struct Report {
     pub seconds: f64,
 }
 
-/// Reads the description at `robot`, derives and emits the model.
+/// Reads the description at `robot`, derives and emits the model. Every error names the file
+/// and the key; no description makes it panic (`tests/bad_descriptions.rs`).
 pub fn run(robot: &Path) -> Result<Report, String> {
     let t0 = Instant::now();
     let (desc, bytes) = description::Description::from_file(robot)?;
     let name = robot.file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
-    let generated = codegen::generate(&desc, &bytes, &format!("robots/{name}"))?;
+    let generated =
+        codegen::generate(&desc, &bytes, &format!("robots/{name}")).map_err(|e| format!("{}: {e}", robot.display()))?;
     Ok(Report { generated, seconds: t0.elapsed().as_secs_f64() })
 }
 

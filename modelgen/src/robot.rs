@@ -52,6 +52,18 @@ impl<S: Scalar> Caster<S> {
 /// The physical parameters (fields) the caster model reads; the description may have more.
 pub const USES: [&str; 11] = ["h", "d", "r", "m_p", "i_p", "m_w", "i_wx", "i_wz", "m_l", "i_l", "e_l"];
 
+/// Whether `name` is one of the symbols the model makes besides the parameters: the
+/// coordinates `phi`, `theta_s<k>`, `theta_x<k>` (`X`, `Y` are upper case, fields are not),
+/// their rates `<q>_dot`, the hip constants `alpha<k>` and the group speeds `u_g<k>`
+/// ([`crate::mech::project`]). A parameter of that name would be the same symbol.
+fn is_model_symbol(name: &str) -> bool {
+    let q = name.strip_suffix("_dot").unwrap_or(name);
+    let numbered = |s: &str, prefix: &str| {
+        s.strip_prefix(prefix).is_some_and(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()))
+    };
+    q == "phi" || numbered(q, "theta_s") || numbered(q, "theta_x") || numbered(name, "alpha") || numbered(name, "u_g")
+}
+
 pub struct Robot {
     pub n_casters: usize,
     pub system: System,
@@ -74,6 +86,13 @@ impl Robot {
         let physical = &desc.parameters.physical;
         if let Some(f) = USES.iter().find(|&&f| !physical.iter().any(|p| p.field() == f)) {
             return Err(format!("key `parameters.physical`: the caster model needs `{f}`"));
+        }
+        if let Some(p) = physical.iter().find(|p| is_model_symbol(&p.field())) {
+            return Err(format!(
+                "key `parameters.physical.{}`: `{}` is the name of a coordinate, rate or constant of the model",
+                p.name,
+                p.field()
+            ));
         }
         Ok(ctx.scoped(|s| {
             let n = desc.casters.len();

@@ -65,7 +65,12 @@ impl Scalar for Dual {
 /// The lengths of the C3P description.
 fn lengths() -> Geometry<f64> {
     let p = c3p().parameters;
-    Geometry { h: p.value("h"), d: p.value("d"), r: p.value("r"), e_l: p.value("e_l") }
+    Geometry {
+        h: p.value("h").unwrap(),
+        d: p.value("d").unwrap(),
+        r: p.value("r").unwrap(),
+        e_l: p.value("e_l").unwrap(),
+    }
 }
 
 fn close(a: f64, b: f64) -> bool {

@@ -60,7 +60,10 @@ fn hex(bytes: &[u8]) -> String {
 }
 
 /// Derives the model of `desc` and emits the Rust source of `c3p.rs`.
+///
+/// Errors (never panics) for a description that [`Description::validate`] refuses.
 pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Result<Generated, String> {
+    desc.validate()?;
     let mut model = Model::derive(desc)?;
     let n = model.n_casters();
     // The cost of M_r + h_r as the plain projection SᵀMS, Sᵀ(MṠṗ + G) would evaluate it,
