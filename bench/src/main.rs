@@ -98,7 +98,7 @@ fn main() {
     #[cfg(not(c3p_ops_consts))]
     let (mr_hr_ops, rhs_ops) = sides::generated_ops(&ctx.root.join("generated/src"));
     if mr_hr_ops.is_none() || rhs_ops.is_none() {
-        ctx.note("generated crate exports no MR_HR_OPS/RHS_OPS and its header has no `// ops:` lines");
+        ctx.fail("generated crate exports no MR_HR_OPS/RHS_OPS and its header has no `// ops:` lines");
     }
 
     // ---- Jacobians (both modes) and the ME right-hand side through the C API ------------------
@@ -108,7 +108,7 @@ fn main() {
     let (jac, jac_info) = match jac {
         Ok((m, info)) => (Some(m), info),
         Err(e) => {
-            ctx.note(format!("Jacobian bench failed: {e}"));
+            ctx.fail(format!("Jacobian bench: {e}"));
             (None, Value::Null)
         }
     };
@@ -124,7 +124,7 @@ fn main() {
         match sides::run_modelgen(bin, &ctx.root, &ctx.root.join("robots/c3p.toml"), &out, if smoke { 1 } else { 3 }) {
             Ok(s) => Some(s),
             Err(e) => {
-                ctx.note(format!("modelgen failed: {e}"));
+                ctx.fail(format!("generator_s: modelgen on robots/c3p.toml: {e}"));
                 None
             }
         }
@@ -156,11 +156,11 @@ fn main() {
                     let path = ctx.root.join(robot);
                     match growth::measure(&mut ctx, &py, bin, &path) {
                         Ok(r) => rows.push(r),
-                        Err(e) => ctx.note(format!("growth {robot}: {e}")),
+                        Err(e) => ctx.fail(format!("growth {robot}: {e}")),
                     }
                 }
             }
-            None => ctx.note("N-caster growth skipped: no modelgen binary"),
+            None => ctx.fail("N-caster growth: no modelgen binary"),
         }
     }
 
@@ -233,6 +233,13 @@ fn main() {
     let path = ctx.out.join("summary.json");
     std::fs::write(&path, serde_json::to_string_pretty(&summary).unwrap() + "\n").expect("write summary.json");
     println!("\nwrote {}", path.display());
+    if !ctx.failures.is_empty() {
+        eprintln!("\nc3p-bench: {} figure(s) could not be produced:", ctx.failures.len());
+        for f in &ctx.failures {
+            eprintln!("  {f}");
+        }
+        std::process::exit(1);
+    }
 }
 
 fn fmt_opt<T: std::fmt::Display>(v: Option<T>) -> String {

@@ -73,7 +73,7 @@ pub fn fig9p_rtf(ctx: &mut Ctx, stop_time: f64, runs: usize) -> Option<NativeRun
                 out = Some((stats, ts));
             }
             Err(e) => {
-                ctx.note(format!("native fig9p run failed: {e}"));
+                ctx.fail(format!("native_rtf: the native fig9p run: {e}"));
                 return None;
             }
         }

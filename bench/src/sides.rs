@@ -139,7 +139,7 @@ pub fn generated_ops(src_dir: &Path) -> (Option<usize>, Option<usize>) {
 /// script's hash (and the angles).
 pub fn sympy_ops(ctx: &mut Ctx, py: &Python, alpha_deg: &[f64]) -> Option<u64> {
     if !py.has_sympy {
-        ctx.note("sympy not importable: sympy_cse_ops null");
+        ctx.fail(format!("sympy_cse_ops: sympy not importable by {} (--no-sympy skips it)", py.exe.display()));
         return None;
     }
     let script = ctx.root.join("bench/casadi/sympy_ops.py");
@@ -156,7 +156,7 @@ pub fn sympy_ops(ctx: &mut Ctx, py: &Python, alpha_deg: &[f64]) -> Option<u64> {
                     v
                 }
                 Err(e) => {
-                    ctx.note(format!("sympy_ops.py failed: {e}"));
+                    ctx.fail(format!("sympy_cse_ops: sympy_ops.py: {e}"));
                     return None;
                 }
             }
@@ -181,7 +181,7 @@ pub fn modelgen_binary(ctx: &mut Ctx) -> Option<PathBuf> {
     match r {
         Ok(_) if bin.exists() => Some(bin),
         Ok(_) => {
-            ctx.note(format!(
+            ctx.fail(format!(
                 "{} missing after building modelgen: generator_s and the N-caster growth are null",
                 bin.display()
             ));
@@ -195,7 +195,7 @@ pub fn modelgen_binary(ctx: &mut Ctx) -> Option<PathBuf> {
             Some(bin)
         }
         Err(e) => {
-            ctx.note(format!(
+            ctx.fail(format!(
                 "modelgen binary not available ({}): generator_s and the N-caster growth are null",
                 e.lines().last().unwrap_or("")
             ));
@@ -220,11 +220,11 @@ pub fn run_modelgen(bin: &Path, root: &Path, robot: &Path, out: &Path, runs: usi
 pub fn fmpy_rtf(ctx: &mut Ctx, py: &Python, stop_time: f64) -> Option<f64> {
     let fmu = ctx.target.join("fmu/C3P.fmu");
     if !fmu.exists() {
-        ctx.note(format!("{} not built (cargo xtask fmu): fmpy_rtf null", fmu.display()));
+        ctx.fail(format!("fmpy_rtf: {} not built (run `cargo xtask fmu` first)", fmu.display()));
         return None;
     }
     if !py.has_fmpy {
-        ctx.note("fmpy not importable: fmpy_rtf null");
+        ctx.fail(format!("fmpy_rtf: fmpy not importable by {}", py.exe.display()));
         return None;
     }
     let script = ctx.root.join("bench/casadi/fmpy_rtf.py");
@@ -234,7 +234,7 @@ pub fn fmpy_rtf(ctx: &mut Ctx, py: &Python, stop_time: f64) -> Option<f64> {
     match r {
         Ok(v) => v["rtf"].as_f64(),
         Err(e) => {
-            ctx.note(format!("fmpy run failed: {e}"));
+            ctx.fail(format!("fmpy_rtf: the fmpy run: {e}"));
             None
         }
     }

@@ -73,7 +73,10 @@ pub struct Ctx {
     /// `<target>/bench`: summary.json, caches, the venv, the N-caster crates.
     pub out: PathBuf,
     pub smoke: bool,
+    /// Why a figure is null or what to know about it (`notes` in summary.json).
     pub notes: Vec<String>,
+    /// The figures that could not be produced: the run exits non-zero naming them.
+    pub failures: Vec<String>,
 }
 
 impl Ctx {
@@ -87,13 +90,22 @@ impl Ctx {
             .unwrap_or_else(|| root.join("target"));
         let out = target.join("bench");
         std::fs::create_dir_all(&out).expect("create <target>/bench");
-        Ctx { root, target, out, smoke, notes: Vec::new() }
+        Ctx { root, target, out, smoke, notes: Vec::new(), failures: Vec::new() }
     }
 
     pub fn note(&mut self, s: impl Into<String>) {
         let s = s.into();
         eprintln!("note: {s}");
         self.notes.push(s);
+    }
+
+    /// A figure that cannot be produced: noted (summary.json says why it is null) and a
+    /// failure of the run, which still writes the table and the summary, then exits 1.
+    pub fn fail(&mut self, s: impl Into<String>) {
+        let s = s.into();
+        eprintln!("bench: FAILED: {s}");
+        self.notes.push(format!("FAILED: {s}"));
+        self.failures.push(s);
     }
 
     pub fn cargo(&self) -> Command {
