@@ -8,13 +8,16 @@
 //! * `cargo xtask regen [--check]` — regenerate (or check) `generated/src/c3p.rs`.
 //! * `cargo xtask platforms [--packages]` — the three-platform FMU and only the platform tests
 //!   (`--packages`: print the Debian packages they need).
+//! * `cargo xtask casters` — only the N-caster stage of `cargo xtask test` (`casters.rs`): the
+//!   4- and 6-caster FMUs from `bench/robots/`, built in a variant workspace and tested.
 //! * `cargo xtask lint` — `cargo fmt --check`, `cargo doc --workspace --no-deps` and `cargo
 //!   clippy --workspace --all-targets`, warnings denied.
 //! * `cargo xtask test`  — cargo test --workspace, regen --check, lint, set up `tests/.venv` from
 //!   `tests/requirements.txt` (and `examples/requirements.txt`), build and validate the FMU, run
-//!   the Python suite; with the cross tools installed (`platforms::PLATFORM_PACKAGES`) the FMU
+//!   the Python suite, regenerate, build and run a 4- and a 6-caster FMU (`casters.rs`); with the cross tools installed (`platforms::PLATFORM_PACKAGES`) the FMU
 //!   has all three platforms and the platform stage runs win64 under wine, aarch64 under qemu.
 
+mod casters;
 mod load;
 mod package;
 mod platforms;
@@ -22,6 +25,7 @@ mod progress;
 mod regen;
 mod schema;
 mod setup;
+mod variant;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
@@ -133,28 +137,8 @@ fn task_fmu(all_platforms: bool) -> Result<(PathBuf, Vec<platforms::Binary>), St
     stage("checking that the built binary accepts the description's GUID and instantiationToken");
     load::check_binary(&so, guid, token)?;
 
-    let out_dir = root.join("target/fmu");
-    std::fs::create_dir_all(&out_dir).map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
-    let paths2: Vec<String> = binaries.iter().map(|(p, _)| p.zip_path()).collect();
-    let paths3: Vec<String> = binaries.iter().map(|(p, _)| p.zip_path3()).collect();
-    let entries = |xml: &'static str, paths: &'static [String]| {
-        let mut e: Vec<(&str, &[u8])> = vec![("modelDescription.xml", xml.as_bytes())];
-        e.extend(paths.iter().zip(&binaries).map(|(p, (_, b))| (p.as_str(), b.as_slice())));
-        e
-    };
-    let (xml, xml3, html, html3) = (leak(xml), leak(xml3), leak(html), leak(html3));
-    let (paths2, paths3): (&'static [String], &'static [String]) = (paths2.leak(), paths3.leak());
-    let mut e2 = entries(xml, paths2);
-    e2.push(("documentation/index.html", html.as_bytes()));
-    let mut e3 = entries(xml3, paths3);
-    e3.push(("documentation/index.html", html3.as_bytes()));
-    let (fmu, size) = package_fmu(&out_dir, "C3P.fmu", &e2)?;
-    let (fmu3, size3) = package_fmu(&out_dir, "C3P3.fmu", &e3)?;
-    // Unpacked copies next to them, for reading.
-    let _ = std::fs::write(out_dir.join("modelDescription.xml"), xml);
-    let _ = std::fs::write(out_dir.join("modelDescription3.xml"), xml3);
-    let _ = std::fs::write(out_dir.join("index.html"), html);
-    let _ = std::fs::write(out_dir.join("index3.html"), html3);
+    let texts = Texts { xml, xml3, html, html3 };
+    let (fmu, size, fmu3, size3) = package_both(&root.join("target/fmu"), &texts, &binaries)?;
 
     let validation = validate(&root, &fmu)?;
     let validation3 = validate(&root, &fmu3)?;
@@ -180,9 +164,42 @@ fn task_fmu(all_platforms: bool) -> Result<(PathBuf, Vec<platforms::Binary>), St
     Ok((fmu, built))
 }
 
-/// A string that lives until the process ends (xtask is a short-lived tool).
-fn leak(s: String) -> &'static str {
-    s.leak()
+/// What the FMUs hold beside the binaries: modelDescription.xml and documentation/index.html of
+/// FMI 2.0 and 3.0, as written from a variable table.
+struct Texts {
+    xml: String,
+    xml3: String,
+    html: String,
+    html3: String,
+}
+
+/// Packages `C3P.fmu` and `C3P3.fmu` into `out_dir` around `binaries`, with unpacked copies of
+/// the descriptions beside them (for reading); returns both paths and sizes.
+fn package_both(
+    out_dir: &Path,
+    t: &Texts,
+    binaries: &[(platforms::Platform, Vec<u8>)],
+) -> Result<(PathBuf, usize, PathBuf, usize), String> {
+    std::fs::create_dir_all(out_dir).map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
+    let paths2: Vec<String> = binaries.iter().map(|(p, _)| p.zip_path()).collect();
+    let paths3: Vec<String> = binaries.iter().map(|(p, _)| p.zip_path3()).collect();
+    let entries = |xml: &'static str, html: &'static str, paths: &'static [String]| {
+        let mut e: Vec<(&str, &[u8])> = vec![("modelDescription.xml", xml.as_bytes())];
+        e.extend(paths.iter().zip(binaries).map(|(p, (_, b))| (p.as_str(), b.as_slice())));
+        e.push(("documentation/index.html", html.as_bytes()));
+        e
+    };
+    // The strings live until the process ends (xtask is a short-lived tool).
+    let [xml, xml3, html, html3] = [&t.xml, &t.xml3, &t.html, &t.html3].map(|s| &*s.clone().leak());
+    let (paths2, paths3): (&'static [String], &'static [String]) = (paths2.leak(), paths3.leak());
+    let (fmu, size) = package_fmu(out_dir, "C3P.fmu", &entries(xml, html, paths2))?;
+    let (fmu3, size3) = package_fmu(out_dir, "C3P3.fmu", &entries(xml3, html3, paths3))?;
+    for (name, text) in
+        [("modelDescription.xml", xml), ("modelDescription3.xml", xml3), ("index.html", html), ("index3.html", html3)]
+    {
+        let _ = std::fs::write(out_dir.join(name), text);
+    }
+    Ok((fmu, size, fmu3, size3))
 }
 
 fn sha256_file(p: &Path) -> Option<String> {
@@ -243,7 +260,12 @@ fn task_test() -> Result<(), String> {
     let (fmu, binaries) = task_fmu(all_platforms)?;
 
     stage("python -m pytest tests -q");
-    run(Command::new(&py).current_dir(&root).args(["-m", "pytest", "tests", "-q"]).env("C3P_FMU", &fmu))?;
+    // test_n_casters.py runs in the next stage, on the FMUs it builds.
+    let pytest = ["-m", "pytest", "tests", "-q", "--ignore=tests/test_n_casters.py"];
+    run(Command::new(&py).current_dir(&root).args(pytest).env("C3P_FMU", &fmu))?;
+
+    // bench/robots/c4p.toml and c6p.toml regenerated, built and run as FMUs (casters.rs).
+    casters::test_stage(&root, &py)?;
 
     // The benchmarks decide nothing here; the smoke run only keeps them from rotting.
     stage("benchmark smoke run (cargo xtask bench --smoke); figures are not pass/fail");
@@ -280,8 +302,23 @@ fn task_bench(args: &[String]) -> Result<(), String> {
     run(Command::new(cargo()).current_dir(&root).args(["run", "--release", "-p", "c3p-bench", "--"]).args(args))
 }
 
+/// `cargo xtask casters`: only the N-caster stage of `cargo xtask test` (needs `tests/.venv`).
+fn task_casters() -> Result<(), String> {
+    let root = workspace_root();
+    let py = root.join("tests/.venv/bin/python");
+    if !py.exists() {
+        return Err(format!(
+            "{} missing: `cargo xtask test` makes it (or python3 -m venv, pip install -r tests/requirements.txt)",
+            py.display()
+        ));
+    }
+    casters::test_stage(&root, &py)?;
+    progress::summary("cargo xtask casters: the 4- and 6-caster FMUs pass");
+    Ok(())
+}
+
 fn usage() -> String {
-    "usage: cargo xtask <fmu [--all-platforms] | regen [--check] [--robot FILE] | test | lint | platforms [--packages] | bench [--smoke]>".into()
+    "usage: cargo xtask <fmu [--all-platforms] | regen [--check] [--robot FILE] | test | lint | platforms [--packages] | bench [--smoke] | casters>".into()
 }
 
 fn main() -> ExitCode {
@@ -297,6 +334,7 @@ fn main() -> ExitCode {
         }
         Some("platforms") => task_fmu(true).and_then(|(_, b)| platforms::test_stage(&workspace_root(), &b)),
         Some("bench") => task_bench(&args[1..]),
+        Some("casters") => task_casters(),
         _ => Err(usage()),
     };
     match result {

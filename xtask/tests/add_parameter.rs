@@ -12,26 +12,8 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().to_path_buf()
 }
 
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap() {
-        let e = e.unwrap();
-        let target = to.join(e.file_name());
-        if e.file_type().unwrap().is_dir() {
-            copy_dir(&e.path(), &target);
-        } else {
-            std::fs::copy(e.path(), &target).unwrap();
-        }
-    }
-}
-
-/// `crate/Cargo.toml` without its dev-dependencies (the repository's test helpers; the copy runs
-/// only its own test).
-fn copy_manifest(root: &Path, tmp: &Path, krate: &str) {
-    let manifest = std::fs::read_to_string(root.join(krate).join("Cargo.toml")).unwrap();
-    let manifest = manifest.split("[dev-dependencies]").next().unwrap();
-    std::fs::write(tmp.join(krate).join("Cargo.toml"), manifest).unwrap();
-}
+#[path = "../src/variant.rs"]
+mod variant;
 
 /// The test that runs inside the copy, against the copied FMU crate.
 const INNER_TEST: &str = r#"
@@ -88,24 +70,14 @@ fn a_parameter_added_to_the_description_reaches_both_fmus_without_other_edits() 
     let report = modelgen::run(&robot).unwrap();
 
     // The workspace of the copy: the generated crate from the new description, the FMU crate as
-    // it is in the repository.
-    copy_dir(&root.join("generated/src"), &tmp.join("generated/src"));
-    std::fs::write(tmp.join("generated/src/c3p.rs"), &report.generated.source).unwrap();
-    copy_manifest(&root, &tmp, "generated");
-    copy_dir(&root.join("fmu/src"), &tmp.join("fmu/src"));
-    copy_manifest(&root, &tmp, "fmu");
-    std::fs::create_dir_all(tmp.join("fmu/tests")).unwrap();
-    std::fs::write(tmp.join("fmu/tests/k_bump.rs"), INNER_TEST).unwrap();
-    let workspace = std::fs::read_to_string(root.join("Cargo.toml")).unwrap();
-    let members = workspace.lines().find(|l| l.starts_with("members = [")).expect("a members line").to_string();
-    let workspace = workspace.replace(&members, r#"members = ["generated", "fmu"]"#);
-    std::fs::write(tmp.join("Cargo.toml"), workspace).unwrap();
-    // The lock file of the repository: the same versions of the crates, nothing fetched anew.
-    std::fs::copy(root.join("Cargo.lock"), tmp.join("Cargo.lock")).unwrap();
+    // it is in the repository (variant.rs, as for the N-caster FMUs of `cargo xtask test`).
+    variant::create(&root, &tmp.join("ws"), &report.generated.source).unwrap();
+    std::fs::create_dir_all(tmp.join("ws/fmu/tests")).unwrap();
+    std::fs::write(tmp.join("ws/fmu/tests/k_bump.rs"), INNER_TEST).unwrap();
 
     let out = Command::new(env!("CARGO"))
         .args(["test", "-q", "-p", "c3p-fmu", "--test", "k_bump"])
-        .current_dir(&tmp)
+        .current_dir(tmp.join("ws"))
         // kept between runs: only the copied crates are rebuilt
         .env("CARGO_TARGET_DIR", root.join("target/tmp/add-parameter-target"))
         .output()

@@ -59,7 +59,7 @@ pub fn ensure_zig_venv(root: &Path) -> Result<(), String> {
 
 /// Runs a cargo build whose JSON messages go to stdout, and returns the artifact ending in
 /// `suffix`.
-fn cargo_artifact(cmd: &mut Command, suffix: &str) -> Result<PathBuf, String> {
+pub fn cargo_artifact(cmd: &mut Command, suffix: &str) -> Result<PathBuf, String> {
     let shown = format!("{cmd:?}");
     let out = cmd.stderr(Stdio::inherit()).output().map_err(|e| format!("cannot run {shown}: {e}"))?;
     if !out.status.success() {

@@ -37,7 +37,7 @@ mod packaged;
 mod runners;
 mod test;
 
-pub use build::{build_all, describe, ensure_zig_venv};
+pub use build::{build_all, cargo_artifact, describe, ensure_zig_venv};
 pub use test::test_stage;
 
 use std::path::{Path, PathBuf};
