@@ -3,6 +3,12 @@
 The FMU is taken from $C3P_FMU, else <repo>/target/fmu/C3P.fmu (repo = parent of tests/); the
 FMI 3.0 FMU from $C3P3_FMU, else <repo>/target/fmu/C3P3.fmu.
 If one is missing, every test using it *fails* (never skips) with a message to build it.
+
+test_n_casters.py takes the 4- and 6-caster FMUs that `cargo xtask test` builds (its N-caster
+stage, xtask/src/casters.rs) from $C3P_FMU_N4, $C3P_FMU_N6 (FMI 2.0) and $C3P3_FMU_N4,
+$C3P3_FMU_N6 (FMI 3.0). `cargo xtask test` sets them and $C3P_REQUIRE_N_CASTERS=1, under which
+a missing one *fails*; run standalone without them (`pytest tests`), those tests *skip* with a
+message saying how to get the FMUs (`cargo xtask casters`, which prints the variables to set).
 """
 from __future__ import annotations
 
@@ -50,6 +56,20 @@ def fmu3_file() -> str:
             pytrace=False,
         )
     return str(p)
+
+
+def n_caster_fmu(version: int, n: int) -> str:
+    """The N-caster FMU of FMI `version` (2 or 3) from $C3P_FMU_N<n> / $C3P3_FMU_N<n>."""
+    var = f"C3P{'3' if version == 3 else ''}_FMU_N{n}"
+    env = os.environ.get(var)
+    if env and pathlib.Path(env).is_file():
+        return env
+    why = f"${var} is {'not set' if not env else f'{env!r}, not a file'}"
+    hint = ("the N-caster FMUs are built by `cargo xtask test` (or `cargo xtask casters`, "
+            "which prints the variables to set)")
+    if os.environ.get("C3P_REQUIRE_N_CASTERS") == "1":
+        pytest.fail(f"{why}, and $C3P_REQUIRE_N_CASTERS=1 requires it: {hint}", pytrace=False)
+    pytest.skip(f"{why}: {hint}")
 
 
 @pytest.fixture(scope="session")

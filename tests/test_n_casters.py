@@ -1,0 +1,122 @@
+"""The 4- and 6-caster FMUs that `cargo xtask test` regenerates from bench/robots/c4p.toml and
+c6p.toml and builds (xtask/src/casters.rs): their structure follows the number of casters N, and
+a torque-driven run (mode 0) keeps the energy balance dT/dt = power with finite outputs.
+
+The FMUs come from $C3P_FMU_N4 / $C3P_FMU_N6 (FMI 2.0) and $C3P3_FMU_N4 / $C3P3_FMU_N6
+(FMI 3.0); see conftest.py for what happens when they are not set.
+"""
+from __future__ import annotations
+
+import math
+import pathlib
+import tomllib
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+from conftest import REPO_ROOT, n_caster_fmu
+
+CASES = [(4, "c4p.toml"), (6, "c6p.toml")]
+
+
+def hip_angles_deg(robot: str) -> list[float]:
+    with open(REPO_ROOT / "bench" / "robots" / robot, "rb") as f:
+        return [c["alpha_deg"] for c in tomllib.load(f)["casters"]]
+
+
+@pytest.mark.parametrize("n,robot", CASES)
+def test_the_fmi2_structure_follows_the_casters(n, robot):
+    md = read_model_description(n_caster_fmu(2, n))
+    names = {v.name: v for v in md.modelVariables}
+    assert len(md.derivatives) == 3 + 2 * n + 3 + 3, "states X, Y, phi, theta_s, theta_x, v, e_int"
+    inputs = sorted(v.name for v in md.modelVariables if v.causality == "input" and v.name.startswith("tau["))
+    assert inputs == sorted(f"tau[{i}]" for i in range(1, n + 1))
+    for group in ("theta_s", "theta_x", "theta_s_0", "tau_applied"):
+        assert f"{group}[{n}]" in names and f"{group}[{n + 1}]" not in names, group
+    alpha = [float(names[f"alpha[{i}]"].start) for i in range(1, n + 1)]
+    assert np.allclose(alpha, np.radians(hip_angles_deg(robot)), rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("n,robot", CASES)
+def test_the_fmi3_arrays_have_one_element_per_caster(n, robot):
+    md = read_model_description(n_caster_fmu(3, n))
+    names = {v.name: v for v in md.modelVariables}
+    for group in ("tau", "theta_s", "theta_x", "theta_s_0", "alpha"):
+        dims = names[group].dimensions
+        assert len(dims) == 1 and int(dims[0].start) == n, (group, dims)
+    assert names["tau"].causality == "input"
+
+
+def run_torques(path: str, tau: np.ndarray, theta_s_0: np.ndarray, stop: float, h: float) -> dict:
+    """Mode 0 with constant wheel torques from rest, communication step h; the outputs at every
+    communication point, t = 0 included."""
+    md = read_model_description(path)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    n = len(tau)
+    d = extract(path)
+    s = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
+                  instanceName="n_casters")
+    s.instantiate()
+    try:
+        s.setupExperiment(startTime=0.0)
+        s.setInteger([vr["mode"]], [0])
+        s.setReal([vr["rel_tol"], vr["abs_tol"]], [1e-10, 1e-12])
+        s.setReal([vr[f"theta_s_0[{i}]"] for i in range(1, n + 1)], list(theta_s_0))
+        s.enterInitializationMode()
+        s.exitInitializationMode()
+        s.setReal([vr[f"tau[{i}]"] for i in range(1, n + 1)], list(tau))
+        scalars = ["kinetic_energy", "power", "det_J_inx", "X", "Y", "phi"]
+        vectors = ["theta_x", "theta_x_dot", "theta_s", "v"]
+        names = scalars + [f"{g}[{i}]" for g in vectors for i in range(1, (3 if g == "v" else n) + 1)]
+        refs = [vr[x] for x in names]
+        rows = [s.getReal(refs)]
+        steps = round(stop / h)
+        for k in range(steps):
+            s.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
+            rows.append(s.getReal(refs))
+        s.terminate()
+    finally:
+        s.freeInstance()
+    a = np.array(rows)
+    out = {x: a[:, j] for j, x in enumerate(scalars)}
+    j = len(scalars)
+    for g in vectors:
+        m = 3 if g == "v" else n
+        out[g] = a[:, j:j + m]
+        j += m
+    out["t"] = h * np.arange(steps + 1)
+    out["all"] = a
+    return out
+
+
+@pytest.mark.parametrize("n,robot", CASES)
+def test_a_torque_run_keeps_the_energy_balance(n, robot):
+    """T(t) - T(0) = integral of `power` over [0, t].
+
+    The integral is the trapezoid rule on the 1 ms communication grid; its error over [0, T] is at
+    most T h^2 / 12 max|P''|, with P'' estimated from the second differences of the samples (twice
+    that is allowed, plus 1e-8 J for the solver, rtol 1e-10 on energies of order 1 J). With
+    constant torques the work is also exactly tau . (theta_x(t) - theta_x(0)), held to 1e-7 J.
+    """
+    rng = np.random.default_rng(n)
+    tau = 0.2 * rng.uniform(-1.0, 1.0, n)
+    theta_s_0 = rng.uniform(-math.pi, math.pi, n)
+    stop, h = 1.0, 1e-3
+    out = run_torques(n_caster_fmu(2, n), tau, theta_s_0, stop, h)
+    assert np.all(np.isfinite(out["all"])), "every output finite"
+    assert np.all(np.isfinite(out["det_J_inx"]))
+    P, T = out["power"], out["kinetic_energy"]
+    assert np.allclose(P, out["theta_x_dot"] @ tau, rtol=1e-12, atol=1e-14), "power = tau . theta_x_dot"
+    dT = T - T[0]
+    W = np.concatenate([[0.0], np.cumsum(0.5 * h * (P[1:] + P[:-1]))])
+    p2 = np.max(np.abs(np.diff(P, 2))) / h**2
+    tol = 2.0 * stop * h**2 / 12.0 * p2 + 1e-8
+    err = np.max(np.abs(dT - W))
+    exact = np.max(np.abs(dT - (out["theta_x"] - out["theta_x"][0]) @ tau))
+    print(f"\n{n} casters: T_end = {T[-1]:.4f} J, max|dT - trapz(power)| = {err:.2e} J (tol {tol:.2e}), "
+          f"max|dT - tau.dtheta_x| = {exact:.2e} J")
+    assert T[-1] > 1e-3, "it moved"
+    assert err <= tol
+    assert exact <= 1e-7
