@@ -144,8 +144,7 @@ impl Description {
             .into_iter()
             .enumerate()
             .map(|(i, v)| {
-                v.try_into()
-                    .map_err(|e: toml::de::Error| format!("key `casters[{i}]`: {}", e.message().trim_end()))
+                v.try_into().map_err(|e: toml::de::Error| format!("key `casters[{i}]`: {}", e.message().trim_end()))
             })
             .collect::<Result<Vec<Caster>, String>>()?;
         let d = Description { name: raw.name, parameters, casters };

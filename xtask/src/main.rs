@@ -14,8 +14,9 @@
 //!   clippy --workspace --all-targets`, warnings denied.
 //! * `cargo xtask test`  — cargo test --workspace, regen --check, lint, set up `tests/.venv` from
 //!   `tests/requirements.txt` (and `examples/requirements.txt`), build and validate the FMU, run
-//!   the Python suite, regenerate, build and run a 4- and a 6-caster FMU (`casters.rs`); with the cross tools installed (`platforms::PLATFORM_PACKAGES`) the FMU
-//!   has all three platforms and the platform stage runs win64 under wine, aarch64 under qemu.
+//!   the Python suite, regenerate, build and test a 4- and a 6-caster FMU (`casters.rs`); with
+//!   the cross tools installed (`platforms::PLATFORM_PACKAGES`) the FMU has all three platforms
+//!   and the platform stage runs win64 under wine, aarch64 under qemu.
 
 mod casters;
 mod load;
