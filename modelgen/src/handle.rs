@@ -30,6 +30,7 @@ use crate::planar::V2;
 use crate::rational::Rational;
 use crate::scalar::Scalar;
 use std::cell::RefCell;
+use std::collections::HashMap;
 use std::fmt;
 use std::ops::{Add, Mul, Neg, Sub};
 
@@ -146,6 +147,11 @@ impl<'c> Expr<'c> {
     /// `∂self/∂s`.
     pub fn diff(self, s: SymId) -> Expr<'c> {
         self.unary(|c, e| c.diff(e, s))
+    }
+
+    /// `self` with the symbols of `map` replaced by their expressions.
+    pub fn subst(self, map: &HashMap<SymId, ExprId>) -> Expr<'c> {
+        self.unary(|c, e| c.subst(e, map))
     }
 
     pub fn is_zero(self) -> bool {

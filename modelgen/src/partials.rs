@@ -31,6 +31,10 @@ pub struct Partials {
     pub g_cs: Vec<ExprId>,
     pub d_g_cs_dq: Vec<Vec<ExprId>>,
     pub d_g_cs_dpdot: Vec<Vec<ExprId>>,
+    /// `∂(Σ_f Sᵀ Q_f)_i/∂q_m` `[i][m]` and `∂(Σ_f Sᵀ Q_f)_i/∂ṗ_k` `[i][k]`, the generalized
+    /// forces' part of `−∂h_r` (empty without forces).
+    pub d_force_dq: Vec<Vec<ExprId>>,
+    pub d_force_dpdot: Vec<Vec<ExprId>>,
 }
 
 impl Model {
@@ -90,7 +94,25 @@ impl Model {
         let g_cs = self.g_cs_rows();
         let d_g_cs_dq = g_cs.iter().map(|&e| q.iter().map(|&qm| self.total_partial(e, qm)).collect()).collect();
         let d_g_cs_dpdot = g_cs.iter().map(|&e| u.iter().map(|&uk| self.total_partial(e, uk)).collect()).collect();
-        Partials { groups, d_s_dq, g_cs, d_g_cs_dq, d_g_cs_dpdot }
+        let (d_force_dq, d_force_dpdot) = self.force_partials();
+        Partials { groups, d_s_dq, g_cs, d_g_cs_dq, d_g_cs_dpdot, d_force_dq, d_force_dpdot }
+    }
+
+    /// The partials of `Σ_f Sᵀ Q_f` in `q` and `ṗ` (none without forces).
+    fn force_partials(&mut self) -> (Vec<Vec<ExprId>>, Vec<Vec<ExprId>>) {
+        if self.proj.forces.is_empty() {
+            return (Vec::new(), Vec::new());
+        }
+        let (q, u) = (self.coordinate_syms(), self.speed_syms());
+        let total: Vec<ExprId> = (0..u.len())
+            .map(|i| {
+                let parts: Vec<ExprId> = self.proj.forces.iter().map(|f| f.components[i]).collect();
+                self.ctx.sum(parts)
+            })
+            .collect();
+        let d_dq = total.iter().map(|&e| q.iter().map(|&qm| self.total_partial(e, qm)).collect()).collect();
+        let d_du = total.iter().map(|&e| u.iter().map(|&uk| self.total_partial(e, uk)).collect()).collect();
+        (d_dq, d_du)
     }
 }
 

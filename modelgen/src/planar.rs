@@ -38,8 +38,10 @@ impl<S: Scalar> V2<S> {
     pub fn dot(self, o: V2<S>) -> S {
         self.x * o.x + self.y * o.y
     }
+}
 
-    /// Applies `f` to both components.
+impl<S> V2<S> {
+    /// Applies `f` to both components (`x` first).
     pub fn map<T>(self, mut f: impl FnMut(S) -> T) -> V2<T> {
         V2 { x: f(self.x), y: f(self.y) }
     }

@@ -110,7 +110,7 @@ impl Robot {
                 constraints.push(Constraint::new(format!("rolling {k}"), rolling));
                 constraints.push(Constraint::new(format!("lateral {k}"), lateral));
             }
-            let system = System { coords, terms, constraints, independent: vec![0, 1, 2] };
+            let system = System { coords, terms, constraints, forces: Vec::new(), independent: vec![0, 1, 2] };
             Robot { n_casters: n, system, params, alpha, theta_s, theta_x }
         }))
     }

@@ -19,8 +19,8 @@ use crate::prepare::Prepared;
 use proc_macro2::TokenStream;
 use quote::quote;
 
-/// `∂M_r/∂q_m` `[i][j][m]`, `∂h_r/∂q_m` `[i][m]` and `∂h_r/∂ṗ_k` `[i][k]` from the groups:
-/// `dM_r = Σ K_g (db_g b_gᵀ + b_g db_gᵀ)`, `dh_r = Σ (db_g s_g + b_g ds_g)`.
+/// `∂M_r/∂q_m` `[i][j][m]`, `∂h_r/∂q_m` `[i][m]` and `∂h_r/∂ṗ_k` `[i][k]` from the groups and
+/// the forces: `dM_r = Σ K_g (db_g b_gᵀ + b_g db_gᵀ)`, `dh_r = Σ (db_g s_g + b_g ds_g) − Σ_f d(Sᵀ Q_f)`.
 pub(crate) struct ReducedPartials {
     pub(crate) d_m_r_dq: Vec<Vec<Vec<Node>>>,
     pub(crate) d_h_r_dq: Vec<Vec<Node>>,
@@ -62,6 +62,21 @@ pub(crate) fn reduced_partials(lw: &mut Lower, model: &Model, parts: &Partials) 
                 let t = lw.ir.mul(b[i], ds_u[kk]);
                 d_h_u[i][kk] = lw.ir.add(d_h_u[i][kk], t);
             }
+        }
+    }
+    // h_r is net of the generalized forces: dh_r −= d(Σ_f Sᵀ Q_f).
+    let minus = |lw: &mut Lower, acc: &mut Node, e: ExprId| {
+        if !e.is_zero() {
+            let d = lw.poly(e);
+            *acc = lw.ir.sub(*acc, d);
+        }
+    };
+    for (i, (dq, du)) in parts.d_force_dq.iter().zip(&parts.d_force_dpdot).enumerate() {
+        for m in 0..nq {
+            minus(lw, &mut d_h[i][m], dq[m]);
+        }
+        for kk in 0..3 {
+            minus(lw, &mut d_h_u[i][kk], du[kk]);
         }
     }
     for m in 0..nq {
@@ -391,6 +406,7 @@ pub(crate) fn parameter_dependencies(model: &mut Model, parts: &Partials) -> Tok
         .groups
         .iter()
         .flat_map(|g| std::iter::once(g.inertia).chain(g.base.clone()).chain([g.bias]))
+        .chain(model.proj.forces.iter().flat_map(|f| f.components.clone()))
         .collect();
     let sets = [("j_inx", j_inx), ("j_ins", j_ins), ("m_r", m_r), ("h_r", h_r), ("g_cs", parts.g_cs.clone())];
     let fields: Vec<TokenStream> = sets

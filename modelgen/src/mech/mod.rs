@@ -2,15 +2,18 @@
 //!
 //! A [`System`] is a list of generalized coordinates, kinetic-energy terms
 //! (translating masses and rotating inertias, positions and angles as
-//! expressions of the coordinates) and velocity constraints linear in the
-//! rates. From it this module forms the kinetic energy, the Lagrangian mass
+//! expressions of the coordinates), velocity constraints linear in the
+//! rates, and non-conservative generalized forces (one [`GeneralizedForce`] per force law).
+//! From it this module forms the kinetic energy, the Lagrangian mass
 //! matrix and bias `M(q)`, `G(q, q̇)`, solves the constraints for the dependent
 //! rates (`q̇ = S(q) u`) and projects the dynamics onto the independent speeds
-//! `u` (Kane / Lagrange–d'Alembert). Nothing here knows about casters.
+//! `u` (Kane / Lagrange–d'Alembert): `M_r u̇ + h_r = Sᵀ(B τ + Q)`. Nothing here knows about
+//! casters.
 //!
 //! Files: this one (coordinates, bodies, constraints, `T`, `M`, `G`, the constraint solve),
-//! `projection.rs` (the projection onto the speeds, grouped and plain), `solve.rs` (the method
-//! code over any [`Arith`]: `M_r` and `h_r` assembled, the torque balance, the `M_r` solve).
+//! `force.rs` (the generalized forces and their projection `Sᵀ Q`), `projection.rs` (the
+//! projection onto the speeds, grouped and plain), `solve.rs` (the method code over any
+//! [`Arith`]: `M_r` and `h_r` assembled, the torque balance, the `M_r` solve).
 
 use crate::expr::{Ctx, ExprId, Mono, SymId, SymKind};
 use crate::handle::{Expr, Scope};
@@ -18,9 +21,11 @@ use crate::planar::V2;
 use crate::rational::Rational;
 use std::collections::{BTreeMap, HashMap};
 
+mod force;
 mod projection;
 mod solve;
 
+pub use force::*;
 pub use projection::*;
 pub use solve::*;
 
@@ -38,19 +43,27 @@ impl Coord {
         let qdot = s.symbol(&format!("{name}_dot"), SymKind::Rate);
         Coord { q, qdot }
     }
+
+    /// The rate `q̇` as an expression (what a force law such as viscous friction reads).
+    pub fn rate<'c>(&self, s: Scope<'c>) -> Expr<'c> {
+        s.sym(self.qdot)
+    }
+}
+
+/// `ė = Σ_k ∂e/∂q_k q̇_k`: the rate of `e` along the coordinates.
+pub fn rate<'c>(coords: &[Coord], e: Expr<'c>) -> Expr<'c> {
+    let s = e.scope();
+    let v = s.with(|ctx| {
+        let q: Vec<SymId> = coords.iter().map(|c| c.q).collect();
+        let qd: Vec<ExprId> = coords.iter().map(|c| ctx.sym(c.qdot)).collect();
+        ctx.time_derivative(e.id(), &q, &qd)
+    });
+    s.of(v)
 }
 
 /// `v = Σ_k ∂p/∂q_k q̇_k`: the velocity of a point along the coordinates, in the same frame.
 pub fn rate_of<'c>(coords: &[Coord], p: V2<Expr<'c>>) -> V2<Expr<'c>> {
-    let q: Vec<SymId> = coords.iter().map(|c| c.q).collect();
-    p.map(|e| {
-        let s = e.scope();
-        let v = s.with(|ctx| {
-            let qd: Vec<ExprId> = coords.iter().map(|c| ctx.sym(c.qdot)).collect();
-            ctx.time_derivative(e.id(), &q, &qd)
-        });
-        s.of(v)
-    })
+    p.map(|e| rate(coords, e))
 }
 
 /// One contribution `½ m |v|²` or `½ I ω²` to the kinetic energy.
@@ -58,7 +71,7 @@ pub fn rate_of<'c>(coords: &[Coord], p: V2<Expr<'c>>) -> V2<Expr<'c>> {
 pub enum KineticTerm {
     /// A point mass at `position` (world frame). `frame_angle` is the yaw of a
     /// frame attached to the body, in which its velocity may be expressed.
-    Translation { name: String, mass: ExprId, position: [ExprId; 2], frame_angle: Option<ExprId> },
+    Translation { name: String, mass: ExprId, position: V2<ExprId>, frame_angle: Option<ExprId> },
     /// A rotating inertia about a vertical (or spin) axis with angle `angle`.
     Rotation { name: String, inertia: ExprId, angle: ExprId },
 }
@@ -69,7 +82,7 @@ impl KineticTerm {
         KineticTerm::Translation {
             name: name.into(),
             mass: m.id(),
-            position: [p_N.x.id(), p_N.y.id()],
+            position: p_N.map(Expr::id),
             frame_angle: Some(frame_angle.id()),
         }
     }
@@ -97,6 +110,8 @@ pub struct System {
     pub coords: Vec<Coord>,
     pub terms: Vec<KineticTerm>,
     pub constraints: Vec<Constraint>,
+    /// The non-conservative generalized forces `Q`, one term per force law (none: the ideal model).
+    pub forces: Vec<GeneralizedForce>,
     /// Indices into `coords` of the independent coordinates; their rates are the speeds `u`.
     pub independent: Vec<usize>,
 }
@@ -124,27 +139,24 @@ impl System {
 
 /// `T(q, q̇) = Σ ½ m |ṙ|² + Σ ½ I θ̇²`.
 pub fn kinetic_energy(ctx: &mut Ctx, sys: &System) -> ExprId {
-    let half = ctx.num(Rational::new(1, 2));
-    let mut parts = Vec::new();
-    for t in &sys.terms {
-        let e = match t {
-            KineticTerm::Translation { mass, position, .. } => {
-                let vx = sys.rate_of(ctx, position[0]);
-                let vy = sys.rate_of(ctx, position[1]);
-                let vx2 = ctx.mul(vx, vx);
-                let vy2 = ctx.mul(vy, vy);
-                let v2 = ctx.add(vx2, vy2);
-                ctx.mul(*mass, v2)
-            }
-            KineticTerm::Rotation { inertia, angle, .. } => {
-                let w = sys.rate_of(ctx, *angle);
-                let w2 = ctx.mul(w, w);
-                ctx.mul(*inertia, w2)
-            }
-        };
-        parts.push(ctx.mul(half, e));
-    }
-    ctx.sum(parts)
+    ctx.scoped(|s| {
+        let half = s.num(Rational::new(1, 2));
+        let parts: Vec<Expr> = sys
+            .terms
+            .iter()
+            .map(|t| match t {
+                KineticTerm::Translation { mass, position, .. } => {
+                    let v = rate_of(&sys.coords, position.map(|e| s.of(e)));
+                    half * (s.of(*mass) * v.dot(v))
+                }
+                KineticTerm::Rotation { inertia, angle, .. } => {
+                    let w = rate(&sys.coords, s.of(*angle));
+                    half * (s.of(*inertia) * (w * w))
+                }
+            })
+            .collect();
+        s.sum(parts).id()
+    })
 }
 
 /// `M(q) = ∂²T/∂q̇²`.

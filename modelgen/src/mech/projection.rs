@@ -3,7 +3,7 @@
 
 use super::*;
 
-/// The reduced dynamics, unexpanded: `M_r = Σ_g K_g b_g b_gᵀ`, `h_r = Σ_g b_g s_g`.
+/// The reduced dynamics, unexpanded: `M_r = Σ_g K_g b_g b_gᵀ`, `h_r = Σ_g b_g s_g − Σ_f Sᵀ Q_f`.
 ///
 /// Rows of the partial velocities (each body's velocity components in its own
 /// frame, and angular rates) that are parameter multiples of each other are
@@ -13,6 +13,8 @@ pub struct Projection {
     pub groups: Vec<Group>,
     /// `u_g = b_g · u`, one symbol per group (used by the bias terms).
     pub group_speed: Vec<SymId>,
+    /// The generalized forces, `Sᵀ Q` each: `h_r` is the bias net of them.
+    pub forces: Vec<ReducedForce>,
 }
 
 pub struct Group {
@@ -46,61 +48,94 @@ fn coef_at(ctx: &mut Ctx, row: &[ExprId], j: usize, state: &Mono) -> ExprId {
     split_state(ctx, row[j]).get(state).copied().unwrap_or(ExprId::ZERO)
 }
 
-/// Projects the kinetic terms onto the independent speeds (Kane's method).
+/// Projects the kinetic terms onto the independent speeds (Kane's method), and the
+/// generalized forces (`Sᵀ Q`, [`project_force`]).
 /// `s` is from [`solve_constraints`]; the dependent rate symbols stay symbols
 /// in the bias terms (their definitions are `S u`).
 pub fn project(ctx: &mut Ctx, sys: &System, s: &[Vec<ExprId>]) -> Projection {
-    let ind = sys.independent.clone();
-    let nu = ind.len();
-    let u_syms: Vec<SymId> = ind.iter().map(|&i| sys.coords[i].qdot).collect();
-    let u_exprs: Vec<ExprId> = u_syms.iter().map(|&x| ctx.sym(x)).collect();
-    // q̇ → S u for the dependent rates.
-    let qdot = rates_from_speeds(ctx, sys, s);
-    let to_u: HashMap<SymId, ExprId> = sys.dependent().into_iter().map(|j| (sys.coords[j].qdot, qdot[j])).collect();
+    let speeds = Speeds::new(ctx, sys, s);
+    let term_rows = partial_velocity_rows(ctx, sys, &speeds);
+    let (groups, row_group) = group_rows(ctx, &term_rows, speeds.u_syms.len());
+    let group_speed: Vec<SymId> =
+        (0..groups.len()).map(|gi| ctx.symbol(&format!("u_g{gi}"), SymKind::Intermediate)).collect();
+    let bias = GroupBias { term_rows: &term_rows, row_group: &row_group, group_speed: &group_speed };
+    let groups = groups.iter().map(|g| bias.group(ctx, sys, g, &speeds.u_exprs)).collect();
+    let forces = sys.forces.iter().map(|f| project_force(ctx, f, s)).collect();
+    Projection { groups, group_speed, forces }
+}
 
-    // Rows (speed-space covectors) of each term, in its best frame.
-    struct TermRows {
-        mass: ExprId,
-        rows: Vec<Vec<ExprId>>, // 2 for a translation, 1 for a rotation
-        frame_rate: Option<ExprId>,
+/// The independent speeds `u` and the substitution `q̇_dep → S u`.
+struct Speeds {
+    u_syms: Vec<SymId>,
+    u_exprs: Vec<ExprId>,
+    to_u: HashMap<SymId, ExprId>,
+}
+
+impl Speeds {
+    fn new(ctx: &mut Ctx, sys: &System, s: &[Vec<ExprId>]) -> Speeds {
+        let u_syms: Vec<SymId> = sys.independent.iter().map(|&i| sys.coords[i].qdot).collect();
+        let u_exprs: Vec<ExprId> = u_syms.iter().map(|&x| ctx.sym(x)).collect();
+        let qdot = rates_from_speeds(ctx, sys, s);
+        let to_u = sys.dependent().into_iter().map(|j| (sys.coords[j].qdot, qdot[j])).collect();
+        Speeds { u_syms, u_exprs, to_u }
     }
-    let mut term_rows = Vec::new();
-    for t in &sys.terms {
-        match t {
-            KineticTerm::Translation { mass, position, frame_angle, .. } => {
-                let vx = sys.rate_of(ctx, position[0]);
-                let vy = sys.rate_of(ctx, position[1]);
-                let vx = ctx.subst(vx, &to_u);
-                let vy = ctx.subst(vy, &to_u);
-                let world = [vx, vy];
-                let mut best = (world, None);
-                if let Some(th) = frame_angle {
-                    let (c, sn) = (ctx.cos(*th), ctx.sin(*th));
-                    let a = ctx.mul(c, vx);
-                    let b = ctx.mul(sn, vy);
-                    let bx = ctx.add(a, b);
-                    let a = ctx.mul(sn, vx);
-                    let b = ctx.mul(c, vy);
-                    let by = ctx.sub(b, a);
-                    let size = |ctx: &Ctx, v: [ExprId; 2]| ctx.n_terms(v[0]) + ctx.n_terms(v[1]);
-                    if size(ctx, [bx, by]) < size(ctx, world) {
-                        let w = sys.rate_of(ctx, *th);
-                        best = ([bx, by], Some(w));
+}
+
+/// The rows (speed-space covectors, `∂v/∂u`) of one kinetic term, in its best frame.
+struct TermRows {
+    mass: ExprId,
+    /// 2 for a translation, 1 for a rotation.
+    rows: Vec<Vec<ExprId>>,
+    /// The rate of the body frame the rows are in, if not the world frame.
+    frame_rate: Option<ExprId>,
+}
+
+/// The partial velocities of every kinetic term: a translation's velocity in the world frame
+/// or in its body frame F, whichever has fewer terms; a rotation's rate.
+fn partial_velocity_rows(ctx: &mut Ctx, sys: &System, speeds: &Speeds) -> Vec<TermRows> {
+    let coords = &sys.coords;
+    ctx.scoped(|sc| {
+        let rows_of = |v: Expr| speeds.u_syms.iter().map(|&u| v.diff(u).id()).collect::<Vec<ExprId>>();
+        sys.terms
+            .iter()
+            .map(|t| match t {
+                KineticTerm::Translation { mass, position, frame_angle, .. } => {
+                    let v_N = rate_of(coords, position.map(|e| sc.of(e))).map(|e| e.subst(&speeds.to_u));
+                    let mut best = (v_N, None);
+                    if let Some(th) = frame_angle {
+                        let a_F = V2::unit(sc.of(*th));
+                        let v_F = V2::new(v_N.dot(a_F), v_N.dot(a_F.perp()));
+                        let size = |v: V2<Expr>| sc.with(|c| c.n_terms(v.x.id()) + c.n_terms(v.y.id()));
+                        if size(v_F) < size(v_N) {
+                            best = (v_F, Some(rate(coords, sc.of(*th)).id()));
+                        }
                     }
+                    let rows = vec![rows_of(best.0.x), rows_of(best.0.y)];
+                    TermRows { mass: *mass, rows, frame_rate: best.1 }
                 }
-                let rows = best.0.iter().map(|&v| u_syms.iter().map(|&us| ctx.diff(v, us)).collect()).collect();
-                term_rows.push(TermRows { mass: *mass, rows, frame_rate: best.1 });
-            }
-            KineticTerm::Rotation { inertia, angle, .. } => {
-                let w = sys.rate_of(ctx, *angle);
-                let w = ctx.subst(w, &to_u);
-                let row = u_syms.iter().map(|&us| ctx.diff(w, us)).collect();
-                term_rows.push(TermRows { mass: *inertia, rows: vec![row], frame_rate: None });
-            }
-        }
-    }
+                KineticTerm::Rotation { inertia, angle, .. } => {
+                    let w = rate(coords, sc.of(*angle)).subst(&speeds.to_u);
+                    TermRows { mass: *inertia, rows: vec![rows_of(w)], frame_rate: None }
+                }
+            })
+            .collect()
+    })
+}
 
-    // Group the rows: monomial-led rows first, so composite rows find a clean base.
+/// A group being built: its direction, the state monomial its lead coefficient sits on, and
+/// its member rows `(term, row, λ)` with `row = λ b`.
+struct Building {
+    base: Vec<ExprId>,
+    lead: (usize, Mono),
+    members: Vec<(usize, usize, ExprId)>,
+}
+
+/// Which group each row `(term, row)` joined, with its multiple `λ`.
+type RowGroups = HashMap<(usize, usize), (usize, ExprId)>;
+
+/// Groups the rows that are parameter multiples of each other: monomial-led rows first, so
+/// composite rows find a clean base.
+fn group_rows(ctx: &mut Ctx, term_rows: &[TermRows], nu: usize) -> (Vec<Building>, RowGroups) {
     let mut order: Vec<(usize, usize)> = Vec::new();
     let mut later = Vec::new();
     for (ti, tr) in term_rows.iter().enumerate() {
@@ -113,41 +148,14 @@ pub fn project(ctx: &mut Ctx, sys: &System, s: &[Vec<ExprId>]) -> Projection {
         }
     }
     order.extend(later);
-    struct Building {
-        base: Vec<ExprId>,
-        lead: (usize, Mono),
-        members: Vec<(usize, usize, ExprId)>, // (term, row, λ)
-    }
     let mut groups: Vec<Building> = Vec::new();
-    let mut row_group: HashMap<(usize, usize), (usize, ExprId)> = HashMap::new();
+    let mut row_group = RowGroups::new();
     for (ti, k) in order {
-        let row = term_rows[ti].rows[k].clone();
-        let mut placed = None;
-        for (gi, g) in groups.iter().enumerate() {
-            let (j, ref st) = g.lead;
-            let pb = coef_at(ctx, &g.base, j, st);
-            let Some(rb) = ctx.as_const(pb) else { continue };
-            if rb.is_zero() {
-                continue;
-            }
-            let pc = coef_at(ctx, &row, j, st);
-            if pc.is_zero() {
-                continue;
-            }
-            let lambda = ctx.scale(pc, rb.recip());
-            let same = (0..nu).all(|e| {
-                let x = ctx.mul(lambda, g.base[e]);
-                x == row[e]
-            });
-            if same {
-                placed = Some((gi, lambda));
-                break;
-            }
-        }
-        let (gi, lambda) = match placed {
+        let row = &term_rows[ti].rows[k];
+        let (gi, lambda) = match find_group(ctx, &groups, row, nu) {
             Some(p) => p,
             None => {
-                let (j, st, c) = leading(ctx, &row).expect("non-zero row");
+                let (j, st, c) = leading(ctx, row).expect("non-zero row");
                 let (base, lambda) = match ctx.recip(c) {
                     Some(inv) => (row.iter().map(|&x| ctx.mul(x, inv)).collect(), c),
                     None => (row.clone(), ctx.int(1)),
@@ -159,48 +167,66 @@ pub fn project(ctx: &mut Ctx, sys: &System, s: &[Vec<ExprId>]) -> Projection {
         groups[gi].members.push((ti, k, lambda));
         row_group.insert((ti, k), (gi, lambda));
     }
+    (groups, row_group)
+}
 
-    // Group speeds u_g = b_g · u.
-    let group_speed: Vec<SymId> =
-        (0..groups.len()).map(|gi| ctx.symbol(&format!("u_g{gi}"), SymKind::Intermediate)).collect();
-    let q = sys.q_syms();
-    let qd = sys.qdot_exprs(ctx);
-
-    // Bias of each row: d/dt of its speed at u̇ = 0, plus the frame-rotation term.
-    let mut out = Vec::new();
-    for g in &groups {
-        let mut inertia_parts = Vec::new();
-        let mut bias_parts = Vec::new();
-        for &(ti, k, lambda) in &g.members {
-            let tr = &term_rows[ti];
-            let mut nu_k = Vec::new();
-            for e in 0..nu {
-                nu_k.push(ctx.mul(tr.rows[k][e], u_exprs[e]));
-            }
-            let speed = ctx.sum(nu_k);
-            let mut acc = ctx.time_derivative(speed, &q, &qd);
-            if let Some(w) = tr.frame_rate {
-                // a^F = v̇^F + ω × v^F: x-row gets −ω v_y, y-row gets +ω v_x.
-                let other = 1 - k;
-                let v_other = match row_group.get(&(ti, other)) {
-                    Some(&(go, lo)) => {
-                        let ug = ctx.sym(group_speed[go]);
-                        ctx.mul(lo, ug)
-                    }
-                    None => ExprId::ZERO,
-                };
-                let wv = ctx.mul(w, v_other);
-                acc = if k == 0 { ctx.sub(acc, wv) } else { ctx.add(acc, wv) };
-            }
-            let ml = ctx.mul(tr.mass, lambda);
-            bias_parts.push(ctx.mul(ml, acc));
-            inertia_parts.push(ctx.mul(ml, lambda));
+/// The first group whose direction `row` is a parameter multiple `λ` of: `(group, λ)`.
+fn find_group(ctx: &mut Ctx, groups: &[Building], row: &[ExprId], nu: usize) -> Option<(usize, ExprId)> {
+    for (gi, g) in groups.iter().enumerate() {
+        let (j, ref st) = g.lead;
+        let pb = coef_at(ctx, &g.base, j, st);
+        let Some(rb) = ctx.as_const(pb) else { continue };
+        if rb.is_zero() {
+            continue;
         }
-        let inertia = ctx.sum(inertia_parts);
-        let bias = ctx.sum(bias_parts);
-        out.push(Group { inertia, base: g.base.clone(), bias });
+        let pc = coef_at(ctx, row, j, st);
+        if pc.is_zero() {
+            continue;
+        }
+        let lambda = ctx.scale(pc, rb.recip());
+        if (0..nu).all(|e| ctx.mul(lambda, g.base[e]) == row[e]) {
+            return Some((gi, lambda));
+        }
     }
-    Projection { groups: out, group_speed }
+    None
+}
+
+/// What forms the inertia and bias of a group: the rows, their groups and the group speeds.
+struct GroupBias<'a> {
+    term_rows: &'a [TermRows],
+    row_group: &'a RowGroups,
+    group_speed: &'a [SymId],
+}
+
+impl GroupBias<'_> {
+    /// `K_g = Σ m λ²` and `s_g = Σ m λ ã`, the bias `ã` of each member row: d/dt of its speed at
+    /// `u̇ = 0`, plus the frame-rotation term.
+    fn group(&self, ctx: &mut Ctx, sys: &System, g: &Building, u: &[ExprId]) -> Group {
+        let coords = &sys.coords;
+        let (inertia, bias) = ctx.scoped(|sc| {
+            let mut inertia_parts = Vec::new();
+            let mut bias_parts = Vec::new();
+            for &(ti, k, lambda) in &g.members {
+                let tr = &self.term_rows[ti];
+                let speed = sc.sum(tr.rows[k].iter().zip(u).map(|(&r, &u)| sc.of(r) * sc.of(u)));
+                let mut acc = rate(coords, speed);
+                if let Some(w) = tr.frame_rate {
+                    // a^F = v̇^F + ω × v^F: x-row gets −ω v_y, y-row gets +ω v_x.
+                    let v_other = match self.row_group.get(&(ti, 1 - k)) {
+                        Some(&(go, lo)) => sc.of(lo) * sc.sym(self.group_speed[go]),
+                        None => sc.int(0),
+                    };
+                    let wv = sc.of(w) * v_other;
+                    acc = if k == 0 { acc - wv } else { acc + wv };
+                }
+                let (lambda, ml) = (sc.of(lambda), sc.of(tr.mass) * sc.of(lambda));
+                bias_parts.push(ml * acc);
+                inertia_parts.push(ml * lambda);
+            }
+            (sc.sum(inertia_parts).id(), sc.sum(bias_parts).id())
+        });
+        Group { inertia, base: g.base.clone(), bias }
+    }
 }
 
 /// Definitions `u_g = b_g·u` of the group speeds.
@@ -216,7 +242,7 @@ pub fn group_speed_defs(ctx: &mut Ctx, sys: &System, p: &Projection) -> Vec<(Sym
         .collect()
 }
 
-/// `M_r = SᵀMS` and `h_r = Sᵀ(M Ṡu + G(q, Su))`, fully expanded: the plain
+/// `M_r = SᵀMS` and `h_r = Sᵀ(M Ṡu + G(q, Su) − Q(q, Su))`, fully expanded: the plain
 /// projection, used to check [`project`] symbolically and numerically.
 pub fn project_plain(
     ctx: &mut Ctx,
@@ -246,6 +272,10 @@ pub fn project_plain(
         let parts: Vec<ExprId> = (0..n).map(|j| ctx.mul(m[i][j], sdot_u[j])).collect();
         let mu = ctx.sum(parts);
         f[i] = ctx.add(mu, g_sub[i]);
+        for force in &sys.forces {
+            let q_i = ctx.subst(force.components[i], &sub);
+            f[i] = ctx.sub(f[i], q_i);
+        }
     }
     let mut mr = vec![vec![ExprId::ZERO; nu]; nu];
     let mut hr = vec![ExprId::ZERO; nu];

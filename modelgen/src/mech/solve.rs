@@ -60,8 +60,9 @@ impl Algebra for Ctx {
     }
 }
 
-/// `M_r = Σ_g K_g b_g b_gᵀ` and `h_r = Σ_g b_g s_g` from the grouped projection: the upper
-/// triangle formed group by group, then mirrored. Size: the number of independent speeds.
+/// `M_r = Σ_g K_g b_g b_gᵀ` and `h_r = Σ_g b_g s_g − Σ_f Sᵀ Q_f` from the grouped projection:
+/// the upper triangle formed group by group, then mirrored; the forces subtracted last. Size:
+/// the number of independent speeds.
 pub fn reduced_dynamics<A: Algebra>(a: &mut A, proj: &Projection) -> (Vec<Vec<A::V>>, Vec<A::V>) {
     let nu = proj.groups.first().map_or(0, |g| g.base.len());
     let mut mr_terms = vec![vec![Vec::new(); nu]; nu];
@@ -90,7 +91,23 @@ pub fn reduced_dynamics<A: Algebra>(a: &mut A, proj: &Projection) -> (Vec<Vec<A:
         }
     }
     let hr = hr_terms.iter().map(|t| a.sum(t)).collect();
-    (mr, hr)
+    (mr, net_of_forces(a, proj, hr))
+}
+
+/// `h_r − Σ_f (Sᵀ Q_f)`: the bias net of the generalized forces (unchanged without any).
+fn net_of_forces<A: Algebra>(a: &mut A, proj: &Projection, hr: Vec<A::V>) -> Vec<A::V> {
+    hr.into_iter()
+        .enumerate()
+        .map(|(j, h)| {
+            let q: Vec<A::V> =
+                proj.forces.iter().map(|f| f.components[j]).filter(|e| !e.is_zero()).map(|e| a.expr(e)).collect();
+            if q.is_empty() {
+                return h;
+            }
+            let q = a.sum(&q);
+            a.sub(h, q)
+        })
+        .collect()
 }
 
 /// `J_inxᵀ τ − h_r` (the right-hand side of `M_r p̈ = J_inxᵀ τ − h_r`), `jx` one row per wheel:
