@@ -19,6 +19,7 @@ mod model_functions;
 use crate::description::Description;
 use crate::emit;
 use crate::model::Model;
+use crate::partials::Partials;
 use crate::prepare::Prepared;
 use function::{param_inputs, Func};
 use model_functions::*;
@@ -62,89 +63,118 @@ fn hex(bytes: &[u8]) -> String {
 /// Derives the model of `desc` and emits the Rust source of `c3p.rs`.
 pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Result<Generated, String> {
     let mut model = Model::derive(desc)?;
-    let n = model.n_casters();
-    // The cost of M_r + h_r as the plain projection SᵀMS, Sᵀ(MṠṗ + G) would evaluate it,
-    // term by term: what factoring and CSE start from.
-    let (mr_plain, hr_plain) = model.reduced_plain();
-    let expanded: usize = mr_plain.iter().flatten().chain(&hr_plain).map(|&e| model.ctx.naive_ops(e)).sum();
-    let ts = model.robot.theta_s.clone();
-    let tx = model.robot.theta_x.clone();
+    let expanded = plain_projection_ops(&mut model);
     let parts = model.partials();
     // The functions in the order of the file; the prepared fields are numbered in this order.
     let prep = &mut Prepared::new(param_inputs(desc));
+    let (funcs, patterns) = emit_functions(&mut model, &parts, prep);
+    let ops = op_counts(&funcs, prep, expanded);
+    let bodies = funcs.iter().map(|(_, f)| emit::checked_trig(f.tokens.clone()));
+    let prepared = prep.tokens();
+    let functions = quote!(#prepared #(#bodies)*);
+    let hashes = Hashes {
+        model: hex(&Sha256::digest(functions.to_string().as_bytes())),
+        description: hex(&Sha256::digest(desc_bytes)),
+    };
+    let items = [
+        constants(desc, &model, &ops, &hashes),
+        parameter_items(desc),
+        output_types(),
+        jacobian::types(),
+        loop_jacobian::types(),
+        crate::sin_cos::kernel(),
+    ];
+    let file = quote! {
+        #![allow(unused_variables, clippy::all)]
+        #(#items)*
+        #(#patterns)*
+        #functions
+    };
+    let syntax: syn::File = syn::parse2(file).map_err(|e| format!("internal: emitted code does not parse: {e}"))?;
+    let body = prettyplease::unparse(&syntax);
+    let header = file_header(desc, source_name, &hashes.description, &ops, expanded);
+    Ok(Generated { source: header + &body, ops, description_hash: hashes.description, model_hash: hashes.model })
+}
+
+/// The cost of M_r + h_r as the plain projection SᵀMS, Sᵀ(MṠṗ + G) would evaluate it,
+/// term by term: what factoring and CSE start from.
+fn plain_projection_ops(model: &mut Model) -> usize {
+    let (mr_plain, hr_plain) = model.reduced_plain();
+    mr_plain.iter().flatten().chain(&hr_plain).map(|&e| model.ctx.naive_ops(e)).sum()
+}
+
+/// Every emitted function in the order of the file, with its name; and the structural-zero
+/// patterns of the Jacobians.
+fn emit_functions(
+    model: &mut Model,
+    parts: &Partials,
+    prep: &mut Prepared,
+) -> (Vec<(&'static str, Func)>, [TokenStream; 4]) {
+    let ts = model.robot.theta_s.clone();
+    let tx = model.robot.theta_x.clone();
     let j_inx_doc = "Wheel Jacobian `J_inx(q)` of eq. (2), world frame: `θ̇x = J_inx ṗ`.";
     let j_ins_doc = "Steering Jacobian `J_ins(q)` of eq. (3), world frame: `θ̇s = J_ins ṗ`.";
     let mut funcs: Vec<(&str, Func)> = vec![
-        ("j_inx", jacobian_rows(&model, prep, &tx, j_inx_doc, "j_inx")),
-        ("j_ins", jacobian_rows(&model, prep, &ts, j_ins_doc, "j_ins")),
-        ("mr_hr", mr_hr(&model, prep)),
-        ("rhs", rhs(&model, prep)),
-        ("dynamics_terms", dynamics_terms(&model, prep)),
-        ("g_cs", g_cs(&mut model, prep)),
+        ("j_inx", jacobian_rows(model, prep, &tx, j_inx_doc, "j_inx")),
+        ("j_ins", jacobian_rows(model, prep, &ts, j_ins_doc, "j_ins")),
+        ("mr_hr", mr_hr(model, prep)),
+        ("rhs", rhs(model, prep)),
+        ("dynamics_terms", dynamics_terms(model, prep)),
+        ("g_cs", g_cs(model, prep)),
     ];
-    let rhs_jac = jacobian::rhs_jacobian(&model, &parts, prep);
-    let terms_jac = jacobian::terms_jacobian(&model, &parts, prep);
-    let loop_jac = loop_jacobian::loop_jacobian(&model, &parts, prep);
-    let param_deps = jacobian::parameter_dependencies(&mut model, &parts);
+    let rhs_jac = jacobian::rhs_jacobian(model, parts, prep);
+    let terms_jac = jacobian::terms_jacobian(model, parts, prep);
+    let loop_jac = loop_jacobian::loop_jacobian(model, parts, prep);
+    let param_deps = jacobian::parameter_dependencies(model, parts);
     let patterns = [rhs_jac.pattern, terms_jac.pattern, loop_jac.pattern, param_deps];
     funcs.extend([
         ("rhs_jacobian", rhs_jac.func),
         ("terms_jacobian", terms_jac.func),
         ("loop_jacobian", loop_jac.func),
-        ("kinetic_energy", kinetic_energy(&model, prep)),
-        ("mass_matrix", mass_matrix(&model, prep)),
-        ("coriolis", coriolis(&model, prep)),
+        ("kinetic_energy", kinetic_energy(model, prep)),
+        ("mass_matrix", mass_matrix(model, prep)),
+        ("coriolis", coriolis(model, prep)),
     ]);
+    (funcs, patterns)
+}
+
+/// The operation counts of `funcs`, of `prep`, and the plain projection's (`mr_hr_expanded`).
+fn op_counts(funcs: &[(&str, Func)], prep: &Prepared, expanded: usize) -> OpCounts {
     let mut ops = OpCounts {
         rows: funcs.iter().map(|(n, f)| (n.to_string(), f.ops.per_state)).collect(),
         prepare_rows: funcs.iter().map(|(n, f)| (n.to_string(), f.ops.prepare)).collect(),
         prepare: prep.op_count(),
     };
     ops.rows.push(("mr_hr_expanded".to_string(), expanded));
-    let bodies = funcs.iter().map(|(_, f)| emit::checked_trig(f.tokens.clone()));
-    let prepared = prep.tokens();
-    let functions = quote!(#prepared #(#bodies)*);
-    let model_hash = hex(&Sha256::digest(functions.to_string().as_bytes()));
-    let description_hash = hex(&Sha256::digest(desc_bytes));
+    ops
+}
 
+/// SHA-256 of the emitted equations and of the robot description.
+struct Hashes {
+    model: String,
+    description: String,
+}
+
+fn usize_literal(n: usize) -> proc_macro2::Literal {
+    proc_macro2::Literal::usize_unsuffixed(n)
+}
+
+/// The sizes, hip angles, name, hashes and operation counts as constants.
+fn constants(desc: &Description, model: &Model, ops: &OpCounts, hashes: &Hashes) -> TokenStream {
+    let n = model.n_casters();
     let alpha: Vec<TokenStream> = model.robot.alpha.iter().map(|&a| emit::float_literal(a)).collect();
-    let physical = &desc.parameters.physical;
-    let ids: Vec<_> = physical.iter().map(|p| format_ident!("{}", p.field())).collect();
-    let fields: Vec<_> = physical
-        .iter()
-        .zip(&ids)
-        .map(|(p, id)| {
-            let doc = format!("`{}` ({})", p.name, p.unit);
-            quote!(#[doc = #doc] pub #id: f64,)
-        })
-        .collect();
-    let values: Vec<_> = physical.iter().map(|p| emit::float_literal(p.value)).collect();
-    let info = |p: &crate::description::Param| {
-        let (name, unit, about) = (&p.name, &p.unit, &p.description);
-        let v = emit::float_literal(p.value);
-        let [lo, hi] = p.admissible().map(emit::float_literal);
-        quote!(ParamInfo { name: #name, unit: #unit, default: #v, min: #lo, max: #hi, description: #about })
-    };
-    let table: Vec<_> = physical.iter().map(info).collect();
-    let n_params = proc_macro2::Literal::usize_unsuffixed(physical.len());
-    let runtime_table: Vec<_> = desc.parameters.runtime.iter().map(info).collect();
-    let n_runtime = proc_macro2::Literal::usize_unsuffixed(runtime_table.len());
-    let index = (0..physical.len()).map(proc_macro2::Literal::usize_unsuffixed);
-    let n_q = proc_macro2::Literal::usize_unsuffixed(3 + 2 * n);
-    let mr_hr_ops = proc_macro2::Literal::usize_unsuffixed(ops.get("mr_hr"));
-    let rhs_ops = proc_macro2::Literal::usize_unsuffixed(ops.get("rhs"));
-    let mr_hr_prepare_ops = proc_macro2::Literal::usize_unsuffixed(ops.prepare_of("mr_hr"));
-    let rhs_prepare_ops = proc_macro2::Literal::usize_unsuffixed(ops.prepare_of("rhs"));
-    let rhs_jac_ops = proc_macro2::Literal::usize_unsuffixed(ops.get("rhs_jacobian"));
-    let terms_jac_ops = proc_macro2::Literal::usize_unsuffixed(ops.get("terms_jacobian"));
-    let loop_jac_ops = proc_macro2::Literal::usize_unsuffixed(ops.get("loop_jacobian"));
-    let n_lit = proc_macro2::Literal::usize_unsuffixed(n);
+    let n_q = usize_literal(3 + 2 * n);
+    let mr_hr_ops = usize_literal(ops.get("mr_hr"));
+    let rhs_ops = usize_literal(ops.get("rhs"));
+    let mr_hr_prepare_ops = usize_literal(ops.prepare_of("mr_hr"));
+    let rhs_prepare_ops = usize_literal(ops.prepare_of("rhs"));
+    let rhs_jac_ops = usize_literal(ops.get("rhs_jacobian"));
+    let terms_jac_ops = usize_literal(ops.get("terms_jacobian"));
+    let loop_jac_ops = usize_literal(ops.get("loop_jacobian"));
+    let n_lit = usize_literal(n);
     let name = &desc.name;
-    let jacobian_types = jacobian::types();
-    let loop_types = loop_jacobian::types();
-    let sin_cos_kernel = crate::sin_cos::kernel();
-    let file = quote! {
-        #![allow(unused_variables, clippy::all)]
+    let (description_hash, model_hash) = (&hashes.description, &hashes.model);
+    quote! {
         /// Number of casters.
         pub const N_CASTERS: usize = #n_lit;
         /// Number of generalized coordinates `(X, Y, φ, θs_1..N, θx_1..N)`.
@@ -172,6 +202,29 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
         /// Floating-point operations of `loop_jacobian` per state evaluation, after CSE.
         pub const LOOP_JACOBIAN_OPS: usize = #loop_jac_ops;
 
+    }
+}
+
+/// `Params` (with its defaults and array conversions), `ParamInfo`, the tables `PARAMS` and
+/// `RUNTIME_PARAMS`, and `runtime_param`.
+fn parameter_items(desc: &Description) -> TokenStream {
+    let physical = &desc.parameters.physical;
+    let ids: Vec<_> = physical.iter().map(|p| format_ident!("{}", p.field())).collect();
+    let fields: Vec<_> = physical
+        .iter()
+        .zip(&ids)
+        .map(|(p, id)| {
+            let doc = format!("`{}` ({})", p.name, p.unit);
+            quote!(#[doc = #doc] pub #id: f64,)
+        })
+        .collect();
+    let values: Vec<_> = physical.iter().map(|p| emit::float_literal(p.value)).collect();
+    let table: Vec<_> = physical.iter().map(param_info).collect();
+    let n_params = usize_literal(physical.len());
+    let runtime_table: Vec<_> = desc.parameters.runtime.iter().map(param_info).collect();
+    let n_runtime = usize_literal(runtime_table.len());
+    let index = (0..physical.len()).map(usize_literal);
+    quote! {
         /// Physical parameters (runtime values; SI units).
         #[derive(Clone, Copy, Debug, PartialEq)]
         pub struct Params { #(#fields)* }
@@ -248,6 +301,20 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
             true
         }
 
+    }
+}
+
+/// The `ParamInfo` row of one parameter.
+fn param_info(p: &crate::description::Param) -> TokenStream {
+    let (name, unit, about) = (&p.name, &p.unit, &p.description);
+    let v = emit::float_literal(p.value);
+    let [lo, hi] = p.admissible().map(emit::float_literal);
+    quote!(ParamInfo { name: #name, unit: #unit, default: #v, min: #lo, max: #hi, description: #about })
+}
+
+/// The output structs of `rhs` and `dynamics_terms`.
+fn output_types() -> TokenStream {
+    quote! {
         /// Output of [`rhs`].
         #[derive(Clone, Copy, Debug, PartialEq)]
         pub struct Rhs {
@@ -271,19 +338,18 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
             /// Reduced bias `h_r`.
             pub h_r: [f64; 3],
         }
+    }
+}
 
-        #jacobian_types
-
-        #loop_types
-
-        #sin_cos_kernel
-
-        #(#patterns)*
-
-        #functions
-    };
-    let syntax: syn::File = syn::parse2(file).map_err(|e| format!("internal: emitted code does not parse: {e}"))?;
-    let body = prettyplease::unparse(&syntax);
+/// The comment block at the top of the file: source, robot, operation counts.
+fn file_header(
+    desc: &Description,
+    source_name: &str,
+    description_hash: &str,
+    ops: &OpCounts,
+    expanded: usize,
+) -> String {
+    let (name, n) = (&desc.name, desc.casters.len());
     let mut header = String::new();
     header.push_str("// @generated by modelgen — do not edit. Regenerate with `cargo xtask regen`.\n");
     header.push_str(&format!("// robot description: {source_name} (sha256 {description_hash})\n"));
@@ -303,5 +369,5 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
     header.push_str("// generator wall time: printed by modelgen and written to target/modelgen-report.txt by\n");
     header.push_str("// `cargo xtask regen` (kept out of this file so that regeneration is byte-for-byte identical)\n");
     header.push('\n');
-    Ok(Generated { source: header + &body, ops, description_hash, model_hash })
+    header
 }
