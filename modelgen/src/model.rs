@@ -30,6 +30,11 @@ impl Model {
     pub fn derive(desc: &Description) -> Result<Model, String> {
         let mut ctx = Ctx::new();
         let robot = Robot::build(&mut ctx, desc)?;
+        Model::from_robot(ctx, robot)
+    }
+
+    /// The derivation of `robot`, built in `ctx` (with force terms added to its system, say).
+    pub fn from_robot(mut ctx: Ctx, robot: Robot) -> Result<Model, String> {
         let sys = &robot.system;
         let t = mech::kinetic_energy(&mut ctx, sys);
         let m = mech::mass_matrix(&mut ctx, sys, t);

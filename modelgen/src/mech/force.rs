@@ -48,7 +48,12 @@ impl GeneralizedForce {
 
     /// A force `f_N` (world frame) acting at the point `p_N`: `Q_k = f_N · ∂p_N/∂q_k`, the
     /// point's velocity Jacobian transposed (`v_N = Σ_k ∂p_N/∂q_k q̇_k`).
-    pub fn at_point<'c>(name: impl Into<String>, coords: &[Coord], p_N: V2<Expr<'c>>, f_N: V2<Expr<'c>>) -> GeneralizedForce {
+    pub fn at_point<'c>(
+        name: impl Into<String>,
+        coords: &[Coord],
+        p_N: V2<Expr<'c>>,
+        f_N: V2<Expr<'c>>,
+    ) -> GeneralizedForce {
         let q = coords.iter().map(|c| f_N.dot(p_N.map(|e| e.diff(c.q)))).collect();
         GeneralizedForce::new(name, q)
     }
