@@ -16,7 +16,8 @@
 //! The flow, one module per step:
 //! [`description`] (robot TOML) → [`robot`] (bodies, hips, casters, no-slip
 //! constraints) → [`mech`] (Lagrangian `T`, `M = ∂²T/∂q̇²`, `G`, constraint
-//! solve `q̇ = S ṗ`, Kane projection) → [`lower`] (Horner factoring into the
+//! solve `q̇ = S ṗ`, Kane projection, generalized forces `Q` projected as `Sᵀ Q`, one
+//! [`mech::GeneralizedForce`] per force law) → [`lower`] (Horner factoring into the
 //! emission graph [`ir`], which does the CSE) → [`prepare`] (the parameter-only
 //! work of every function hoisted into `Params::prepare`) → [`emit`] / [`codegen`]
 //! (quote + prettyplease). The symbolic engine is [`expr`] (canonical

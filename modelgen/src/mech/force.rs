@@ -4,16 +4,38 @@
 //! `M_r u̇ + h_r = J_inxᵀ τ` through `h_r` (the bias net of the forces, `h_r = Sᵀ(MṠu + G − Q)`).
 //!
 //! A force law is written once, where the system is described (`robot.rs`), with the
-//! expression handles; everything downstream (the emitted `h_r`, its Jacobians, the inverse
-//! dynamics that compensates it) follows. The dissipation of c3p-model.md §10.2 is one term
-//! per law:
+//! expression handles; everything downstream (the emitted `h_r`, its Jacobians and parameter
+//! dependencies, the inverse dynamics that compensates it) follows. A cart with viscous drag:
+//!
+//! ```
+//! use modelgen::expr::{Ctx, SymKind};
+//! use modelgen::handle::Expr;
+//! use modelgen::mech::{self, Coord, GeneralizedForce, KineticTerm, System};
+//! use modelgen::planar::V2;
+//! let mut ctx = Ctx::new();
+//! let sys = ctx.scoped(|s| {
+//!     let coords = vec![Coord::new(s, "x")];
+//!     let (m, b) = (s.var("m", SymKind::Param), s.var("b", SymKind::Param));
+//!     let p_NC = V2::new(s.sym(coords[0].q), s.int(0));
+//!     let cart = KineticTerm::Translation { name: "cart".into(), mass: m.id(), position: p_NC.map(Expr::id), frame_angle: None };
+//!     let drag = GeneralizedForce::on_coordinate("drag", &coords, 0, -(b * coords[0].rate(s)));
+//!     System { coords, terms: vec![cart], constraints: vec![], forces: vec![drag], independent: vec![0] }
+//! });
+//! let s = mech::solve_constraints(&mut ctx, &sys).unwrap();
+//! let proj = mech::project(&mut ctx, &sys, &s);
+//! let (m_r, h_r) = mech::reduced_dynamics(&mut ctx, &proj);
+//! assert_eq!(ctx.to_string(m_r[0][0]), "1*m");
+//! assert_eq!(ctx.to_string(h_r[0]), "1*b*x_dot"); // m ẍ + b ẋ = 0
+//! ```
+//!
+//! The dissipation of c3p-model.md §10.2 is one term per law (σ the smooth sign, which needs
+//! a square root the engine does not have yet):
 //!
 //! ```text
-//! // steering joint i: viscous and Coulomb friction (σ the smooth sign of §10.2)
-//! let w = coords[theta_s[i]].rate(s);
-//! forces.push(GeneralizedForce::on_coordinate("steering friction 1", &coords, theta_s[i], -(b_s * w) - f_s * σ(w)));
-//! // axle i: the same with the rolling resistance of the normal load N_i
-//! // friction at a contact point (§11): GeneralizedForce::at_point("contact 1", &coords, p_NC, F_N)
+//! let w = coords[theta_s[i]].rate(s);   // steering joint i: viscous and Coulomb friction
+//! forces.push(GeneralizedForce::on_coordinate(format!("steering friction {k}"), &coords, theta_s[i], -(b_s * w) - f_s * σ(w / ω_c)));
+//! // axle i: the same on theta_x[i], with the rolling resistance c_rr r N_i of the normal load
+//! // friction at a contact point (§11): GeneralizedForce::at_point(format!("contact {k}"), &coords, p_NC, F_N)
 //! ```
 //!
 //! The drive torque is the generalized force `B τ` on the wheel coordinates, `Sᵀ B τ = J_inxᵀ τ`;
