@@ -124,12 +124,14 @@ pub fn guard_in(version: Version, c: usize, func: Func, f: impl FnOnce(&mut Inst
     let mut entered = match registry::enter(c) {
         Ok(e) => e,
         Err(registry::Refused::Unknown) => return Status::Error,
-        Err(registry::Refused::Busy(slot)) => {
+        Err(registry::Refused::Busy(echo)) => {
             let _ = catch_quietly(|| {
-                slot.echo(
-                    Status::Error,
-                    &format!("{name}: called concurrently: another thread is in a call on this instance; refused"),
-                )
+                if let Some(e) = echo {
+                    e.status(
+                        Status::Error,
+                        &format!("{name}: called concurrently: another thread is in a call on this instance; refused"),
+                    )
+                }
             });
             return Status::Error;
         }

@@ -25,6 +25,12 @@ pub struct EventInfo {
     pub next_event_time_defined: bool,
 }
 
+/// No element is infinite or NaN (one pass without early exits, which the compiler vectorises).
+#[inline]
+fn all_finite(x: &[f64; NS]) -> bool {
+    !x.iter().fold(false, |bad, v| bad | !v.is_finite())
+}
+
 /// Where a known of a directional derivative goes in the [`Direction`].
 fn seed_slot(dir: &mut Direction, f: Field) -> Option<&mut f64> {
     let state = variables::states().iter().position(|&(x, _)| x == f);
@@ -40,11 +46,19 @@ fn seed_slot(dir: &mut Direction, f: Field) -> Option<&mut f64> {
 }
 
 impl Instance {
-    fn check_nx(&mut self, func: &str, nx: usize) -> Result<(), Status> {
+    /// `nx` is not the number of states: refused with a log line.
+    #[cold]
+    #[inline(never)]
+    fn wrong_nx(&mut self, func: Func, nx: usize) -> Status {
+        let f = self.name(func);
+        self.error(format!("{f}: nx = {nx}, but the FMU has {NS} continuous states"))
+    }
+
+    fn check_nx(&mut self, func: Func, nx: usize) -> Result<(), Status> {
         if nx == NS {
             Ok(())
         } else {
-            Err(self.error(format!("{func}: nx = {nx}, but the FMU has {NS} continuous states")))
+            Err(self.wrong_nx(func, nx))
         }
     }
 
@@ -68,23 +82,36 @@ impl Instance {
         Status::Ok
     }
 
+    /// On the path of every Model Exchange right-hand side (with [`Self::get_derivatives`]):
+    /// the checks are a few compares and one pass over `x`, their messages out of line.
     pub fn set_continuous_states(&mut self, x: &[f64]) -> Status {
-        let f = self.name(Func::SetContinuousStates);
-        if let Err(s) = self.require(Func::SetContinuousStates).and_then(|_| self.check_nx(f, x.len())) {
+        if let Err(s) = self.require(Func::SetContinuousStates) {
             return s;
         }
-        if let Some(j) = x.iter().position(|v| !v.is_finite()) {
-            let name = self.vars[variables::index_in(&self.vars, variables::states()[j].0) - 1].name.clone();
-            return self.error(format!("{f}: x[{j}] ({name}) = {:e} is not finite; no state taken", x[j]));
+        let Ok(x) = <&[f64; NS]>::try_from(x) else {
+            return self.wrong_nx(Func::SetContinuousStates, x.len());
+        };
+        if !all_finite(x) {
+            return self.non_finite_state(x);
         }
-        self.core.y.copy_from_slice(x);
+        self.core.y = *x;
         self.state_changed();
         Status::Ok
     }
 
+    #[cold]
+    #[inline(never)]
+    fn non_finite_state(&mut self, x: &[f64; NS]) -> Status {
+        let f = self.name(Func::SetContinuousStates);
+        let j = x.iter().position(|v| !v.is_finite()).unwrap_or(0);
+        let name = self.vars[variables::index_in(&self.vars, variables::states()[j].0) - 1].name.clone();
+        self.error(format!("{f}: x[{j}] ({name}) = {:e} is not finite; no state taken", x[j]))
+    }
+
     pub fn get_continuous_states(&mut self, x: &mut [f64]) -> Status {
-        let f = self.name(Func::GetContinuousStates);
-        if let Err(s) = self.require(Func::GetContinuousStates).and_then(|_| self.check_nx(f, x.len())) {
+        if let Err(s) =
+            self.require(Func::GetContinuousStates).and_then(|_| self.check_nx(Func::GetContinuousStates, x.len()))
+        {
             return s;
         }
         x.copy_from_slice(&self.core.y);
@@ -92,25 +119,36 @@ impl Instance {
     }
 
     pub fn get_derivatives(&mut self, dx: &mut [f64]) -> Status {
-        let f = self.name(Func::GetDerivatives);
-        if let Err(s) = self.require(Func::GetDerivatives).and_then(|_| self.check_nx(f, dx.len())) {
+        if let Err(s) = self.require(Func::GetDerivatives) {
             return s;
         }
+        let nx = dx.len();
+        let Ok(dx) = <&mut [f64; NS]>::try_from(dx) else {
+            return self.wrong_nx(Func::GetDerivatives, nx);
+        };
         let c = &self.core;
         let d = derivative(&c.params, &c.inputs, c.t, &c.y);
-        if let Some(j) = d.iter().position(|v| !v.is_finite()) {
-            let t = self.core.t;
-            return self.error(format!(
-                "{f}: the derivative of state {j} is not finite at t = {t:e} (no finite dynamics at this state)"
-            ));
+        if !all_finite(&d) {
+            return self.non_finite_derivative(&d);
         }
-        dx.copy_from_slice(&d);
+        *dx = d;
         Status::Ok
     }
 
+    #[cold]
+    #[inline(never)]
+    fn non_finite_derivative(&mut self, d: &[f64; NS]) -> Status {
+        let f = self.name(Func::GetDerivatives);
+        let j = d.iter().position(|v| !v.is_finite()).unwrap_or(0);
+        let t = self.core.t;
+        self.error(format!(
+            "{f}: the derivative of state {j} is not finite at t = {t:e} (no finite dynamics at this state)"
+        ))
+    }
+
     pub fn get_nominals_of_continuous_states(&mut self, x: &mut [f64]) -> Status {
-        let f = self.name(Func::GetNominalsOfContinuousStates);
-        if let Err(s) = self.require(Func::GetNominalsOfContinuousStates).and_then(|_| self.check_nx(f, x.len())) {
+        let func = Func::GetNominalsOfContinuousStates;
+        if let Err(s) = self.require(func).and_then(|_| self.check_nx(func, x.len())) {
             return s;
         }
         x.fill(1.0); // m, rad, m/s: order one for this robot

@@ -240,7 +240,21 @@ impl Instance {
     }
 
     /// Refuses a call of the other interface or outside the phases of the function table.
+    /// Inlined: with `func` a constant the check folds to a few compares (the refusal, with its
+    /// message, is out of line).
+    #[inline]
     pub(crate) fn require(&mut self, func: Func) -> Result<(), Status> {
+        if func.interface().is_none_or(|i| i == self.interface)
+            && func.allowed_in(self.interface).contains(&self.core.phase)
+        {
+            return Ok(());
+        }
+        self.refuse(func)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refuse(&mut self, func: Func) -> Result<(), Status> {
         if let Some(interface) = func.interface() {
             self.require_interface(func, interface)?;
         }
