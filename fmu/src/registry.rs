@@ -41,7 +41,7 @@ const INDEX_BITS: u32 = 14;
 const TAG_BITS: u32 = 4;
 const TAG: usize = 8;
 
-/// What an fmi2Component stands for (on the heap; reached through its [`Entry`]).
+/// What an fmi2Component stands for (on the heap; reached through its entry of the table).
 pub struct Slot {
     /// Logger callback for the "called concurrently" message (the instance's own logger belongs
     /// to the thread that holds the instance).
