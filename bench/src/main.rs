@@ -306,7 +306,7 @@ fn print_table(s: &Value, rows: &[growth::Row]) {
     line("  runtime: values + full 15x24 Jacobian [ns]", ns("jacobian_mode1_runtime_ns"), "", None);
     line("me_rhs_ns         Set/GetDerivatives, C API [ns]", ns("me_rhs_ns"), "", None);
     let mr = ratio_of("me_rhs_ns", "me_rhs_bare_rhs_ns");
-    line("  me_rhs_ns / bare rhs", fmt_opt(mr.map(|r| format!("{r:.2}"))), "<= 2", mr.map(|r| r <= 2.0));
+    line("  me_rhs_ns / bare rhs", fmt_opt(mr.map(|r| format!("{r:.2}"))), "<= 1.5", mr.map(|r| r <= 1.5));
     line(
         "generator_s       modelgen end to end [s]",
         fmt_opt(f("generator_s").map(|v| format!("{v:.3}"))),
