@@ -112,7 +112,6 @@ fn d_det_j_inx(j: &[[f64; 3]; N], dj: &[[f64; 3]; N]) -> f64 {
 pub struct Linearization {
     mp: ModelParams,
     q: [f64; N_Q],
-    e_int: [f64; 3],
     a_ref: [f64; 3],
     t: f64,
     t_set: [f64; 3],
@@ -145,8 +144,10 @@ impl Linearization {
         let (rj, dls) = if mp.mode != 1 {
             (Some(gen::rhs_jacobian(p, &q, &pdot, &inp.tau).1), None)
         } else {
-            let e_int = [y[I_EINT], y[I_EINT + 1], y[I_EINT + 2]];
-            let pdd_d = desired_acceleration(&inp.a_ref, &ev.e, &e_int, mp.k_p, mp.k_i);
+            // The law as evaluated: the velocity error and the integrator as the anti-windup
+            // hands it over (clamped to ±e_int_max).
+            let e_int = &ev.windup.e_int;
+            let pdd_d = desired_acceleration(&inp.a_ref, &ev.velocity_error, e_int, mp.k_p, mp.k_i);
             let dls = Cholesky::new(&terms.m_r).and_then(|chol| {
                 let (w, g) = dls_gram(&terms.j_inx, &chol, mp.lambda2);
                 let minv_h = chol.solve(&terms.h_r);
@@ -154,11 +155,9 @@ impl Linearization {
             });
             (None, dls)
         };
-        let e_int = [y[I_EINT], y[I_EINT + 1], y[I_EINT + 2]];
         Linearization {
             mp: *mp,
             q,
-            e_int,
             a_ref: inp.a_ref,
             t,
             t_set: inp.t_set,
@@ -209,7 +208,7 @@ impl Linearization {
                 let errors = (&dv_ref_eff, &dv, &de_int, &dir.a_ref);
                 self.velocity_loop_tangent(dls, (&djx, &dm, &dh), errors)
             }
-            (None, None) => ([f64::NAN; 3], [f64::NAN; N], sub(&dv_ref_eff, &dv)),
+            (None, None) => ([f64::NAN; 3], [f64::NAN; N], self.ev.windup.d_de_int(&sub(&dv_ref_eff, &dv))),
         };
         let dtsd = add(&mat_vec(&djs, pdot), &mat_vec(&js, &dv));
         let dtxd = add(&mat_vec(&djx, pdot), &mat_vec(&jx, &dv));
@@ -268,7 +267,9 @@ impl Linearization {
 
     /// Mode 1: `p̈_d = a_ref + K_p e + K_i ∫e`, `τ = G⁻¹ J (p̈_d + M⁻¹h)` with
     /// `G = J M⁻¹ Jᵀ + λ² I`, and `p̈ = M⁻¹ (Jᵀτ − h)`, differentiated:
-    /// `dτ = G⁻¹ (db − dG τ)`, `dp̈ = M⁻¹ (dJᵀτ + Jᵀdτ − dh − dM p̈)`.
+    /// `dτ = G⁻¹ (db − dG τ)`, `dp̈ = M⁻¹ (dJᵀτ + Jᵀdτ − dh − dM p̈)`. `∫e` is the integrator
+    /// as the anti-windup hands it over (slope 0 on a clamped axis), and the returned
+    /// `d(d(e_int)/dt)` is zero on an axis whose integration is held.
     fn velocity_loop_tangent(
         &self,
         ((minv_h, c, chol), (w, g)): &Dls,
@@ -278,7 +279,8 @@ impl Linearization {
         let mp = &self.mp;
         let (jx, tau, pdd) = (&self.terms.j_inx, &self.ev.tau, &self.ev.pdd);
         let de = sub(dv_ref_eff, dv);
-        let dpdd_d: [f64; 3] = std::array::from_fn(|k| da_ref[k] + mp.k_p * de[k] + mp.k_i * de_int[k]);
+        let de_int_law = self.ev.windup.d_e_int(de_int);
+        let dpdd_d: [f64; 3] = std::array::from_fn(|k| da_ref[k] + mp.k_p * de[k] + mp.k_i * de_int_law[k]);
         let dc = add(&dpdd_d, &chol.solve(&sub(dh, &mat_vec(dm, minv_h))));
         let mut rhs: [f64; N] = std::array::from_fn(|i| dot(&jx[i], &dc));
         // The configuration terms (zero along directions that leave q alone):
@@ -294,7 +296,7 @@ impl Linearization {
         let dtau = g.solve(&rhs);
         let f = add(&mat_t_vec(djx, tau), &mat_t_vec(jx, &dtau));
         let dpdd = chol.solve(&sub(&sub(&f, dh), &mat_vec(dm, pdd)));
-        (dpdd, dtau, de)
+        (dpdd, dtau, self.ev.windup.d_de_int(&de))
     }
 
     /// The full Jacobian of `ẏ`: `∂ẏ/∂y` (NS × NS) and `∂ẏ/∂(τ, v_ref, a_ref)` (NS × N_INPUTS).
@@ -311,12 +313,13 @@ impl Linearization {
     /// The velocity loop's full Jacobian from the emitted `loop_jacobian`.
     pub fn loop_state_jacobian(&self) -> ([[f64; NS]; NS], [[f64; N_INPUTS]; NS]) {
         let mp = &self.mp;
-        let v_ref: [f64; 3] = std::array::from_fn(|k| self.ev.e[k] + self.pdot[k]);
+        let windup = &self.ev.windup;
+        let v_ref: [f64; 3] = std::array::from_fn(|k| self.ev.velocity_error[k] + self.pdot[k]);
         let lj = gen::loop_jacobian(
             &mp.prepared(),
             &self.q,
             &self.pdot,
-            &self.e_int,
+            &windup.e_int,
             &v_ref,
             &self.a_ref,
             &[mp.k_p, mp.k_i, mp.lambda2],
@@ -334,22 +337,26 @@ impl Linearization {
                 I_EINT + c - N_Q - 3
             }
         };
-        for c in 0..N_Q + 6 {
+        // The integrator's columns vanish on the axes the anti-windup clamps.
+        let clamped = |c: usize| c >= N_Q + 3 && windup.clamped[c - N_Q - 3];
+        for c in (0..N_Q + 6).filter(|&c| !clamped(c)) {
             for k in 0..3 {
                 a[I_PDOT + k][state_col(c)] = lj.d_pdd[k][c];
             }
         }
         for k in 0..3 {
             a[k][I_PDOT + k] = 1.0;
-            a[I_EINT + k][I_PDOT + k] = -1.0;
-            b[I_EINT + k][N + k] = 1.0;
+            // d(e_int)/dt = v_ref_eff − ṗ, or 0 where the integration is held.
+            let slope = if windup.held[k] { 0.0 } else { 1.0 };
+            a[I_EINT + k][I_PDOT + k] = -slope;
+            b[I_EINT + k][N + k] = slope;
             for r in 0..3 {
                 b[I_PDOT + r][N + k] = lj.d_pdd[r][N_Q + 6 + k];
                 // a_ref also moves the reference in effect by (t − t_set) in Co-Simulation.
                 b[I_PDOT + r][N + 3 + k] =
                     lj.d_pdd[r][N_Q + 9 + k] + (self.t - self.t_set[k]) * lj.d_pdd[r][N_Q + 6 + k];
             }
-            b[I_EINT + k][N + 3 + k] = self.t - self.t_set[k];
+            b[I_EINT + k][N + 3 + k] = slope * (self.t - self.t_set[k]);
         }
         for i in 0..N {
             for m in 0..N_Q {
@@ -427,9 +434,11 @@ mod tests {
     }
 
     fn check(mode: i32, y: [f64; NS], seed: u64) {
-        let mut mp = ModelParams { mode, ..Default::default() };
-        mp.k_p = 3.0;
-        mp.k_i = 2.0;
+        check_with(&ModelParams { mode, k_p: 3.0, k_i: 2.0, ..Default::default() }, y, seed);
+    }
+
+    fn check_with(mp: &ModelParams, y: [f64; NS], seed: u64) {
+        let (mp, mode) = (*mp, mp.mode);
         let mut inp = Inputs::new(0.1);
         inp.tau = [0.3, -0.2, 0.5];
         inp.v_ref = [0.4, -0.3, 0.2];
@@ -494,6 +503,67 @@ mod tests {
                 a.iter().flatten().chain(b.iter().flatten()).zip(a2.iter().flatten().chain(b2.iter().flatten()))
             {
                 assert!((x - z).abs() <= 1e-11 * scale, "emitted {x:e}, chained {z:e}");
+            }
+        }
+    }
+
+    /// The anti-windup on every axis at once: X clamped with its integration held (error
+    /// outwards), Y clamped but integrating back (error inwards), φ free inside its bound.
+    /// The tangent is that of the function evaluated, so it must match the differences (the
+    /// points are away from the kinks), directional and through the full Jacobian.
+    #[test]
+    fn tangents_match_differences_while_the_anti_windup_acts() {
+        let mp = ModelParams { mode: 1, k_p: 3.0, k_i: 2.0, e_int_max: [0.05, 0.08, 0.5], ..Default::default() };
+        let mut y = [0.0; NS];
+        let start = [0.3, -0.2, 0.7, 0.9, -1.3, 2.2, 0.1, 0.2, 0.3, 0.25, -0.15, 0.3, 0.2, 0.3, 0.1];
+        y.copy_from_slice(&start);
+        // the errors at t = 0.3 with check's inputs: v_ref + a_ref (0.3 − 0.1) − ṗ
+        let inp = {
+            let mut i = Inputs::new(0.1);
+            i.v_ref = [0.4, -0.3, 0.2];
+            i.a_ref = [0.1, 0.2, -0.3];
+            i
+        };
+        let ev = evaluate(&mp, &inp, 0.3, &y);
+        assert_eq!(ev.windup.clamped, [true, true, false]);
+        assert_eq!(ev.windup.held, [true, false, false]);
+        for seed in [31, 32, 33] {
+            check_with(&mp, y, seed);
+        }
+        // The full Jacobians, emitted (λ² > 0) and chained, against differences of ẏ.
+        for lambda2 in [0.0, 2e-2] {
+            let mp = ModelParams { lambda2, ..mp };
+            let (a, b) = Linearization::at(&mp, &inp, 0.3, &y).state_jacobian();
+            let h = 1e-5;
+            for j in 0..NS {
+                let at = |s: f64| {
+                    let mut yy = y;
+                    yy[j] += s * h;
+                    derivative(&mp, &inp, 0.3, &yy)
+                };
+                let (lo, hi) = (at(-1.0), at(1.0));
+                for i in 0..NS {
+                    let want = (hi[i] - lo[i]) / (2.0 * h);
+                    let tol = 1e-6 * want.abs().max(1.0);
+                    assert!((a[i][j] - want).abs() < tol, "lambda2 {lambda2}: d ydot[{i}] / d y[{j}] = {:e}, differences {want:e}", a[i][j]);
+                }
+            }
+            for j in 0..N_INPUTS {
+                let at = |s: f64| {
+                    let mut ii = inp;
+                    match j {
+                        _ if j < N => ii.tau[j] += s * h,
+                        _ if j < N + 3 => ii.v_ref[j - N] += s * h,
+                        _ => ii.a_ref[j - N - 3] += s * h,
+                    }
+                    derivative(&mp, &ii, 0.3, &y)
+                };
+                let (lo, hi) = (at(-1.0), at(1.0));
+                for i in 0..NS {
+                    let want = (hi[i] - lo[i]) / (2.0 * h);
+                    let tol = 1e-6 * want.abs().max(1.0);
+                    assert!((b[i][j] - want).abs() < tol, "lambda2 {lambda2}: d ydot[{i}] / d u[{j}] = {:e}, differences {want:e}", b[i][j]);
+                }
             }
         }
     }

@@ -216,9 +216,10 @@ pub struct Eval {
     pub theta_x_dot: [f64; N],
     /// Torques acting on the wheels (input in mode 0, controller output in mode 1).
     pub tau: [f64; N],
-    /// d(e_int)/dt: the velocity error e = v_ref_eff − ṗ_meas, held at 0 where the integrator
-    /// sits at its bound `e_int_max` and e points outwards (zero in mode 0).
-    pub e: [f64; 3],
+    /// The velocity error `e = v_ref_eff − ṗ_meas` the PI law sees (zero in mode 0).
+    pub velocity_error: [f64; 3],
+    /// The anti-windup's view of the integrator: what the law uses and `d(e_int)/dt`.
+    pub windup: AntiWindup,
 }
 
 pub fn evaluate(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> Eval {
@@ -226,7 +227,9 @@ pub fn evaluate(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> Eval {
     let p = &*mp.prepared();
     if mp.mode != 1 {
         let r = gen::rhs(p, &q, &pdot, &inp.tau);
-        return Eval { pdd: r.pdd, theta_s_dot: r.theta_s_dot, theta_x_dot: r.theta_x_dot, tau: inp.tau, e: [0.0; 3] };
+        let windup = AntiWindup::inactive(&e_int);
+        let (tsd, txd) = (r.theta_s_dot, r.theta_x_dot);
+        return Eval { pdd: r.pdd, theta_s_dot: tsd, theta_x_dot: txd, tau: inp.tau, velocity_error: [0.0; 3], windup };
     }
     let gen::Terms { j_inx: jx, j_ins: js, m_r: m, h_r: h } = gen::dynamics_terms(p, &q, &pdot);
     let tsd = mat_vec(&js, &pdot);
@@ -235,33 +238,68 @@ pub fn evaluate(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> Eval {
     let v_meas = sensed_velocity(&jx, &js, &txd, &tsd).unwrap_or(nan3);
     let v_ref = inp.v_ref_at(t);
     let e = [v_ref[0] - v_meas[0], v_ref[1] - v_meas[1], v_ref[2] - v_meas[2]];
-    let (e_int_c, de_int) = anti_windup(&e_int, &e, &mp.e_int_max);
-    let pdd_d = desired_acceleration(&inp.a_ref, &e, &e_int_c, mp.k_p, mp.k_i);
+    let windup = AntiWindup::of(&e_int, &e, &mp.e_int_max);
+    let pdd_d = desired_acceleration(&inp.a_ref, &e, &windup.e_int, mp.k_p, mp.k_i);
     let Some(chol) = Cholesky::new(&m) else {
-        return Eval { pdd: nan3, theta_s_dot: tsd, theta_x_dot: txd, tau: [f64::NAN; N], e: de_int };
+        let tau = [f64::NAN; N];
+        return Eval { pdd: nan3, theta_s_dot: tsd, theta_x_dot: txd, tau, velocity_error: e, windup };
     };
     let tau = dls_torque(&jx, &chol, &h, &pdd_d, mp.lambda2);
     let f = mat_t_vec(&jx, &tau);
     let pdd = chol.solve(&[f[0] - h[0], f[1] - h[1], f[2] - h[2]]);
-    Eval { pdd, theta_s_dot: tsd, theta_x_dot: txd, tau, e: de_int }
+    Eval { pdd, theta_s_dot: tsd, theta_x_dot: txd, tau, velocity_error: e, windup }
 }
 
 /// Anti-windup of the PI integrator (`e_int_max`, per axis): the law sees the integrator
 /// clamped to ±e_int_max, and d(e_int)/dt = e except that the integrator does not grow
-/// outwards at the bound (conditional integration). Returns (clamped e_int, d(e_int)/dt).
-/// With the default bound (no limit) both are the identity, bit for bit.
-pub fn anti_windup(e_int: &[f64; 3], e: &[f64; 3], e_int_max: &[f64; 3]) -> ([f64; 3], [f64; 3]) {
-    let mut c = *e_int;
-    let mut de = *e;
-    for k in 0..3 {
-        let m = e_int_max[k];
-        // not f64::clamp: that panics for a (not yet validated) negative bound
-        c[k] = e_int[k].max(-m).min(m);
-        if (e_int[k] >= m && e[k] > 0.0) || (e_int[k] <= -m && e[k] < 0.0) {
-            de[k] = 0.0;
+/// outwards at the bound (conditional integration). With the default bound (no limit) both
+/// are the identity, bit for bit.
+///
+/// The function is piecewise smooth; its slopes (for the exact tangent) are those of the
+/// piece evaluated: ∂(clamped e_int)/∂e_int = 0 on an axis where the bound clamps it
+/// (|e_int| ≥ e_int_max), else 1; ∂(d(e_int)/dt)/∂e = 0 where the integration is held, else 1.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AntiWindup {
+    /// The integrator as the PI law sees it: clamped to ±e_int_max.
+    pub e_int: [f64; 3],
+    /// d(e_int)/dt.
+    pub de_int: [f64; 3],
+    /// Per axis: the bound clamps the integrator (|e_int| ≥ e_int_max).
+    pub clamped: [bool; 3],
+    /// Per axis: the integration is held (at the bound, error pointing outwards).
+    pub held: [bool; 3],
+}
+
+impl AntiWindup {
+    pub fn of(e_int: &[f64; 3], e: &[f64; 3], e_int_max: &[f64; 3]) -> AntiWindup {
+        let mut w = AntiWindup { e_int: *e_int, de_int: *e, clamped: [false; 3], held: [false; 3] };
+        for k in 0..3 {
+            let m = e_int_max[k];
+            // not f64::clamp: that panics for a (not yet validated) negative bound
+            w.e_int[k] = e_int[k].max(-m).min(m);
+            w.clamped[k] = !(e_int[k] > -m && e_int[k] < m);
+            w.held[k] = (e_int[k] >= m && e[k] > 0.0) || (e_int[k] <= -m && e[k] < 0.0);
+            if w.held[k] {
+                w.de_int[k] = 0.0;
+            }
         }
+        w
     }
-    (c, de)
+
+    /// Mode 0: no loop, the integrator stands still and nothing is clamped.
+    pub fn inactive(e_int: &[f64; 3]) -> AntiWindup {
+        AntiWindup { e_int: *e_int, de_int: [0.0; 3], clamped: [false; 3], held: [false; 3] }
+    }
+
+    /// The tangent of the clamped integrator along `de_int` (zero on the clamped axes).
+    pub fn d_e_int(&self, de_int: &[f64; 3]) -> [f64; 3] {
+        std::array::from_fn(|k| if self.clamped[k] { 0.0 } else { de_int[k] })
+    }
+
+    /// The tangent of d(e_int)/dt along the error's tangent `de` (zero on the held axes).
+    pub fn d_de_int(&self, de: &[f64; 3]) -> [f64; 3] {
+        std::array::from_fn(|k| if self.held[k] { 0.0 } else { de[k] })
+    }
 }
 
 /// dy/dt.
@@ -274,7 +312,7 @@ pub fn derivative(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> [f64
     dy[3..3 + N].copy_from_slice(&ev.theta_s_dot);
     dy[3 + N..3 + 2 * N].copy_from_slice(&ev.theta_x_dot);
     dy[I_PDOT..I_PDOT + 3].copy_from_slice(&ev.pdd);
-    dy[I_EINT..I_EINT + 3].copy_from_slice(&ev.e);
+    dy[I_EINT..I_EINT + 3].copy_from_slice(&ev.windup.de_int);
     dy
 }
 
@@ -366,7 +404,7 @@ pub fn outputs(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> Outputs
         power: dot(&ev.tau, &ev.theta_x_dot),
         v_ref_eff: inp.v_ref_at(t),
         e_int,
-        der_e_int: ev.e,
+        der_e_int: ev.windup.de_int,
     }
 }
 

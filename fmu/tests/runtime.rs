@@ -68,7 +68,8 @@ fn mode1_acceleration_equals_generated_rhs_with_controller_torque() {
         // e uses the extrapolated reference and the sensed velocity (exact without slip)
         for k in 0..3 {
             let want = inp.v_ref[k] + inp.a_ref[k] * 0.7 - ts.pdot[k];
-            assert!((ev.e[k] - want).abs() < 1e-12);
+            assert!((ev.velocity_error[k] - want).abs() < 1e-12);
+            assert_eq!(ev.windup.de_int[k], ev.velocity_error[k]); // no bound: integrates e
         }
     }
 }
