@@ -138,6 +138,7 @@ impl Instance {
 
     pub fn new_discrete_states(&mut self) -> Result<EventInfo, Status> {
         self.require(Func::NewDiscreteStates)?;
+        self.watch_windup(Func::NewDiscreteStates);
         Ok(EventInfo::default())
     }
 
@@ -153,6 +154,7 @@ impl Instance {
     pub fn completed_integrator_step(&mut self) -> Result<(bool, bool), Status> {
         self.require(Func::CompletedIntegratorStep)?;
         self.core.last_successful_time = self.core.t;
+        self.watch_windup(Func::CompletedIntegratorStep);
         Ok((false, false))
     }
 

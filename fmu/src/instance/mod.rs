@@ -20,6 +20,7 @@ mod step;
 #[cfg(test)]
 mod tests;
 mod values;
+pub mod windup;
 
 pub use values::{Row, Rows};
 
@@ -149,9 +150,9 @@ pub struct Instance {
     /// `ranges[vr]` (an array has several, see [`crate::variables3`]).
     pub(crate) vars: Arc<[Variable]>,
     pub(crate) ranges: Arc<[std::ops::Range<u32>]>,
-    /// Mode 1: an episode of "cannot follow the reference at a singular configuration" is going
-    /// on (its warning has been logged). Not part of the FMU state: it only decides logging.
-    pub(crate) singular_episode: bool,
+    /// Mode 1: the episode of "cannot follow the reference at a singular configuration" going
+    /// on, if any ([`windup`]). Not part of the FMU state: it only decides logging.
+    pub(crate) windup: windup::WindupWatch,
     pub(crate) cache: Option<Outputs>,
     /// f(t, y) at the current state with the current inputs, from the last step (cleared by
     /// anything that changes inputs, parameters or state). Recomputing it gives the same bits,
@@ -160,11 +161,7 @@ pub struct Instance {
     pub stats: Stats,
 }
 
-/// Below this normalised |det J_inx| ([`crate::model::conditioning`]) a configuration counts as
-/// singular for the mode-1 tracking warning.
-pub const SINGULAR_CONDITIONING: f64 = 1e-6;
-/// A velocity error above this (relative to 1 + |reference|) counts as not following.
-pub const TRACKING_TOLERANCE: f64 = 1e-2;
+pub use windup::{SINGULAR_CONDITIONING, TRACKING_TOLERANCE, WINDUP_PERSISTENCE};
 
 pub(crate) fn c_t_of(r: &Result<(), crate::solver::SolverError>, t_end: f64) -> f64 {
     match r {
@@ -210,7 +207,7 @@ impl Instance {
             core: Core::new(),
             vars,
             ranges,
-            singular_episode: false,
+            windup: windup::WindupWatch::default(),
             cache: None,
             fsal: None,
             stats: Stats::default(),
@@ -331,7 +328,7 @@ impl Instance {
                 "{f}: the output {name} is {x:?} (not finite) with these parameters and inputs; set other values"
             ));
         }
-        self.singular_episode = false;
+        self.windup = windup::WindupWatch::default();
         self.core.phase = match self.interface {
             Interface::CoSimulation => Phase::StepComplete,
             Interface::ModelExchange => Phase::EventMode,
@@ -353,7 +350,7 @@ impl Instance {
         self.core = Core::new();
         self.cache = None;
         self.fsal = None;
-        self.singular_episode = false;
+        self.windup = windup::WindupWatch::default();
         self.stats = Stats::default();
         self.event("reset to the instantiated state");
         Status::Ok
@@ -431,7 +428,7 @@ impl Instance {
         self.core = *core;
         self.cache = None;
         self.fsal = None;
-        self.singular_episode = false;
+        self.windup = windup::WindupWatch::default();
         self.event("FMU state restored");
         Status::Ok
     }

@@ -2,7 +2,7 @@
 //! all or nothing (a step that fails or would give a non-finite output is discarded back to
 //! where it started).
 
-use super::{c_t_of, past_stop_time, Instance, SINGULAR_CONDITIONING, TRACKING_TOLERANCE};
+use super::{c_t_of, past_stop_time, Instance};
 use crate::fmi2_types::Status;
 use crate::func::Func;
 use crate::logger::Category;
@@ -114,7 +114,7 @@ stopTime = {stop:?} set by {setup} (tolerance 1e-9*max(1,|stopTime|)); the state
         }
         match result {
             Ok(()) => {
-                self.watch_singular_tracking();
+                self.watch_windup(Func::DoStep);
                 Status::Ok
             }
             Err(e) => {
@@ -129,54 +129,6 @@ successful time {:?}",
                 self.logger.status(Status::Discard, &msg);
                 Status::Discard
             }
-        }
-    }
-
-    /// Mode 1 (issue 12 item 7): when the platform cannot follow the reference because the
-    /// configuration is singular (e.g. the default start θs = 0 cannot move along X), a warning
-    /// naming the cause is logged once per episode. An episode is a run of steps that end with
-    /// a singular configuration ([`crate::model::conditioning`] below [`SINGULAR_CONDITIONING`])
-    /// and a velocity error above [`TRACKING_TOLERANCE`] on some axis; it ends when either goes.
-    fn watch_singular_tracking(&mut self) {
-        if self.core.params.mode != 1 {
-            self.singular_episode = false;
-            return;
-        }
-        let o = self.outputs();
-        let cond = crate::model::conditioning(&self.core.params, &self.core.y);
-        let err: Vec<f64> = (0..3).map(|k| o.v_ref_eff[k] - o.v[k]).collect();
-        let worst = (0..3).max_by(|&a, &b| err[a].abs().total_cmp(&err[b].abs())).unwrap_or(0);
-        let lagging = err[worst].abs() > TRACKING_TOLERANCE * (1.0 + o.v_ref_eff[worst].abs());
-        let singular = cond < SINGULAR_CONDITIONING;
-        if singular && lagging {
-            if !self.singular_episode {
-                self.singular_episode = true;
-                let axis = ["X", "Y", "phi"][worst];
-                // the names of the integrator and its bound in the instance's FMI version
-                let (e_int, e_int_max) = match self.version {
-                    crate::func::Version::Fmi2 => ("e_int", "e_int_max"),
-                    crate::func::Version::Fmi3 => {
-                        ("(e_int_X, e_int_Y, e_int_phi)", "(e_int_max_X, e_int_max_Y, e_int_max_phi)")
-                    }
-                };
-                let msg = format!(
-                    "{}: mode 1 cannot follow the reference at t = {:?}: the configuration is singular \
-(det J_inx = {:.3e}, normalised {:.3e}; steering angles theta_s = {:?} rad), so the wheels cannot drive the \
-platform along {axis}: velocity error {:.3e} on {axis}, PI integrator {e_int} = {:?}. The integrator winds up \
-unless {e_int_max} bounds it ({e_int_max} = {:?}). Logged once per episode.",
-                    self.name(Func::DoStep),
-                    self.core.t,
-                    o.det_j_inx,
-                    cond,
-                    o.theta_s,
-                    err[worst],
-                    o.e_int,
-                    self.core.params.e_int_max
-                );
-                self.logger.status(Status::Warning, &msg);
-            }
-        } else {
-            self.singular_episode = false;
         }
     }
 }
