@@ -15,9 +15,9 @@ use crate::casadi_so::Library;
 use crate::driver::{params_vec, random_inputs, Input};
 use crate::harness::{pin_to_current_core, rel_err, stats, time_interleaved, timer, unpin, Plan, Rng};
 use c3p_fmu::fmi2_types::*;
-use c3p_fmu::jacobian::{Linearization, N_INPUTS};
-use c3p_fmu::model::{Inputs, ModelParams, I_EINT, I_PDOT, NS};
 use c3p_generated::{self as generated, Params, N_CASTERS as N, N_Q};
+use c3p_model::tangent::{Linearization, N_INPUTS};
+use c3p_model::{Inputs, ModelParams, I_EINT, I_PDOT, NS};
 use std::hint::black_box;
 use std::path::Path;
 

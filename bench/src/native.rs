@@ -1,11 +1,11 @@
-//! Real-time factor of the fig9p scenario (c3p-model.md §7) run natively through the runtime of
-//! the `c3p-fmu` crate: its model (`model::derivative`: generated dynamics, sensed forward
-//! kinematics, PI loop, DLS inverse) integrated by its Dormand–Prince solver with the FMU's
-//! default tolerances, exactly what `fmi2DoStep` runs, without the FMI layer.
+//! Real-time factor of the fig9p scenario (c3p-model.md §7) run natively through
+//! `c3p_model::simulate` (generated dynamics, sensed forward kinematics, PI loop with
+//! anti-windup, DLS inverse, Dormand–Prince with the FMU's default tolerances): exactly what
+//! `fmi2DoStep` runs, without the FMI layer.
 
 use crate::util::Ctx;
-use c3p_fmu::model::{derivative, Inputs, ModelParams};
-use c3p_fmu::solver::{integrate, Settings, Stats};
+use c3p_model::solver::Stats;
+use c3p_model::{Grid, InputSet, ModelParams, Outputs};
 use std::time::Instant;
 
 pub struct NativeRun {
@@ -21,43 +21,34 @@ pub struct NativeRun {
     pub final_theta_s_deg: Vec<f64>,
 }
 
-fn fig9p() -> (ModelParams, Inputs) {
+fn fig9p() -> ModelParams {
     let mut mp = ModelParams { mode: 1, ..ModelParams::default() };
     let deg = std::f64::consts::PI / 180.0;
     let ts0 = [135.0, 135.5, 134.5];
     for (i, t) in mp.theta_s_0.iter_mut().enumerate() {
         *t = ts0[i % 3] * deg;
     }
-    let mut inp = Inputs::new(0.0);
-    inp.v_ref = [0.5, 0.5, 0.0];
-    (mp, inp)
+    mp
 }
 
-/// Simulates `stop_time` seconds with communication points every `comm` seconds; returns
-/// (wall s, stats, final state's steering angles in deg).
+/// Simulates `stop_time` seconds with communication points every `comm` seconds through
+/// `c3p_model::simulate` (the FMU's communication step); returns (wall s, stats, final state's
+/// steering angles in deg).
 fn simulate(stop_time: f64, comm: f64) -> Result<(f64, Stats, Vec<f64>), String> {
-    let (mp, inp) = fig9p();
-    mp.validate()?;
-    let settings = Settings {
-        rel_tol: mp.rel_tol,
-        abs_tol: mp.abs_tol,
-        max_step: mp.max_step,
-        max_steps: mp.max_internal_steps.max(1) as u64,
+    let mp = fig9p();
+    let grid = Grid::new(0.0, stop_time, comm).map_err(|e| e.to_string())?;
+    let step = |t: f64, _: &Outputs| {
+        if t == 0.0 {
+            InputSet { v_ref: Some([0.5, 0.5, 0.0]), ..InputSet::default() }
+        } else {
+            InputSet::default()
+        }
     };
-    let mut y = mp.initial_state();
-    let mut stats = Stats::default();
-    let (mut t, mut h) = (0.0f64, 0.0f64);
-    let n = (stop_time / comm).round().max(1.0) as u64;
     let t0 = Instant::now();
-    for k in 1..=n {
-        let t_end = if k == n { stop_time } else { k as f64 * comm };
-        integrate(|tt, yy| derivative(&mp, &inp, tt, yy), &settings, &mut t, &mut y, t_end, &mut h, &mut stats)
-            .map_err(|e| format!("solver: {e}"))?;
-    }
+    let run = c3p_model::simulate(&mp, &grid, step).map_err(|e| format!("fig9p: {e}"))?;
     let wall = t0.elapsed().as_secs_f64();
-    std::hint::black_box(&y);
-    let n_c = mp.theta_s_0.len();
-    Ok((wall, stats, y[3..3 + n_c].iter().map(|a| a.to_degrees()).collect()))
+    let last = run.outputs.last().ok_or("no samples")?;
+    Ok((wall, run.stats, last.theta_s.iter().map(|a| a.to_degrees()).collect()))
 }
 
 /// Best of `runs` for each of the two ways of running the scenario.

@@ -474,7 +474,7 @@ mod tests {
         let n_out = table().iter().filter(|v| v.causality == Causality::Output).count();
         // Outputs, Derivatives (one per state), InitialUnknowns (outputs, and e_int and
         // der(e_int), the states and derivatives that are not outputs)
-        let ns = crate::model::NS;
+        let ns = c3p_model::NS;
         assert_eq!(xml.matches("<Unknown ").count(), n_out + ns + n_out + 6);
         assert!(xml.contains("<ModelExchange modelIdentifier=\"C3P\""));
         assert!(xml.contains("canGetAndSetFMUstate=\"true\""));

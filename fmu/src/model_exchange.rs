@@ -10,10 +10,10 @@
 use crate::fmi2_types::Status;
 use crate::func::Func;
 use crate::instance::{Instance, Interface, Phase, Row};
-use crate::jacobian::{tangent, Direction};
-use crate::model::{derivative, I_EINT, I_PDOT, NS};
 use crate::variables::{self, output_value, Causality, Field, Type};
 use c3p_generated::N_CASTERS as N;
+use c3p_model::tangent::{tangent, Direction};
+use c3p_model::{derivative, I_EINT, I_PDOT, NS};
 
 /// What fmi2NewDiscreteStates reports (the FMU has no events).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -208,7 +208,7 @@ impl Instance {
         }
         let vars = std::sync::Arc::clone(&self.vars);
         let c = &self.core;
-        let lin = crate::jacobian::Linearization::at(&c.params, &c.inputs, c.t, &c.y);
+        let lin = c3p_model::tangent::Linearization::at(&c.params, &c.inputs, c.t, &c.y);
         for (out, row) in sensitivity.iter_mut().zip(krows) {
             let mut dir = Direction::default();
             if let Some(slot) = row.ok().and_then(|r| seed_slot(&mut dir, vars[r as usize].field)) {

@@ -6,8 +6,8 @@
 
 use crate::description::guid;
 use crate::instance::{Core, Phase};
-use crate::model::{Inputs, ModelParams, Prepared, NS};
 use c3p_generated::{Params, N_CASTERS as N};
+use c3p_model::{Inputs, ModelParams, Prepared, NS};
 use crc32fast::hash as crc32;
 
 const MAGIC: &[u8; 8] = b"C3PFMUST";

@@ -3,7 +3,7 @@
 //! * [`Rng`]: the seeded generator (SplitMix64 seeding xoshiro256**) of every randomised test
 //!   and of the fuzzer, so a seed names the same run everywhere;
 //! * [`det3`]: the 3×3 determinant by cofactors (an independent check of the LU-based
-//!   `c3p_fmu::linalg::det` and of the generated `det_J_inx`);
+//!   `c3p_model::linalg::det` and of the generated `det_J_inx`);
 //! * [`section8`]: the reference values of spec c3p-model.md §8 (TS1–TS3), read from
 //!   `tests/data/section8.toml`, the file the Python tests read too.
 //!

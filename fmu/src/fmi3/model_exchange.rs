@@ -152,7 +152,7 @@ pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(c: fmi3Instance, n: *mu
     guard(c, Func::GetNumberOfContinuousStates, |i| match i.require(Func::GetNumberOfContinuousStates) {
         Ok(()) if n.is_null() => null_arg(i, "fmi3GetNumberOfContinuousStates", "nContinuousStates"),
         Ok(()) => {
-            *n = crate::model::NS;
+            *n = c3p_model::NS;
             Status::Ok
         }
         Err(s) => s,

@@ -11,9 +11,9 @@
 use crate::fmi2_types::Status;
 use crate::func::{Func, Version};
 use crate::logger::{Category, Logger};
-use crate::model::{outputs, Inputs, ModelParams, Outputs, NS};
-use crate::solver::Stats;
 use crate::variables::{self, Variable};
+use c3p_model::solver::Stats;
+use c3p_model::{outputs, Inputs, ModelParams, Outputs, NS};
 use std::sync::Arc;
 
 mod step;
@@ -163,11 +163,11 @@ pub struct Instance {
 
 pub use windup::{SINGULAR_CONDITIONING, TRACKING_TOLERANCE, WINDUP_PERSISTENCE};
 
-pub(crate) fn c_t_of(r: &Result<(), crate::solver::SolverError>, t_end: f64) -> f64 {
+pub(crate) fn c_t_of(r: &Result<(), c3p_model::solver::SolverError>, t_end: f64) -> f64 {
     match r {
         Ok(()) => t_end,
-        Err(crate::solver::SolverError::StepSizeUnderflow { t, .. })
-        | Err(crate::solver::SolverError::TooManySteps { t, .. }) => *t,
+        Err(c3p_model::solver::SolverError::StepSizeUnderflow { t, .. })
+        | Err(c3p_model::solver::SolverError::TooManySteps { t, .. }) => *t,
     }
 }
 
@@ -356,7 +356,8 @@ impl Instance {
         Status::Ok
     }
 
-    pub(crate) fn outputs(&mut self) -> Outputs {
+    /// Every output at the current time, state and inputs (cached until one of them changes).
+    pub fn outputs(&mut self) -> Outputs {
         if let Some(o) = self.cache {
             return o;
         }

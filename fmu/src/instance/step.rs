@@ -6,8 +6,7 @@ use super::{c_t_of, past_stop_time, Instance};
 use crate::fmi2_types::Status;
 use crate::func::Func;
 use crate::logger::Category;
-use crate::model::derivative;
-use crate::solver::{integrate_fsal, Settings};
+use c3p_model::step::{advance, Integration};
 
 impl Instance {
     pub fn do_step(&mut self, current: f64, step: f64) -> Status {
@@ -53,35 +52,13 @@ stopTime = {stop:?} set by {setup} (tolerance 1e-9*max(1,|stopTime|)); the state
         }
         let start = (self.core, self.fsal);
         let c = &mut self.core;
-        let settings = Settings {
-            rel_tol: c.params.rel_tol,
-            abs_tol: c.params.abs_tol,
-            max_step: c.params.max_step,
-            max_steps: c.params.max_internal_steps.max(1) as u64,
-        };
-        let (params, inputs) = (c.params, c.inputs);
         let before = self.stats;
-        let mut fsal = self.fsal.take();
-        let result = integrate_fsal(
-            |tt, yy| derivative(&params, &inputs, tt, yy),
-            &settings,
-            &mut c.t,
-            &mut c.y,
-            t_end,
-            &mut c.h,
-            &mut fsal,
-            &mut self.stats,
-        );
-        // Anti-windup: the integrator state itself stays within ±e_int_max (the solver may step
-        // a little past the bound within one internal step). Identity without a limit.
-        for k in 0..3 {
-            let m = c.params.e_int_max[k];
-            let e = &mut c.y[crate::model::I_EINT + k];
-            if e.abs() > m {
-                *e = e.max(-m).min(m);
-                fsal = None;
-            }
-        }
+        // One communication step of the model (c3p_model::step: DOPRI5, then the anti-windup's
+        // hold on the integrator state), the same function every native user calls.
+        let mut run = Integration { t: c.t, y: c.y, h: c.h, fsal: self.fsal.take() };
+        let result = advance(&c.params, &c.inputs, &mut run, t_end, &mut self.stats);
+        let fsal = run.fsal;
+        (c.t, c.y, c.h) = (run.t, run.y, run.h);
         c.last_successful_time = c.t;
         self.cache = None;
         self.fsal = fsal;

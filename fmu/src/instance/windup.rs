@@ -4,7 +4,7 @@
 //!
 //! The criterion. At each check (Co-Simulation: the end of every `DoStep`; Model Exchange: every
 //! `CompletedIntegratorStep` and event update) the instance is *stuck* when the configuration is
-//! singular ([`crate::model::conditioning`] below [`SINGULAR_CONDITIONING`]) and the velocity
+//! singular ([`c3p_model::conditioning`] below [`SINGULAR_CONDITIONING`]) and the velocity
 //! error on some axis exceeds [`TRACKING_TOLERANCE`]·(1 + |reference|). An episode is a run of
 //! checks that are all stuck; it warns once it has lasted [`WINDUP_PERSISTENCE`] of model time,
 //! by when the integrator on that axis has grown by more than the tolerance times that time (or
@@ -17,7 +17,7 @@ use super::Instance;
 use crate::fmi2_types::Status;
 use crate::func::{Func, Version};
 
-/// Below this normalised |det J_inx| ([`crate::model::conditioning`]) a configuration counts as
+/// Below this normalised |det J_inx| ([`c3p_model::conditioning`]) a configuration counts as
 /// singular for the mode-1 wind-up warning.
 pub const SINGULAR_CONDITIONING: f64 = 1e-6;
 /// A velocity error above this (relative to 1 + |reference|) counts as not following.
@@ -58,7 +58,7 @@ impl Instance {
             return;
         }
         let o = self.outputs();
-        let cond = crate::model::conditioning(&self.core.params, &self.core.y);
+        let cond = c3p_model::conditioning(&self.core.params, &self.core.y);
         let err: [f64; 3] = std::array::from_fn(|k| o.v_ref_eff[k] - o.v[k]);
         let worst = (0..3).max_by(|&a, &b| err[a].abs().total_cmp(&err[b].abs())).unwrap_or(0);
         let lagging = err[worst].abs() > TRACKING_TOLERANCE * (1.0 + o.v_ref_eff[worst].abs());

@@ -8,8 +8,8 @@
 //! `PARAMS` table, so adding one to `robots/c3p.toml` adds its row here, and the controller and
 //! solver settings take their unit, description, default and range from its `RUNTIME_PARAMS`.
 
-use crate::model::{ModelParams, Outputs};
-use c3p_generated::{Params, ALPHA, N_CASTERS as N, N_PARAMS, PARAMS};
+use c3p_generated::{ALPHA, N_CASTERS as N};
+use c3p_model::{ModelParams, Outputs, Param};
 use std::sync::OnceLock;
 
 mod rows;
@@ -18,70 +18,74 @@ mod units;
 pub use rows::build;
 pub use units::{UnitDef, LOG_CATEGORIES, UNITS};
 
-/// No limit: the default of `e_int_max` (the paper's PI law, unchanged).
-pub const E_INT_NO_LIMIT: f64 = f64::MAX;
+pub use c3p_model::E_INT_NO_LIMIT;
 
-/// The accepted range `[min, max]` of every Real parameter: written into modelDescription.xml as
-/// `min`/`max` and enforced by [`ModelParams::validate`] at fmi2ExitInitializationMode, so the
-/// XML and the binary cannot disagree. Physically sensible for a mobile platform (SI units);
-/// the positivity rules of the contract are the lower bounds.
+/// The accepted range `[min, max]` of every Real parameter ([`Param::range`], the one list):
+/// written into modelDescription.xml as `min`/`max` and enforced by
+/// [`ModelParams::validate`](c3p_model::ModelParams::validate) at fmi2ExitInitializationMode,
+/// so the XML and the binary cannot disagree.
 pub const fn param_range(f: Field) -> Option<(f64, f64)> {
-    Some(match f {
-        Field::Phys(i) => (PARAMS[i].min, PARAMS[i].max),
-        Field::Kp => runtime_range("K_p"),
-        Field::Ki => runtime_range("K_i"),
-        Field::Lambda2 => runtime_range("lambda2"),
-        Field::X0 | Field::Y0 => (-1e9, 1e9),
-        Field::Phi0 | Field::ThetaS0(_) | Field::ThetaX0(_) => (-1e6, 1e6),
-        Field::V0(_) => (-1e3, 1e3),
-        Field::RelTol => runtime_range("rel_tol"),
-        Field::AbsTol => runtime_range("abs_tol"),
-        Field::MaxStep => runtime_range("max_step"),
-        Field::EIntMax(_) => (0.0, E_INT_NO_LIMIT),
-        _ => return None,
-    })
+    match f.param() {
+        Some(p) => Some(p.range()),
+        None => None,
+    }
 }
 
-/// The range of a controller or solver setting, from the robot description.
-const fn runtime_range(name: &str) -> (f64, f64) {
-    let p = c3p_generated::runtime_param(name);
-    (p.min, p.max)
-}
-
-/// Every Real parameter field, in table order.
+/// Every Real parameter field, in table order ([`Param::all`]).
 pub fn real_param_fields() -> impl Iterator<Item = Field> {
-    let runtime = [Field::Kp, Field::Ki, Field::Lambda2, Field::X0, Field::Y0, Field::Phi0];
-    (0..N_PARAMS)
-        .map(Field::Phys)
-        .chain(runtime)
-        .chain((0..N).map(Field::ThetaS0))
-        .chain((0..N).map(Field::ThetaX0))
-        .chain((0..3).map(Field::V0))
-        .chain([Field::RelTol, Field::AbsTol, Field::MaxStep])
-        .chain((0..3).map(Field::EIntMax))
+    Param::all().map(Field::from)
 }
 
-/// The name of a Real parameter as in the table (for messages that have no table at hand; a
-/// test checks that it agrees with the table).
+/// The name of a Real parameter ([`Param::name`]; a test checks that it agrees with the table).
 pub fn param_name(f: Field) -> String {
-    let s = match f {
-        Field::Phys(i) => PARAMS[i].name,
-        Field::Kp => "K_p",
-        Field::Ki => "K_i",
-        Field::Lambda2 => "lambda2",
-        Field::X0 => "X_0",
-        Field::Y0 => "Y_0",
-        Field::Phi0 => "phi_0",
-        Field::ThetaS0(i) => return format!("theta_s_0[{}]", i + 1),
-        Field::ThetaX0(i) => return format!("theta_x_0[{}]", i + 1),
-        Field::V0(k) => return format!("v_0[{}]", k + 1),
-        Field::RelTol => "rel_tol",
-        Field::AbsTol => "abs_tol",
-        Field::MaxStep => "max_step",
-        Field::EIntMax(k) => return format!("e_int_max[{}]", k + 1),
-        other => return format!("{other:?}"),
-    };
-    s.to_string()
+    match f.param() {
+        Some(p) => p.name(),
+        None => format!("{f:?}"),
+    }
+}
+
+impl From<Param> for Field {
+    fn from(p: Param) -> Field {
+        match p {
+            Param::Phys(i) => Field::Phys(i),
+            Param::Kp => Field::Kp,
+            Param::Ki => Field::Ki,
+            Param::Lambda2 => Field::Lambda2,
+            Param::X0 => Field::X0,
+            Param::Y0 => Field::Y0,
+            Param::Phi0 => Field::Phi0,
+            Param::ThetaS0(i) => Field::ThetaS0(i),
+            Param::ThetaX0(i) => Field::ThetaX0(i),
+            Param::V0(k) => Field::V0(k),
+            Param::RelTol => Field::RelTol,
+            Param::AbsTol => Field::AbsTol,
+            Param::MaxStep => Field::MaxStep,
+            Param::EIntMax(k) => Field::EIntMax(k),
+        }
+    }
+}
+
+impl Field {
+    /// The Real parameter of the model this field is bound to, if any.
+    pub const fn param(self) -> Option<Param> {
+        Some(match self {
+            Field::Phys(i) => Param::Phys(i),
+            Field::Kp => Param::Kp,
+            Field::Ki => Param::Ki,
+            Field::Lambda2 => Param::Lambda2,
+            Field::X0 => Param::X0,
+            Field::Y0 => Param::Y0,
+            Field::Phi0 => Param::Phi0,
+            Field::ThetaS0(i) => Param::ThetaS0(i),
+            Field::ThetaX0(i) => Param::ThetaX0(i),
+            Field::V0(k) => Param::V0(k),
+            Field::RelTol => Param::RelTol,
+            Field::AbsTol => Param::AbsTol,
+            Field::MaxStep => Param::MaxStep,
+            Field::EIntMax(k) => Param::EIntMax(k),
+            _ => return None,
+        })
+    }
 }
 
 /// What a variable is bound to in the runtime.
@@ -252,50 +256,21 @@ pub fn index_in(vars: &[Variable], f: Field) -> usize {
 
 /// Value of a Real parameter or constant.
 pub fn real_param(mp: &ModelParams, f: Field) -> Option<f64> {
-    Some(match f {
-        Field::Phys(i) => mp.phys.to_array()[i],
-        Field::Alpha(i) => ALPHA[i],
-        f => *runtime_param(&mut mp.clone(), f)?,
-    })
+    match f {
+        Field::Alpha(i) => Some(ALPHA[i]),
+        f => Some(f.param()?.get(mp)),
+    }
 }
 
 /// Sets a Real parameter; false if `f` is not one.
 pub fn set_real_param(mp: &mut ModelParams, f: Field, v: f64) -> bool {
-    match f {
-        Field::Phys(i) => {
-            let mut a = mp.phys.to_array();
-            a[i] = v;
-            mp.phys = Params::from_array(a);
+    match f.param() {
+        Some(p) => {
+            p.set(mp, v);
             true
         }
-        f => match runtime_param(mp, f) {
-            Some(p) => {
-                *p = v;
-                true
-            }
-            None => false,
-        },
+        None => false,
     }
-}
-
-/// The Real parameters of the FMU that are not in the equations of motion.
-fn runtime_param(mp: &mut ModelParams, f: Field) -> Option<&mut f64> {
-    Some(match f {
-        Field::Kp => &mut mp.k_p,
-        Field::Ki => &mut mp.k_i,
-        Field::Lambda2 => &mut mp.lambda2,
-        Field::X0 => &mut mp.x_0,
-        Field::Y0 => &mut mp.y_0,
-        Field::Phi0 => &mut mp.phi_0,
-        Field::ThetaS0(i) => &mut mp.theta_s_0[i],
-        Field::ThetaX0(i) => &mut mp.theta_x_0[i],
-        Field::V0(k) => &mut mp.v_0[k],
-        Field::RelTol => &mut mp.rel_tol,
-        Field::AbsTol => &mut mp.abs_tol,
-        Field::MaxStep => &mut mp.max_step,
-        Field::EIntMax(k) => &mut mp.e_int_max[k],
-        _ => return None,
-    })
 }
 
 /// Value of an output or local continuous variable.
@@ -380,7 +355,7 @@ mod tests {
     #[test]
     fn states_and_derivatives() {
         let st = states();
-        assert_eq!(st.len(), crate::model::NS);
+        assert_eq!(st.len(), c3p_model::NS);
         for (x, d) in st {
             let dv = &table()[index_of(d) - 1];
             assert_eq!(dv.derivative_of, Some(x), "{}", dv.name);

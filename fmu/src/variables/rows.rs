@@ -7,8 +7,8 @@
 
 use super::units::display_of;
 use super::{derivative_of, param_range, real_param, Causality, Field, Type, Variability, Variable};
-use crate::model::ModelParams;
 use c3p_generated::{N_CASTERS as N, PARAMS};
+use c3p_model::ModelParams;
 
 /// How many variables a row declares, and the fields they are bound to.
 #[derive(Clone, Copy)]

@@ -70,3 +70,55 @@ pub fn desired_acceleration(a_ref: &[f64; 3], e: &[f64; 3], e_int: &[f64; 3], k_
     }
     out
 }
+
+/// Anti-windup of the PI integrator (`e_int_max`, per axis): the law sees the integrator
+/// clamped to ±e_int_max, and d(e_int)/dt = e except that the integrator does not grow
+/// outwards at the bound (conditional integration). With the default bound (no limit) both
+/// are the identity, bit for bit.
+///
+/// The function is piecewise smooth; its slopes (for the exact tangent) are those of the
+/// piece evaluated: ∂(clamped e_int)/∂e_int = 0 on an axis where the bound clamps it
+/// (|e_int| ≥ e_int_max), else 1; ∂(d(e_int)/dt)/∂e = 0 where the integration is held, else 1.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AntiWindup {
+    /// The integrator as the PI law sees it: clamped to ±e_int_max.
+    pub e_int: [f64; 3],
+    /// d(e_int)/dt.
+    pub de_int: [f64; 3],
+    /// Per axis: the bound clamps the integrator (|e_int| ≥ e_int_max).
+    pub clamped: [bool; 3],
+    /// Per axis: the integration is held (at the bound, error pointing outwards).
+    pub held: [bool; 3],
+}
+
+impl AntiWindup {
+    pub fn of(e_int: &[f64; 3], e: &[f64; 3], e_int_max: &[f64; 3]) -> AntiWindup {
+        let mut w = AntiWindup { e_int: *e_int, de_int: *e, clamped: [false; 3], held: [false; 3] };
+        for k in 0..3 {
+            let m = e_int_max[k];
+            // not f64::clamp: that panics for a (not yet validated) negative bound
+            w.e_int[k] = e_int[k].max(-m).min(m);
+            w.clamped[k] = !(e_int[k] > -m && e_int[k] < m);
+            w.held[k] = (e_int[k] >= m && e[k] > 0.0) || (e_int[k] <= -m && e[k] < 0.0);
+            if w.held[k] {
+                w.de_int[k] = 0.0;
+            }
+        }
+        w
+    }
+
+    /// Mode 0: no loop, the integrator stands still and nothing is clamped.
+    pub fn inactive(e_int: &[f64; 3]) -> AntiWindup {
+        AntiWindup { e_int: *e_int, de_int: [0.0; 3], clamped: [false; 3], held: [false; 3] }
+    }
+
+    /// The tangent of the clamped integrator along `de_int` (zero on the clamped axes).
+    pub fn d_e_int(&self, de_int: &[f64; 3]) -> [f64; 3] {
+        std::array::from_fn(|k| if self.clamped[k] { 0.0 } else { de_int[k] })
+    }
+
+    /// The tangent of d(e_int)/dt along the error's tangent `de` (zero on the held axes).
+    pub fn d_de_int(&self, de: &[f64; 3]) -> [f64; 3] {
+        std::array::from_fn(|k| if self.held[k] { 0.0 } else { de[k] })
+    }
+}

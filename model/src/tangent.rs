@@ -12,7 +12,7 @@
 
 use crate::control::{desired_acceleration, dls_gram};
 use crate::linalg::{dot, mat_t_vec, mat_vec, Cholesky};
-use crate::model::{det_j_inx, evaluate, Inputs, ModelParams, Outputs, I_EINT, I_PDOT, NS};
+use crate::{det_j_inx, evaluate, Inputs, ModelParams, Outputs, I_EINT, I_PDOT, NS};
 use c3p_generated::{self as gen, N_CASTERS as N, N_Q};
 
 /// A direction in the knowns: the continuous states and the inputs.
@@ -117,7 +117,7 @@ pub struct Linearization {
     t_set: [f64; 3],
     phi: f64,
     pdot: [f64; 3],
-    ev: crate::model::Eval,
+    ev: crate::Eval,
     terms: gen::Terms,
     tj: gen::TermsJacobian,
     /// Torque mode: the emitted Jacobian of the right-hand side.
@@ -155,20 +155,7 @@ impl Linearization {
             });
             (None, dls)
         };
-        Linearization {
-            mp: *mp,
-            q,
-            a_ref: inp.a_ref,
-            t,
-            t_set: inp.t_set,
-            phi: q[2],
-            pdot,
-            ev,
-            terms,
-            tj,
-            rj,
-            dls,
-        }
+        Linearization { mp: *mp, q, a_ref: inp.a_ref, t, t_set: inp.t_set, phi: q[2], pdot, ev, terms, tj, rj, dls }
     }
 
     /// The directional derivative of `ẏ` and of the outputs along `dir`. `t − t_set` enters
@@ -415,7 +402,7 @@ mod tests {
     //! The tangents against 4th-order central differences of the runtime's own `derivative`
     //! and `outputs` (a consistency check; the independent reference is in `tests/`).
     use super::*;
-    use crate::model::{derivative, outputs};
+    use crate::{derivative, outputs};
 
     fn flat(o: &Outputs) -> Vec<f64> {
         let mut v: Vec<f64> = o.pose.iter().chain(&o.v).chain(&o.v_body).chain(&o.a).copied().collect();
@@ -545,7 +532,11 @@ mod tests {
                 for i in 0..NS {
                     let want = (hi[i] - lo[i]) / (2.0 * h);
                     let tol = 1e-6 * want.abs().max(1.0);
-                    assert!((a[i][j] - want).abs() < tol, "lambda2 {lambda2}: d ydot[{i}] / d y[{j}] = {:e}, differences {want:e}", a[i][j]);
+                    assert!(
+                        (a[i][j] - want).abs() < tol,
+                        "lambda2 {lambda2}: d ydot[{i}] / d y[{j}] = {:e}, differences {want:e}",
+                        a[i][j]
+                    );
                 }
             }
             for j in 0..N_INPUTS {
@@ -562,7 +553,11 @@ mod tests {
                 for i in 0..NS {
                     let want = (hi[i] - lo[i]) / (2.0 * h);
                     let tol = 1e-6 * want.abs().max(1.0);
-                    assert!((b[i][j] - want).abs() < tol, "lambda2 {lambda2}: d ydot[{i}] / d u[{j}] = {:e}, differences {want:e}", b[i][j]);
+                    assert!(
+                        (b[i][j] - want).abs() < tol,
+                        "lambda2 {lambda2}: d ydot[{i}] / d u[{j}] = {:e}, differences {want:e}",
+                        b[i][j]
+                    );
                 }
             }
         }

@@ -1,21 +1,20 @@
-//! Run a scenario of spec §7 natively through the `c3p-fmu` runtime — no FMI, no Python.
+//! Run a scenario of spec §7 natively through the `c3p-model` runtime — no FMI, no Python.
 //!
 //! ```text
-//! cargo run --release -p c3p-fmu --example native_scenario -- fig9p
-//! cargo run --release -p c3p-fmu --example native_scenario -- fig7 --t-end 4 --csv /tmp/fig7.csv
-//! cargo run --release -p c3p-fmu --example native_scenario -- --list
+//! cargo run --release -p c3p-model --example native_scenario -- fig9p
+//! cargo run --release -p c3p-model --example native_scenario -- fig7 --t-end 4 --csv /tmp/fig7.csv
+//! cargo run --release -p c3p-model --example native_scenario -- --list
 //! ```
 //!
-//! This is exactly what `fmi2DoStep` runs in mode 1 (the model of `model::derivative`: generated
-//! dynamics, sensed forward kinematics, PI velocity loop, damped-least-squares inverse dynamics,
-//! integrated by the crate's Dormand–Prince solver), driven on a 5 ms grid with the reference
-//! re-set only where its slope changes. It prints the final pose, velocities and steering angles,
+//! This is exactly what `fmi2DoStep` runs in mode 1 (`c3p_model::simulate`, whose communication
+//! step is the FMU's: generated dynamics, sensed forward kinematics, PI velocity loop with
+//! anti-windup, damped-least-squares inverse dynamics, the Dormand–Prince solver), driven on a
+//! 5 ms grid with the reference re-set only where its slope changes. It prints the final pose, velocities and steering angles,
 //! when each caster aligned (within 5° of its final angle for good), the wall time and the
 //! real-time factor. Options: `--t-end S`, `--dt S`, `--rel-tol X`, `--abs-tol X`, `--smoke`
 //! (1 s), `--csv PATH` (time, pose, v, θs, τ, det J_inx on the grid).
 
-use c3p_fmu::model::{derivative, outputs, Inputs, ModelParams};
-use c3p_fmu::solver::{integrate, Settings, Stats};
+use c3p_model::{simulate, Grid, InputSet, ModelParams, Outputs};
 use std::io::Write;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -132,41 +131,18 @@ fn run() -> Result<(), String> {
     for (i, t) in mp.theta_s_0.iter_mut().enumerate() {
         *t = sc.theta_s0_deg[i.min(2)].to_radians();
     }
-    mp.validate()?;
-    let settings = Settings {
-        rel_tol: mp.rel_tol,
-        abs_tol: mp.abs_tol,
-        max_step: mp.max_step,
-        max_steps: mp.max_internal_steps as u64,
+    let grid = Grid::new(0.0, t_end, dt).map_err(|e| e.to_string())?;
+    // The reference segments, each set at the grid point where it starts (the FMU extrapolates
+    // v_ref + a_ref (t - t_set) in between).
+    let drive = |t: f64, _: &Outputs| match sc.segments.iter().find(|s| (s.t_start - t).abs() < 0.5 * dt) {
+        Some(s) => InputSet { v_ref: Some(s.v_ref), a_ref: Some(s.a_ref), ..InputSet::default() },
+        None => InputSet::default(),
     };
-
-    let mut inp = Inputs::new(0.0);
-    let set = |inp: &mut Inputs, s: &Segment| {
-        inp.v_ref = s.v_ref;
-        inp.a_ref = s.a_ref;
-        inp.t_set = [s.t_start; 3];
-    };
-    set(&mut inp, &sc.segments[0]);
-
-    let n_steps = (t_end / dt).round().max(1.0) as usize;
-    let mut y = mp.initial_state();
-    let (mut t, mut h) = (0.0f64, 0.0f64);
-    let mut stats = Stats::default();
-    let mut samples = Vec::with_capacity(n_steps + 1);
     let wall0 = Instant::now();
-    samples.push((t, outputs(&mp, &inp, t, &y)));
-    for k in 1..=n_steps {
-        let t_next = k as f64 * dt;
-        integrate(|tt, yy| derivative(&mp, &inp, tt, yy), &settings, &mut t, &mut y, t_next, &mut h, &mut stats)
-            .map_err(|e| format!("solver: {e}"))?;
-        for s in &sc.segments[1..] {
-            if (s.t_start / dt).round() as usize == k {
-                set(&mut inp, s);
-            }
-        }
-        samples.push((t, outputs(&mp, &inp, t, &y)));
-    }
+    let run = simulate(&mp, &grid, drive).map_err(|e| e.to_string())?;
     let wall = wall0.elapsed().as_secs_f64();
+    let stats = run.stats;
+    let samples: Vec<(f64, Outputs)> = run.t.iter().copied().zip(run.outputs).collect();
 
     // Alignment: first grid time after which |θs − θs(T)| < 5° for good.
     let last = &samples.last().unwrap().1;

@@ -1,0 +1,96 @@
+//! One evaluation of the model at `(t, y)` with the held inputs, in both modes: torque mode
+//! through the generated `rhs`; the velocity loop of \[P\] Fig. 4 (sensed velocity, PI with
+//! anti-windup, damped inverse dynamics) on the generated terms. The state derivative `ẏ`.
+
+use crate::control::{desired_acceleration, dls_torque, sensed_velocity, AntiWindup};
+use crate::inputs::Inputs;
+use crate::linalg::{det, gram, mat_t_vec, mat_vec, Cholesky};
+use crate::params::ModelParams;
+use crate::state::{split, I_EINT, I_PDOT, NS};
+use c3p_generated::{self as gen, N_CASTERS as N};
+
+/// One evaluation of the model at (t, y) with the held inputs.
+#[derive(Clone, Copy, Debug)]
+pub struct Eval {
+    pub pdd: [f64; 3],
+    pub theta_s_dot: [f64; N],
+    pub theta_x_dot: [f64; N],
+    /// Torques acting on the wheels (input in mode 0, controller output in mode 1).
+    pub tau: [f64; N],
+    /// The velocity error `e = v_ref_eff − ṗ_meas` the PI law sees (zero in mode 0).
+    pub velocity_error: [f64; 3],
+    /// The anti-windup's view of the integrator: what the law uses and `d(e_int)/dt`.
+    pub windup: AntiWindup,
+}
+
+pub fn evaluate(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> Eval {
+    let (q, pdot, e_int) = split(y);
+    let p = &*mp.prepared();
+    if mp.mode != 1 {
+        let r = gen::rhs(p, &q, &pdot, &inp.tau);
+        let windup = AntiWindup::inactive(&e_int);
+        let (tsd, txd) = (r.theta_s_dot, r.theta_x_dot);
+        return Eval { pdd: r.pdd, theta_s_dot: tsd, theta_x_dot: txd, tau: inp.tau, velocity_error: [0.0; 3], windup };
+    }
+    let gen::Terms { j_inx: jx, j_ins: js, m_r: m, h_r: h } = gen::dynamics_terms(p, &q, &pdot);
+    let tsd = mat_vec(&js, &pdot);
+    let txd = mat_vec(&jx, &pdot);
+    let nan3 = [f64::NAN; 3];
+    let v_meas = sensed_velocity(&jx, &js, &txd, &tsd).unwrap_or(nan3);
+    let v_ref = inp.v_ref_at(t);
+    let e = [v_ref[0] - v_meas[0], v_ref[1] - v_meas[1], v_ref[2] - v_meas[2]];
+    let windup = AntiWindup::of(&e_int, &e, &mp.e_int_max);
+    let pdd_d = desired_acceleration(&inp.a_ref, &e, &windup.e_int, mp.k_p, mp.k_i);
+    let Some(chol) = Cholesky::new(&m) else {
+        let tau = [f64::NAN; N];
+        return Eval { pdd: nan3, theta_s_dot: tsd, theta_x_dot: txd, tau, velocity_error: e, windup };
+    };
+    let tau = dls_torque(&jx, &chol, &h, &pdd_d, mp.lambda2);
+    let f = mat_t_vec(&jx, &tau);
+    let pdd = chol.solve(&[f[0] - h[0], f[1] - h[1], f[2] - h[2]]);
+    Eval { pdd, theta_s_dot: tsd, theta_x_dot: txd, tau, velocity_error: e, windup }
+}
+
+/// dy/dt.
+pub fn derivative(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> [f64; NS] {
+    let ev = evaluate(mp, inp, t, y);
+    let mut dy = [0.0; NS];
+    dy[0] = y[I_PDOT];
+    dy[1] = y[I_PDOT + 1];
+    dy[2] = y[I_PDOT + 2];
+    dy[3..3 + N].copy_from_slice(&ev.theta_s_dot);
+    dy[3 + N..3 + 2 * N].copy_from_slice(&ev.theta_x_dot);
+    dy[I_PDOT..I_PDOT + 3].copy_from_slice(&ev.pdd);
+    dy[I_EINT..I_EINT + 3].copy_from_slice(&ev.windup.de_int);
+    dy
+}
+
+/// det J_inx for the square (3-caster) case; for N ≠ 3 the Gram determinant sqrt(det JᵀJ),
+/// which is likewise zero exactly at the singular configurations.
+pub fn det_j_inx(j: &[[f64; 3]; N]) -> f64 {
+    if N == 3 {
+        let mut m = [[0.0; 3]; 3];
+        for (i, row) in m.iter_mut().enumerate() {
+            *row = j[i];
+        }
+        det(&m)
+    } else {
+        det(&gram(j)).max(0.0).sqrt()
+    }
+}
+
+/// How far from singular the configuration is: |det J_inx| / ∏ ‖column j of J_inx‖ ∈ [0, 1]
+/// (Hadamard's bound on the Gram determinant, square-rooted): 0 at a singular configuration,
+/// 1 when the columns are orthogonal. Dimensionless, so one threshold fits every geometry.
+pub fn conditioning(mp: &ModelParams, y: &[f64; NS]) -> f64 {
+    let (q, _, _) = split(y);
+    let jx = gen::j_inx(&mp.prepared(), &q);
+    let g = gram(&jx);
+    let norms: f64 = (0..3).map(|j| g[j][j]).product();
+    let c = (det(&g).max(0.0) / norms).sqrt();
+    if c.is_finite() {
+        c.min(1.0)
+    } else {
+        0.0
+    }
+}

@@ -1,0 +1,70 @@
+//! Everything the FMU reports at one instant, from the state, the inputs and one evaluation.
+
+use crate::dynamics::{det_j_inx, evaluate};
+use crate::inputs::Inputs;
+use crate::linalg::dot;
+use crate::params::ModelParams;
+use crate::state::{split, NS};
+use c3p_generated::{self as gen, N_CASTERS as N};
+
+/// Everything the FMU reports at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outputs {
+    pub pose: [f64; 3],
+    pub v: [f64; 3],
+    pub v_body: [f64; 3],
+    pub a: [f64; 3],
+    pub theta_s: [f64; N],
+    pub theta_s_dot: [f64; N],
+    pub theta_s_ddot: [f64; N],
+    pub theta_x: [f64; N],
+    pub theta_x_dot: [f64; N],
+    pub theta_x_ddot: [f64; N],
+    pub tau_applied: [f64; N],
+    pub det_j_inx: f64,
+    pub kinetic_energy: f64,
+    pub power: f64,
+    pub v_ref_eff: [f64; 3],
+    pub e_int: [f64; 3],
+    /// `der(e_int)`: the velocity error in mode 1, zero in mode 0.
+    pub der_e_int: [f64; 3],
+}
+
+pub fn outputs(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> Outputs {
+    let (q, pdot, e_int) = split(y);
+    let p = &*mp.prepared();
+    let ev = evaluate(mp, inp, t, y);
+    let jx = gen::j_inx(p, &q);
+    let js = gen::j_ins(p, &q);
+    let g = gen::g_cs(p, &q, &pdot);
+    let mut theta_s_ddot = [0.0; N];
+    let mut theta_x_ddot = [0.0; N];
+    for i in 0..N {
+        theta_x_ddot[i] = dot(&jx[i], &ev.pdd) - g[i];
+        theta_s_ddot[i] = dot(&js[i], &ev.pdd) - g[N + i];
+    }
+    let [(s, c)] = gen::sin_cos_batch([q[2]]); // the same bits on every platform
+    let mut theta_s = [0.0; N];
+    let mut theta_x = [0.0; N];
+    theta_s.copy_from_slice(&q[3..3 + N]);
+    theta_x.copy_from_slice(&q[3 + N..3 + 2 * N]);
+    Outputs {
+        pose: [q[0], q[1], q[2]],
+        v: pdot,
+        v_body: [c * pdot[0] + s * pdot[1], -s * pdot[0] + c * pdot[1], pdot[2]],
+        a: ev.pdd,
+        theta_s,
+        theta_s_dot: ev.theta_s_dot,
+        theta_s_ddot,
+        theta_x,
+        theta_x_dot: ev.theta_x_dot,
+        theta_x_ddot,
+        tau_applied: ev.tau,
+        det_j_inx: det_j_inx(&jx),
+        kinetic_energy: gen::kinetic_energy(p, &q, &pdot),
+        power: dot(&ev.tau, &ev.theta_x_dot),
+        v_ref_eff: inp.v_ref_at(t),
+        e_int,
+        der_e_int: ev.windup.de_int,
+    }
+}
