@@ -12,8 +12,8 @@
 //! repeatable on a loaded machine, unlike the bench's ns.
 
 use c3p_fmu::fmi2_types::*;
-use c3p_fmu::model::{ModelParams, I_PDOT, NS};
 use c3p_generated::{self as generated, N_Q};
+use c3p_model::{ModelParams, I_PDOT, NS};
 use std::hint::black_box;
 
 /// States like the bench's: angles anywhere, speeds of order one.

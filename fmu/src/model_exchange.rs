@@ -10,10 +10,10 @@
 use crate::fmi2_types::Status;
 use crate::func::Func;
 use crate::instance::{Instance, Interface, Phase, Row};
-use crate::jacobian::{tangent, Direction};
-use crate::model::{derivative, I_EINT, I_PDOT, NS};
 use crate::variables::{self, output_value, Causality, Field, Type};
 use c3p_generated::N_CASTERS as N;
+use c3p_model::tangent::{tangent, Direction};
+use c3p_model::{derivative, I_EINT, I_PDOT, NS};
 
 /// What fmi2NewDiscreteStates reports (the FMU has no events).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -176,6 +176,7 @@ impl Instance {
 
     pub fn new_discrete_states(&mut self) -> Result<EventInfo, Status> {
         self.require(Func::NewDiscreteStates)?;
+        self.watch_windup(Func::NewDiscreteStates);
         Ok(EventInfo::default())
     }
 
@@ -191,10 +192,11 @@ impl Instance {
     pub fn completed_integrator_step(&mut self) -> Result<(bool, bool), Status> {
         self.require(Func::CompletedIntegratorStep)?;
         self.core.last_successful_time = self.core.t;
+        self.watch_windup(Func::CompletedIntegratorStep);
         Ok((false, false))
     }
 
-    /// `dv_unknown = J[unknowns, knowns] · dv_known`, exact (see [`crate::jacobian`]). ME:
+    /// `dv_unknown = J[unknowns, knowns] · dv_known`, exact (see [`c3p_model::tangent`]). ME:
     /// unknowns are the derivatives and outputs, knowns the states and inputs; CS: unknowns
     /// are the outputs, knowns the inputs. FMI 3.0 arrays are flattened (`seed` has one entry
     /// per element of the knowns, `dv_unknown` one per element of the unknowns).
@@ -244,7 +246,7 @@ impl Instance {
         }
         let vars = std::sync::Arc::clone(&self.vars);
         let c = &self.core;
-        let lin = crate::jacobian::Linearization::at(&c.params, &c.inputs, c.t, &c.y);
+        let lin = c3p_model::tangent::Linearization::at(&c.params, &c.inputs, c.t, &c.y);
         for (out, row) in sensitivity.iter_mut().zip(krows) {
             let mut dir = Direction::default();
             if let Some(slot) = row.ok().and_then(|r| seed_slot(&mut dir, vars[r as usize].field)) {

@@ -1,6 +1,6 @@
 //! `ModelStructure`: which knowns each unknown depends on, derived from the structural-zero
 //! patterns that modelgen emits with the Jacobians (`RHS_JACOBIAN_NZ`, `TERMS_JACOBIAN_NZ`,
-//! `PARAM_DEPS`), followed through the same chain rule as [`crate::jacobian`]. Nothing here is
+//! `PARAM_DEPS`), followed through the same chain rule as [`c3p_model::tangent`]. Nothing here is
 //! typed in per variable: change the model and the structure follows.
 //!
 //! Runtime knowns (Outputs, Derivatives) are the continuous states and the inputs; the

@@ -11,15 +11,16 @@
 use crate::fmi2_types::Status;
 use crate::func::{Func, Version};
 use crate::logger::{Category, Logger};
-use crate::model::{outputs, Inputs, ModelParams, Outputs, NS};
-use crate::solver::Stats;
 use crate::variables::{self, Variable};
+use c3p_model::solver::Stats;
+use c3p_model::{outputs, Inputs, ModelParams, Outputs, NS};
 use std::sync::Arc;
 
 mod step;
 #[cfg(test)]
 mod tests;
 mod values;
+pub mod windup;
 
 pub use values::{Row, Rows};
 
@@ -149,9 +150,9 @@ pub struct Instance {
     /// `ranges[vr]` (an array has several, see [`crate::variables3`]).
     pub(crate) vars: Arc<[Variable]>,
     pub(crate) ranges: Arc<[std::ops::Range<u32>]>,
-    /// Mode 1: an episode of "cannot follow the reference at a singular configuration" is going
-    /// on (its warning has been logged). Not part of the FMU state: it only decides logging.
-    pub(crate) singular_episode: bool,
+    /// Mode 1: the episode of "cannot follow the reference at a singular configuration" going
+    /// on, if any ([`windup`]). Not part of the FMU state: it only decides logging.
+    pub(crate) windup: windup::WindupWatch,
     pub(crate) cache: Option<Outputs>,
     /// f(t, y) at the current state with the current inputs, from the last step (cleared by
     /// anything that changes inputs, parameters or state). Recomputing it gives the same bits,
@@ -160,17 +161,13 @@ pub struct Instance {
     pub stats: Stats,
 }
 
-/// Below this normalised |det J_inx| ([`crate::model::conditioning`]) a configuration counts as
-/// singular for the mode-1 tracking warning.
-pub const SINGULAR_CONDITIONING: f64 = 1e-6;
-/// A velocity error above this (relative to 1 + |reference|) counts as not following.
-pub const TRACKING_TOLERANCE: f64 = 1e-2;
+pub use windup::{SINGULAR_CONDITIONING, TRACKING_TOLERANCE, WINDUP_PERSISTENCE};
 
-pub(crate) fn c_t_of(r: &Result<(), crate::solver::SolverError>, t_end: f64) -> f64 {
+pub(crate) fn c_t_of(r: &Result<(), c3p_model::solver::SolverError>, t_end: f64) -> f64 {
     match r {
         Ok(()) => t_end,
-        Err(crate::solver::SolverError::StepSizeUnderflow { t, .. })
-        | Err(crate::solver::SolverError::TooManySteps { t, .. }) => *t,
+        Err(c3p_model::solver::SolverError::StepSizeUnderflow { t, .. })
+        | Err(c3p_model::solver::SolverError::TooManySteps { t, .. }) => *t,
     }
 }
 
@@ -210,7 +207,7 @@ impl Instance {
             core: Core::new(),
             vars,
             ranges,
-            singular_episode: false,
+            windup: windup::WindupWatch::default(),
             cache: None,
             fsal: None,
             stats: Stats::default(),
@@ -345,7 +342,7 @@ impl Instance {
                 "{f}: the output {name} is {x:?} (not finite) with these parameters and inputs; set other values"
             ));
         }
-        self.singular_episode = false;
+        self.windup = windup::WindupWatch::default();
         self.core.phase = match self.interface {
             Interface::CoSimulation => Phase::StepComplete,
             Interface::ModelExchange => Phase::EventMode,
@@ -367,13 +364,14 @@ impl Instance {
         self.core = Core::new();
         self.cache = None;
         self.fsal = None;
-        self.singular_episode = false;
+        self.windup = windup::WindupWatch::default();
         self.stats = Stats::default();
         self.event("reset to the instantiated state");
         Status::Ok
     }
 
-    pub(crate) fn outputs(&mut self) -> Outputs {
+    /// Every output at the current time, state and inputs (cached until one of them changes).
+    pub fn outputs(&mut self) -> Outputs {
         if let Some(o) = self.cache {
             return o;
         }
@@ -445,7 +443,7 @@ impl Instance {
         self.core = *core;
         self.cache = None;
         self.fsal = None;
-        self.singular_episode = false;
+        self.windup = windup::WindupWatch::default();
         self.event("FMU state restored");
         Status::Ok
     }

@@ -2,12 +2,11 @@
 //! all or nothing (a step that fails or would give a non-finite output is discarded back to
 //! where it started).
 
-use super::{c_t_of, past_stop_time, Instance, SINGULAR_CONDITIONING, TRACKING_TOLERANCE};
+use super::{c_t_of, past_stop_time, Instance};
 use crate::fmi2_types::Status;
 use crate::func::Func;
 use crate::logger::Category;
-use crate::model::derivative;
-use crate::solver::{integrate_fsal, Settings};
+use c3p_model::step::{advance, Integration};
 
 impl Instance {
     pub fn do_step(&mut self, current: f64, step: f64) -> Status {
@@ -53,35 +52,13 @@ stopTime = {stop:?} set by {setup} (tolerance 1e-9*max(1,|stopTime|)); the state
         }
         let start = (self.core, self.fsal);
         let c = &mut self.core;
-        let settings = Settings {
-            rel_tol: c.params.rel_tol,
-            abs_tol: c.params.abs_tol,
-            max_step: c.params.max_step,
-            max_steps: c.params.max_internal_steps.max(1) as u64,
-        };
-        let (params, inputs) = (c.params, c.inputs);
         let before = self.stats;
-        let mut fsal = self.fsal.take();
-        let result = integrate_fsal(
-            |tt, yy| derivative(&params, &inputs, tt, yy),
-            &settings,
-            &mut c.t,
-            &mut c.y,
-            t_end,
-            &mut c.h,
-            &mut fsal,
-            &mut self.stats,
-        );
-        // Anti-windup: the integrator state itself stays within ±e_int_max (the solver may step
-        // a little past the bound within one internal step). Identity without a limit.
-        for k in 0..3 {
-            let m = c.params.e_int_max[k];
-            let e = &mut c.y[crate::model::I_EINT + k];
-            if e.abs() > m {
-                *e = e.max(-m).min(m);
-                fsal = None;
-            }
-        }
+        // One communication step of the model (c3p_model::step: DOPRI5, then the anti-windup's
+        // hold on the integrator state), the same function every native user calls.
+        let mut run = Integration { t: c.t, y: c.y, h: c.h, fsal: self.fsal.take() };
+        let result = advance(&c.params, &c.inputs, &mut run, t_end, &mut self.stats);
+        let fsal = run.fsal;
+        (c.t, c.y, c.h) = (run.t, run.y, run.h);
         c.last_successful_time = c.t;
         self.cache = None;
         self.fsal = fsal;
@@ -114,7 +91,7 @@ stopTime = {stop:?} set by {setup} (tolerance 1e-9*max(1,|stopTime|)); the state
         }
         match result {
             Ok(()) => {
-                self.watch_singular_tracking();
+                self.watch_windup(Func::DoStep);
                 Status::Ok
             }
             Err(e) => {
@@ -129,54 +106,6 @@ successful time {:?}",
                 self.logger.status(Status::Discard, &msg);
                 Status::Discard
             }
-        }
-    }
-
-    /// Mode 1 (issue 12 item 7): when the platform cannot follow the reference because the
-    /// configuration is singular (e.g. the default start θs = 0 cannot move along X), a warning
-    /// naming the cause is logged once per episode. An episode is a run of steps that end with
-    /// a singular configuration ([`crate::model::conditioning`] below [`SINGULAR_CONDITIONING`])
-    /// and a velocity error above [`TRACKING_TOLERANCE`] on some axis; it ends when either goes.
-    fn watch_singular_tracking(&mut self) {
-        if self.core.params.mode != 1 {
-            self.singular_episode = false;
-            return;
-        }
-        let o = self.outputs();
-        let cond = crate::model::conditioning(&self.core.params, &self.core.y);
-        let err: Vec<f64> = (0..3).map(|k| o.v_ref_eff[k] - o.v[k]).collect();
-        let worst = (0..3).max_by(|&a, &b| err[a].abs().total_cmp(&err[b].abs())).unwrap_or(0);
-        let lagging = err[worst].abs() > TRACKING_TOLERANCE * (1.0 + o.v_ref_eff[worst].abs());
-        let singular = cond < SINGULAR_CONDITIONING;
-        if singular && lagging {
-            if !self.singular_episode {
-                self.singular_episode = true;
-                let axis = ["X", "Y", "phi"][worst];
-                // the names of the integrator and its bound in the instance's FMI version
-                let (e_int, e_int_max) = match self.version {
-                    crate::func::Version::Fmi2 => ("e_int", "e_int_max"),
-                    crate::func::Version::Fmi3 => {
-                        ("(e_int_X, e_int_Y, e_int_phi)", "(e_int_max_X, e_int_max_Y, e_int_max_phi)")
-                    }
-                };
-                let msg = format!(
-                    "{}: mode 1 cannot follow the reference at t = {:?}: the configuration is singular \
-(det J_inx = {:.3e}, normalised {:.3e}; steering angles theta_s = {:?} rad), so the wheels cannot drive the \
-platform along {axis}: velocity error {:.3e} on {axis}, PI integrator {e_int} = {:?}. The integrator winds up \
-unless {e_int_max} bounds it ({e_int_max} = {:?}). Logged once per episode.",
-                    self.name(Func::DoStep),
-                    self.core.t,
-                    o.det_j_inx,
-                    cond,
-                    o.theta_s,
-                    err[worst],
-                    o.e_int,
-                    self.core.params.e_int_max
-                );
-                self.logger.status(Status::Warning, &msg);
-            }
-        } else {
-            self.singular_episode = false;
         }
     }
 }
