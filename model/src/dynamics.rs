@@ -94,3 +94,17 @@ pub fn conditioning(mp: &ModelParams, y: &[f64; NS]) -> f64 {
         0.0
     }
 }
+
+/// The platform velocity direction the wheels drive least at this configuration: the unit
+/// eigenvector of `J_inxᵀ J_inx` of its smallest eigenvalue, which is the null space of J_inx
+/// where the configuration is singular (at the default start θs = 0, the X axis: all wheels roll
+/// along Y). A velocity error along it cannot be driven away while the configuration stays.
+pub fn unactuated_direction(mp: &ModelParams, y: &[f64; NS]) -> [f64; 3] {
+    let (q, _, _) = split(y);
+    let jx = gen::j_inx(&mp.prepared(), &q);
+    let g = crate::linalg::to_na(&gram(&jx));
+    let eig = nalgebra::SymmetricEigen::new(g);
+    let k = eig.eigenvalues.imin();
+    let n = eig.eigenvectors.column(k);
+    [n[0], n[1], n[2]]
+}

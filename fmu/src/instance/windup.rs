@@ -16,6 +16,7 @@
 use super::Instance;
 use crate::fmi2_types::Status;
 use crate::func::{Func, Version};
+use c3p_model::dynamics::unactuated_direction;
 
 /// Below this normalised |det J_inx| ([`c3p_model::conditioning`]) a configuration counts as
 /// singular for the mode-1 wind-up warning.
@@ -59,10 +60,15 @@ impl Instance {
         }
         let o = self.outputs();
         let cond = c3p_model::conditioning(&self.core.params, &self.core.y);
+        let singular = cond < SINGULAR_CONDITIONING;
+        // the error along the un-actuated direction n, and its largest component
+        let n = if singular { unactuated_direction(&self.core.params, &self.core.y) } else { [0.0; 3] };
+        let along = |v: &[f64; 3]| (0..3).map(|k| n[k] * v[k]).sum::<f64>();
         let err: [f64; 3] = std::array::from_fn(|k| o.v_ref_eff[k] - o.v[k]);
+        let (e_n, ref_n) = (along(&err), along(&o.v_ref_eff));
+        let err: [f64; 3] = std::array::from_fn(|k| e_n * n[k]);
         let worst = (0..3).max_by(|&a, &b| err[a].abs().total_cmp(&err[b].abs())).unwrap_or(0);
-        let lagging = err[worst].abs() > TRACKING_TOLERANCE * (1.0 + o.v_ref_eff[worst].abs());
-        let stuck = cond < SINGULAR_CONDITIONING && lagging;
+        let stuck = singular && e_n.abs() > TRACKING_TOLERANCE * (1.0 + ref_n.abs());
         if !self.windup.check(self.core.t, stuck) {
             return;
         }
