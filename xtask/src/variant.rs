@@ -1,5 +1,5 @@
 //! A variant of the workspace with another generated model, without touching
-//! `generated/src/c3p.rs`: a directory holding copies of the `generated` and `fmu` crates (the
+//! `generated/src/c3p.rs`: a directory holding copies of the `generated`, `model` and `fmu` crates (the
 //! emitted source in place of `generated/src/c3p.rs`, the crates' sources and manifests as they
 //! are, minus their dev-dependencies: the repository's test helpers), a workspace manifest with
 //! just these two members and the profiles of the real one, and its lock file (the same crate
@@ -42,12 +42,14 @@ fn read(path: &Path) -> Result<String, String> {
     std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))
 }
 
-/// Writes the variant into `dir`: the crates `generated` (with `c3p_rs` as its `src/c3p.rs`)
-/// and `fmu` (its `src/` and `examples/`) of the workspace at `root`. Files already there with
+/// Writes the variant into `dir`: the crates `generated` (with `c3p_rs` as its `src/c3p.rs`),
+/// `model` and `fmu` (their `src/` and `examples/`) of the workspace at `root`. Files already there with
 /// the same content are left alone (see [`put`]); files that are not in the workspace any more
 /// are left too (no module names them).
 pub fn create(root: &Path, dir: &Path, c3p_rs: &str) -> Result<(), String> {
-    for (krate, parts) in [("generated", &["src"][..]), ("fmu", &["src", "examples"][..])] {
+    for (krate, parts) in
+        [("generated", &["src"][..]), ("model", &["src", "examples"][..]), ("fmu", &["src", "examples"][..])]
+    {
         for part in parts {
             let skip = root.join("generated/src/c3p.rs");
             copy_dir(&root.join(krate).join(part), &dir.join(krate).join(part), &skip)?;
@@ -62,7 +64,7 @@ pub fn create(root: &Path, dir: &Path, c3p_rs: &str) -> Result<(), String> {
         .lines()
         .find(|l| l.starts_with("members = ["))
         .ok_or_else(|| format!("{}: no `members = [` line", root.join("Cargo.toml").display()))?;
-    write(&dir.join("Cargo.toml"), &workspace.replace(members, r#"members = ["generated", "fmu"]"#))?;
+    write(&dir.join("Cargo.toml"), &workspace.replace(members, r#"members = ["generated", "model", "fmu"]"#))?;
     write(&dir.join("Cargo.lock"), &read(&root.join("Cargo.lock"))?)?;
     Ok(())
 }
