@@ -68,3 +68,19 @@ pub fn create(root: &Path, dir: &Path, c3p_rs: &str) -> Result<(), String> {
     write(&dir.join("Cargo.lock"), &read(&root.join("Cargo.lock"))?)?;
     Ok(())
 }
+
+/// Adds the workspace crate `krate` (its `src/` and manifest, without dev-dependencies) to the
+/// variant at `dir`, as a member: for tests that change a crate's source in the copy.
+#[allow(dead_code)] // used by tests/add_parameter.rs, not by the stage
+pub fn add_crate(root: &Path, dir: &Path, krate: &str) -> Result<(), String> {
+    copy_dir(&root.join(krate).join("src"), &dir.join(krate).join("src"), Path::new(""))?;
+    let manifest = read(&root.join(krate).join("Cargo.toml"))?;
+    let manifest = manifest.split("[dev-dependencies]").next().unwrap_or_default();
+    write(&dir.join(krate).join("Cargo.toml"), manifest)?;
+    let ws = read(&dir.join("Cargo.toml"))?;
+    let members = ws.lines().find(|l| l.starts_with("members = [")).ok_or("no members line")?.to_string();
+    if !members.contains(&format!("\"{krate}\"")) {
+        write(&dir.join("Cargo.toml"), &ws.replace(&members, &members.replace("]", &format!(", \"{krate}\"]"))))?;
+    }
+    Ok(())
+}

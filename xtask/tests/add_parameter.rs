@@ -4,6 +4,12 @@
 //! parameter in both FMI versions' tables and descriptions, settable, range-checked and kept in
 //! FMU states. (A parameter with a unit the FMU has no `UnitDefinitions` entry for also needs
 //! that unit in `fmu/src/variables/units.rs`.)
+//!
+//! A parameter that enters the equations of motion needs its physics in `modelgen/src/robot.rs`
+//! too, and nothing else: the second test adds the platform's centre-of-mass offset
+//! `(x_G, y_G)` to a copy of the description and one line to a copy of `robot.rs`, regenerates
+//! with that modelgen, and checks the unchanged model and FMU crates against the mechanics
+//! (the offset platform's kinetic energy, the energy balance) and through the FMU.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -88,4 +94,132 @@ fn a_parameter_added_to_the_description_reaches_both_fmus_without_other_edits() 
         String::from_utf8_lossy(&out.stdout),
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+/// The test inside the copy for a parameter that enters the equations of motion: the platform's
+/// centre of mass at `(x_G, y_G)` in the platform frame (c3p-model.md §10.1), written into the
+/// kinetic energy in `robot.rs` and nowhere else. Checked against the mechanics, not against the
+/// generator: the platform's kinetic energy is `½ m_p |v_G|²` with `v_G = v_P + φ̇ ẑ × R(φ) r_G`
+/// (so `T(r_G) − T(0) = ½ m_p (|v_G|² − |v_P|²)`), and along the motion in torque mode
+/// `dT/dt = τ·θ̇x` (no other force does work), which holds only if M and h carry the offset
+/// consistently.
+const INNER_TEST_COM: &str = r#"
+use c3p_fmu::fmi2_types::Status;
+use c3p_fmu::instance::{Instance, Interface};
+use c3p_fmu::func::Version;
+use c3p_fmu::logger::{Logger, Sink};
+use c3p_model::tangent::{Direction, Linearization};
+use c3p_model::{derivative, outputs, Inputs, ModelParams, Param, NS};
+
+fn at(x_g: f64, y_g: f64) -> ModelParams {
+    let mut mp = ModelParams::default();
+    Param::by_name("x_G").expect("x_G is a parameter").set(&mut mp, x_g);
+    Param::by_name("y_G").expect("y_G is a parameter").set(&mut mp, y_g);
+    mp.refresh();
+    mp
+}
+
+#[test]
+fn the_centre_of_mass_offset_enters_the_dynamics_as_the_mechanics_say() {
+    let mut y = [0.0f64; NS];
+    y[2] = 0.4; // phi
+    for (i, ts) in [0.3, -1.1, 2.0].into_iter().enumerate() {
+        y[3 + i] = ts;
+    }
+    let v = [0.2, -0.1, 0.7];
+    y[9..12].copy_from_slice(&v);
+    let mut inp = Inputs::new(0.0);
+    inp.tau = [0.3, -0.2, 0.5];
+    let (x_g, y_g) = (0.05, -0.03);
+    let (mp0, mp) = (at(0.0, 0.0), at(x_g, y_g));
+    assert_eq!(mp0, ModelParams::default(), "default 0: the model of before");
+    let m_p = Param::by_name("M_p").unwrap().get(&mp);
+    // the kinetic energy of the offset platform
+    let (s, c) = y[2].sin_cos();
+    let r = [c * x_g - s * y_g, s * x_g + c * y_g];
+    let v_g = [v[0] - v[2] * r[1], v[1] + v[2] * r[0]];
+    let want = 0.5 * m_p * (v_g[0] * v_g[0] + v_g[1] * v_g[1] - v[0] * v[0] - v[1] * v[1]);
+    let got = outputs(&mp, &inp, 0.0, &y).kinetic_energy - outputs(&mp0, &inp, 0.0, &y).kinetic_energy;
+    assert!((got - want).abs() < 1e-12, "T(r_G) - T(0) = {got:e}, the mechanics say {want:e}");
+    assert!(want.abs() > 1e-4, "the point must exercise the offset");
+    // dT/dt = tau . theta_x_dot along the motion, with and without the offset
+    for p in [&mp0, &mp] {
+        let dir = Direction { y: derivative(p, &inp, 0.0, &y), ..Direction::default() };
+        let dt = Linearization::at(p, &inp, 0.0, &y).along(&dir).outputs.kinetic_energy;
+        let power = outputs(p, &inp, 0.0, &y).power;
+        assert!((dt - power).abs() < 1e-10 * power.abs().max(1.0), "dT/dt = {dt:e}, tau.theta_x_dot = {power:e}");
+    }
+    // the accelerations change with the offset
+    assert_ne!(derivative(&mp, &inp, 0.0, &y)[9..12], derivative(&mp0, &inp, 0.0, &y)[9..12]);
+    // and the FMU takes it like any parameter
+    let t = c3p_fmu::variables::table();
+    let vr = t.iter().find(|v| v.name == "x_G").expect("x_G in the FMI 2.0 table").vr;
+    let mut i = Instance::create(Logger::new(Sink::Memory(Vec::new()), "t", false), Version::Fmi2, Interface::CoSimulation);
+    assert_eq!(i.set_real(&[vr], &[x_g]), Status::Ok);
+    assert_eq!(i.enter_initialization_mode(), Status::Ok);
+    assert_eq!(i.exit_initialization_mode(), Status::Ok);
+    assert_eq!(i.do_step(0.0, 0.01), Status::Ok);
+}
+"#;
+
+#[test]
+fn a_parameter_that_enters_the_dynamics_needs_only_the_description_and_robot_rs() {
+    let root = root();
+    let tmp = root.join("target/tmp/add-parameter-com");
+    let _ = std::fs::remove_dir_all(&tmp);
+    std::fs::create_dir_all(&tmp).unwrap();
+    // 1. the description: two parameters
+    let text = std::fs::read_to_string(root.join("robots/c3p.toml")).unwrap().replace(
+        "\n# Controller and solver",
+        "x_G = { value = 0.0, unit = \"m\", range = [-1.0, 1.0], description = \"platform CoM, x in the platform frame\" }\n\
+         y_G = { value = 0.0, unit = \"m\", range = [-1.0, 1.0], description = \"platform CoM, y in the platform frame\" }\n\n# Controller and solver",
+    );
+    assert!(text.contains("x_G"), "the description's layout changed; update this test");
+    let robot = tmp.join("c3p-com.toml");
+    std::fs::write(&robot, &text).unwrap();
+
+    // The copy: the workspace's generated, model and FMU crates (variant.rs) and modelgen.
+    let ws = tmp.join("ws");
+    let base = std::fs::read_to_string(root.join("generated/src/c3p.rs")).unwrap();
+    variant::create(&root, &ws, &base).unwrap();
+    variant::add_crate(&root, &ws, "modelgen").unwrap();
+    // 2. robot.rs: the physics, the platform's point mass at its centre of mass
+    let robot_rs = ws.join("modelgen/src/robot.rs");
+    let src = std::fs::read_to_string(&robot_rs).unwrap();
+    let old = "KineticTerm::point_mass(\"platform\", m_p, p_NP, phi)";
+    assert!(src.contains(old), "robot.rs changed; update this test");
+    let new = "KineticTerm::point_mass(\"platform\", m_p, p_NP + s.sym(by_field[\"x_g\"]) * V2::unit(phi) \
+               + s.sym(by_field[\"y_g\"]) * V2::unit(phi).perp(), phi)";
+    std::fs::write(&robot_rs, src.replace(old, new)).unwrap();
+    std::fs::create_dir_all(ws.join("fmu/tests")).unwrap();
+    std::fs::write(ws.join("fmu/tests/com.rs"), INNER_TEST_COM).unwrap();
+
+    let cargo = |args: &[&str]| {
+        let out = Command::new(env!("CARGO"))
+            .args(args)
+            .current_dir(&ws)
+            .env("CARGO_TARGET_DIR", root.join("target/tmp/add-parameter-target"))
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "cargo {args:?} in the copy failed:\n{}\n{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    let out_dir = ws.join("generated/src");
+    cargo(&[
+        "run",
+        "-q",
+        "--release",
+        "-p",
+        "modelgen",
+        "--",
+        "--robot",
+        robot.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    cargo(&["test", "-q", "-p", "c3p-fmu", "--test", "com"]);
 }
