@@ -19,12 +19,12 @@ from fmpy.fmi2 import (
 from fmpy import calloc, free
 from fmpy.logging import addLoggerProxy
 
-from reference.params import Params, DEFAULT
+from reference.params import Params, DEFAULT, PHYSICAL
 
 OUT_VEC = ("v", "v_body", "a", "theta_s", "theta_s_dot", "theta_s_ddot", "theta_x",
            "theta_x_dot", "theta_x_ddot", "tau_applied")
 OUT_SCALAR = ("X", "Y", "phi", "det_J_inx", "kinetic_energy", "power")
-PHYS = ("h", "d", "r", "M_p", "I_p", "m_w", "I_wx", "I_wz", "m_l", "I_l", "e_l")
+PHYS = PHYSICAL   # the description's physical parameters
 
 OK, WARNING, DISCARD, ERROR, FATAL = 0, 1, 2, 3, 4
 

@@ -42,7 +42,7 @@ import pathlib
 
 import numpy as np
 
-from .params import Params, DEFAULT, ALPHA, K_P, K_I, LAMBDA2
+from .params import Params, DEFAULT, ALPHA, K_P, K_I, LAMBDA2, PHYSICAL
 from . import kinematics as K
 
 CACHE_DIR = pathlib.Path(__file__).resolve().parent.parent / ".cache"
@@ -63,7 +63,7 @@ OUT_SCALAR = ("X", "Y", "phi", "det_J_inx", "kinetic_energy", "power")
 OUTPUTS = list(OUT_SCALAR) + [f"{n}[{i}]" for n in OUT_VEC for i in (1, 2, 3)]
 # every unknown the reference knows (derivatives and outputs, plus the PI integrator local)
 UNKNOWNS = list(dict.fromkeys(DERIVATIVES + OUTPUTS))
-PHYS = ("h", "d", "r", "M_p", "I_p", "m_w", "I_wx", "I_wz", "m_l", "I_l", "e_l")
+PHYS = PHYSICAL   # the description's physical parameters
 CTRL = ("K_p", "K_i", "lambda2")
 
 _ALPHA = np.array(ALPHA)

@@ -1,28 +1,30 @@
-"""Parameter set of the C3P model (spec c3p-model.md §3; names of fmu-interface.md)."""
+"""Parameter set of the C3P model (spec c3p-model.md §3; names of fmu-interface.md), read from
+the robot description robots/c3p.toml."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, asdict, replace
+import pathlib
+import tomllib
+from dataclasses import asdict, dataclass, field, make_dataclass, replace
 
 import numpy as np
 
-ALPHA = (math.pi / 6.0, 5.0 * math.pi / 6.0, 3.0 * math.pi / 2.0)  # hip angles (structural)
+# The one source of the parameters' names, defaults and ranges is the robot description
+# robots/c3p.toml (the generator's input, not the code under test); test_static.py checks its
+# defaults against the values of spec c3p-model.md §3.
+ROBOT = pathlib.Path(__file__).resolve().parents[2] / "robots" / "c3p.toml"
+_DESC = tomllib.loads(ROBOT.read_text())
+_PHYS = _DESC["parameters"]["physical"]
+_RUNTIME = _DESC["parameters"]["runtime"]
+
+ALPHA = tuple(math.radians(c["alpha_deg"]) for c in _DESC["casters"])  # hip angles (structural)
+PHYSICAL = tuple(_PHYS)                          # names of the physical parameters, in order
+RANGES = {n: tuple(v["range"]) for n, v in {**_PHYS, **_RUNTIME}.items() if "range" in v}
+UNITS = {n: v["unit"] for n, v in {**_PHYS, **_RUNTIME}.items()}
 
 
 @dataclass(frozen=True)
-class Params:
-    h: float = 0.343
-    d: float = 0.04
-    r: float = 0.04
-    M_p: float = 25.0
-    I_p: float = 3.51
-    m_w: float = 0.5
-    I_wx: float = 4.0e-4
-    I_wz: float = 2.0e-4
-    m_l: float = 1.0
-    I_l: float = 1.0e-3
-    e_l: float = 0.5
-
+class _Base:
     # derived leg constants (spec §3)
     @property
     def k_w(self) -> float:
@@ -43,12 +45,17 @@ class Params:
         return replace(self, **kw)
 
 
+# One field per physical parameter of the description, its default the description's value.
+Params = make_dataclass("Params", [(n, float, field(default=float(v["value"]))) for n, v in _PHYS.items()],
+                        bases=(_Base,), frozen=True)
+Params.__doc__ = "The physical parameters (robots/c3p.toml [parameters.physical]), SI units."
+
 DEFAULT = Params()
 
-# Controller defaults (spec §3)
-K_P = 4.0
-K_I = 4.0
-LAMBDA2 = 1.0e-2
+# Controller defaults ([parameters.runtime])
+K_P = float(_RUNTIME["K_p"]["value"])
+K_I = float(_RUNTIME["K_i"]["value"])
+LAMBDA2 = float(_RUNTIME["lambda2"]["value"])
 
 
 def random_params(rng: np.random.Generator, spread: float = 0.5) -> Params:
@@ -56,17 +63,6 @@ def random_params(rng: np.random.Generator, spread: float = 0.5) -> Params:
 
     h is kept larger than d (a physically sensible caster)."""
     f = lambda: 1.0 + spread * (2.0 * rng.random() - 1.0)
-    p = DEFAULT
-    return Params(
-        h=p.h * f(),
-        d=p.d * f(),
-        r=p.r * f(),
-        M_p=p.M_p * f(),
-        I_p=p.I_p * f(),
-        m_w=p.m_w * f(),
-        I_wx=p.I_wx * f(),
-        I_wz=p.I_wz * f(),
-        m_l=p.m_l * f(),
-        I_l=p.I_l * f(),
-        e_l=float(rng.random()),
-    )
+    # drawn in the description's order, e_l last (the random stream of before)
+    vals = {n: getattr(DEFAULT, n) * f() for n in PHYSICAL if n != "e_l"}
+    return Params(**vals, e_l=float(rng.random()))
