@@ -1,0 +1,183 @@
+//! # c3p-python — the extension module `c3p._native` of the Python package `c3p`
+//!
+//! The C3P model runtime of C3P.fmu ([`c3p_model`]) for numpy: runs on a communication grid
+//! through [`c3p_model::simulate`] (bit for bit what the FMU's Co-Simulation computes), batches
+//! of runs on native threads, and the Model Exchange right-hand side with its exact Jacobians.
+//! The GIL is released while Rust runs. The public API and its documentation are in
+//! `python/c3p/__init__.py` (normative: `python-api.md` of the specs); this module is its
+//! engine and is not meant to be imported on its own.
+
+mod outputs;
+mod params;
+mod run;
+mod tangent;
+
+use numpy::{PyArrayDyn, PyReadonlyArrayDyn};
+use params::PyParams;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyList, PyTuple};
+use run::{Options, Spec};
+
+/// One run: `(time, data, stats)` or, if it failed, `(reason, partial or None)`.
+#[pyfunction]
+#[pyo3(signature = (params, t_end, t_start, output_interval, mode, tau, reference, rel_tol, abs_tol, max_step))]
+#[allow(clippy::too_many_arguments)]
+fn simulate<'py>(
+    py: Python<'py>,
+    params: &Bound<'py, PyParams>,
+    t_end: f64,
+    t_start: f64,
+    output_interval: f64,
+    mode: Option<i32>,
+    tau: Option<Bound<'py, PyAny>>,
+    reference: Option<Bound<'py, PyAny>>,
+    rel_tol: Option<Bound<'py, PyAny>>,
+    abs_tol: Option<Bound<'py, PyAny>>,
+    max_step: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyTuple>> {
+    let opt = Options {
+        t_end,
+        t_start,
+        output_interval,
+        mode,
+        tau: tau.as_ref(),
+        reference: reference.as_ref(),
+        rel_tol: rel_tol.as_ref(),
+        abs_tol: abs_tol.as_ref(),
+        max_step: max_step.as_ref(),
+    };
+    let spec = Spec::new(params.get(), &opt)?;
+    run::run_one(py, spec)
+}
+
+/// Many runs with the same options on `threads` native threads: a list of what [`simulate`]
+/// returns, in order.
+#[pyfunction]
+#[pyo3(signature = (params, t_end, t_start, output_interval, mode, tau, reference, rel_tol, abs_tol, max_step, threads, progress))]
+#[allow(clippy::too_many_arguments)]
+fn simulate_many<'py>(
+    py: Python<'py>,
+    params: &Bound<'py, PyList>,
+    t_end: f64,
+    t_start: f64,
+    output_interval: f64,
+    mode: Option<i32>,
+    tau: Option<Bound<'py, PyAny>>,
+    reference: Option<Bound<'py, PyAny>>,
+    rel_tol: Option<Bound<'py, PyAny>>,
+    abs_tol: Option<Bound<'py, PyAny>>,
+    max_step: Option<Bound<'py, PyAny>>,
+    threads: Option<usize>,
+    progress: bool,
+) -> PyResult<Vec<Bound<'py, PyTuple>>> {
+    let opt = Options {
+        t_end,
+        t_start,
+        output_interval,
+        mode,
+        tau: tau.as_ref(),
+        reference: reference.as_ref(),
+        rel_tol: rel_tol.as_ref(),
+        abs_tol: abs_tol.as_ref(),
+        max_step: max_step.as_ref(),
+    };
+    let mut specs = Vec::with_capacity(params.len());
+    for (i, p) in params.iter().enumerate() {
+        let p = p.cast::<PyParams>().map_err(|_| {
+            PyValueError::new_err(format!("params[{i}] is not a c3p.Params but {}", p.get_type()))
+        })?;
+        specs.push(Spec::new(p.get(), &opt).map_err(|e| PyValueError::new_err(format!("run {i}: {}", e.value(py))))?);
+    }
+    let threads = match threads {
+        Some(0) => return Err(PyValueError::new_err("threads must be >= 1 (None: all cores)")),
+        Some(t) => t,
+        None => std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
+    };
+    run::run_many(py, specs, threads, progress)
+}
+
+#[pyfunction]
+#[pyo3(signature = (x, u, params, mode=None))]
+fn rhs<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArrayDyn<'py, f64>,
+    u: PyReadonlyArrayDyn<'py, f64>,
+    params: &Bound<'py, PyParams>,
+    mode: Option<i32>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    tangent::rhs(py, x, u, params.get(), mode)
+}
+
+#[pyfunction]
+#[pyo3(signature = (x, u, params, mode=None))]
+fn jacobian<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArrayDyn<'py, f64>,
+    u: PyReadonlyArrayDyn<'py, f64>,
+    params: &Bound<'py, PyParams>,
+    mode: Option<i32>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    tangent::jacobian(py, x, u, params.get(), mode)
+}
+
+#[pyfunction]
+#[pyo3(signature = (x, u, params, mode=None))]
+fn linearize<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArrayDyn<'py, f64>,
+    u: PyReadonlyArrayDyn<'py, f64>,
+    params: &Bound<'py, PyParams>,
+    mode: Option<i32>,
+) -> PyResult<[Bound<'py, PyArrayDyn<f64>>; 4]> {
+    tangent::linearize(py, x, u, params.get(), mode)
+}
+
+/// `[(name, unit)]` of the outputs, in the order of the rows of `simulate`'s data.
+#[pyfunction]
+fn output_names() -> Vec<(String, &'static str)> {
+    outputs::names_and_units()
+}
+
+/// `[(name, unit)]` of the continuous states (Model Exchange order of C3P.fmu).
+#[pyfunction]
+fn state_names() -> Vec<(String, &'static str)> {
+    let n = c3p_generated::N_CASTERS;
+    let mut v: Vec<(String, &'static str)> = vec![("X".into(), "m"), ("Y".into(), "m"), ("phi".into(), "rad")];
+    v.extend((1..=n).map(|i| (format!("theta_s[{i}]"), "rad")));
+    v.extend((1..=n).map(|i| (format!("theta_x[{i}]"), "rad")));
+    v.extend([("v[1]", "m/s"), ("v[2]", "m/s"), ("v[3]", "rad/s")].map(|(a, b)| (a.to_string(), b)));
+    v.extend([("e_int[1]", "m"), ("e_int[2]", "m"), ("e_int[3]", "rad")].map(|(a, b)| (a.to_string(), b)));
+    v
+}
+
+/// `[(name, unit)]` of the inputs `u` of a mode: `tau` (mode 0); `tau, v_ref, a_ref` (mode 1).
+#[pyfunction]
+fn input_names(mode: i32) -> Vec<(String, &'static str)> {
+    let n = c3p_generated::N_CASTERS;
+    let mut v: Vec<(String, &'static str)> = (1..=n).map(|i| (format!("tau[{i}]"), "N.m")).collect();
+    if mode == 1 {
+        v.extend([("v_ref[1]", "m/s"), ("v_ref[2]", "m/s"), ("v_ref[3]", "rad/s")].map(|(a, b)| (a.to_string(), b)));
+        v.extend(
+            [("a_ref[1]", "m/s2"), ("a_ref[2]", "m/s2"), ("a_ref[3]", "rad/s2")].map(|(a, b)| (a.to_string(), b)),
+        );
+    }
+    v
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("N_CASTERS", c3p_generated::N_CASTERS)?;
+    m.add("N_STATES", c3p_model::NS)?;
+    m.add_class::<PyParams>()?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_many, m)?)?;
+    m.add_function(wrap_pyfunction!(rhs, m)?)?;
+    m.add_function(wrap_pyfunction!(jacobian, m)?)?;
+    m.add_function(wrap_pyfunction!(linearize, m)?)?;
+    m.add_function(wrap_pyfunction!(output_names, m)?)?;
+    m.add_function(wrap_pyfunction!(state_names, m)?)?;
+    m.add_function(wrap_pyfunction!(input_names, m)?)?;
+    Ok(())
+}

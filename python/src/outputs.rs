@@ -1,0 +1,117 @@
+//! The outputs by FMI 2.0 name: the order, names and units of C3P.fmu's variable table (its
+//! outputs, then the locals `v_ref_eff`, `e_int`, `der(e_int[k])`), and one [`Outputs`] as the
+//! flat vector in that order (also the rows of `C` and `D` in `linearize`).
+
+use c3p_generated::N_CASTERS as N;
+use c3p_model::Outputs;
+
+/// Units of a platform velocity and acceleration per axis (x, y, φ).
+const V: [&str; 3] = ["m/s", "m/s", "rad/s"];
+const A: [&str; 3] = ["m/s2", "m/s2", "rad/s2"];
+const POSE: [&str; 3] = ["m", "m", "rad"];
+
+/// A group of outputs: its base name, whether it is one scalar, and the unit of element `i`.
+struct Group {
+    name: &'static str,
+    len: usize,
+    unit: fn(usize) -> &'static str,
+}
+
+const fn g(name: &'static str, len: usize, unit: fn(usize) -> &'static str) -> Group {
+    Group { name, len, unit }
+}
+
+/// The groups in the order of the FMU's variable table; `len` 0 marks a scalar.
+const GROUPS: [Group; 19] = [
+    g("X", 0, |_| "m"),
+    g("Y", 0, |_| "m"),
+    g("phi", 0, |_| "rad"),
+    g("v", 3, |k| V[k]),
+    g("v_body", 3, |k| V[k]),
+    g("a", 3, |k| A[k]),
+    g("theta_s", N, |_| "rad"),
+    g("theta_s_dot", N, |_| "rad/s"),
+    g("theta_s_ddot", N, |_| "rad/s2"),
+    g("theta_x", N, |_| "rad"),
+    g("theta_x_dot", N, |_| "rad/s"),
+    g("theta_x_ddot", N, |_| "rad/s2"),
+    g("tau_applied", N, |_| "N.m"),
+    g("det_J_inx", 0, |_| "1/m2"),
+    g("kinetic_energy", 0, |_| "J"),
+    g("power", 0, |_| "W"),
+    g("v_ref_eff", 3, |k| V[k]),
+    g("e_int", 3, |k| POSE[k]),
+    g("der(e_int)", 3, |k| V[k]),
+];
+
+/// Number of outputs (scalars).
+pub const N_OUT: usize = 6 + 3 * 3 + 7 * N + 3 * 3;
+
+/// `(name, unit)` of every output, FMI 2.0 names (`theta_s[1]`, `der(e_int[2])`).
+pub fn names_and_units() -> Vec<(String, &'static str)> {
+    let mut out = Vec::with_capacity(N_OUT);
+    for grp in &GROUPS {
+        if grp.len == 0 {
+            out.push((grp.name.to_string(), (grp.unit)(0)));
+        }
+        for i in 0..grp.len {
+            let name = match grp.name {
+                "der(e_int)" => format!("der(e_int[{}])", i + 1),
+                base => format!("{base}[{}]", i + 1),
+            };
+            out.push((name, (grp.unit)(i)));
+        }
+    }
+    out
+}
+
+/// The outputs as one vector in the order of [`names_and_units`].
+pub fn flat(o: &Outputs) -> [f64; N_OUT] {
+    // Destructured without `..`: a new output that is not listed here does not compile.
+    let Outputs {
+        pose,
+        v,
+        v_body,
+        a,
+        theta_s,
+        theta_s_dot,
+        theta_s_ddot,
+        theta_x,
+        theta_x_dot,
+        theta_x_ddot,
+        tau_applied,
+        det_j_inx,
+        kinetic_energy,
+        power,
+        v_ref_eff,
+        e_int,
+        der_e_int,
+    } = o;
+    let parts: [&[f64]; 17] = [
+        pose,
+        v,
+        v_body,
+        a,
+        theta_s,
+        theta_s_dot,
+        theta_s_ddot,
+        theta_x,
+        theta_x_dot,
+        theta_x_ddot,
+        tau_applied,
+        std::slice::from_ref(det_j_inx),
+        std::slice::from_ref(kinetic_energy),
+        std::slice::from_ref(power),
+        v_ref_eff,
+        e_int,
+        der_e_int,
+    ];
+    let mut out = [0.0; N_OUT];
+    let mut j = 0;
+    for part in parts {
+        out[j..j + part.len()].copy_from_slice(part);
+        j += part.len();
+    }
+    debug_assert_eq!(j, N_OUT);
+    out
+}

@@ -1,0 +1,273 @@
+//! `c3p.Params`: every parameter of C3P.fmu by its FMI 2.0 name, checked when it is set. The
+//! Real ones are [`Param::all`] (one table with the FMU: names, ranges, places in
+//! [`ModelParams`]); beside them the Integer parameters `mode` and `max_internal_steps`.
+
+use c3p_generated::{self as gen, PARAMS};
+use c3p_model::{ModelParams, Param};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyList, PyString, PyTuple};
+
+/// The unit of a Real parameter (Modelica convention, as in modelDescription.xml).
+pub fn unit(p: Param) -> &'static str {
+    use Param::*;
+    match p {
+        Phys(i) => PARAMS[i].unit,
+        Kp => gen::runtime_param("K_p").unit,
+        Ki => gen::runtime_param("K_i").unit,
+        Lambda2 => gen::runtime_param("lambda2").unit,
+        RelTol => gen::runtime_param("rel_tol").unit,
+        AbsTol => gen::runtime_param("abs_tol").unit,
+        MaxStep => gen::runtime_param("max_step").unit,
+        X0 | Y0 => "m",
+        Phi0 | ThetaS0(_) | ThetaX0(_) => "rad",
+        V0(2) => "rad/s",
+        V0(_) => "m/s",
+        EIntMax(2) => "rad",
+        EIntMax(_) => "m",
+    }
+}
+
+/// What a parameter is, for `Params.info()`.
+fn description(p: Param) -> String {
+    use Param::*;
+    let axis = |k: usize| ["X", "Y", "phi"][k];
+    match p {
+        Phys(i) => PARAMS[i].description.to_string(),
+        Kp | Ki | Lambda2 | RelTol | AbsTol | MaxStep => gen::runtime_param(&p.name()).description.to_string(),
+        X0 => "initial X position (world frame)".into(),
+        Y0 => "initial Y position (world frame)".into(),
+        Phi0 => "initial yaw angle".into(),
+        ThetaS0(i) => format!("initial steering angle of caster {}", i + 1),
+        ThetaX0(i) => format!("initial wheel angle of caster {}", i + 1),
+        V0(k) => format!("initial platform velocity d{}/dt (world frame)", axis(k)),
+        EIntMax(k) => format!("anti-windup bound of the PI integrator e_int[{}] (mode 1); the default means no limit", k + 1),
+    }
+}
+
+/// A number as a person reads it: `0.04`, `1e-10`, `1.7976931348623157e308`.
+pub fn num(v: f64) -> String {
+    if v != 0.0 && (v.abs() >= 1e6 || v.abs() < 1e-4) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+fn type_name(v: &Bound<'_, PyAny>) -> String {
+    v.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into())
+}
+
+/// A Real value for `name`, or a ValueError naming it, its range and its unit.
+fn real(name: &str, p: Param, v: &Bound<'_, PyAny>) -> PyResult<f64> {
+    let (min, max) = p.range();
+    let range = format!("[{}, {}] {}", num(min), num(max), unit(p));
+    let bad = || {
+        PyValueError::new_err(format!(
+            "parameter {name} must be a real number in {range}, got {} ({})",
+            v.repr().map(|r| r.to_string()).unwrap_or_default(),
+            type_name(v)
+        ))
+    };
+    if v.is_instance_of::<PyBool>() || v.is_instance_of::<PyString>() {
+        return Err(bad());
+    }
+    let x: f64 = v.extract().map_err(|_| bad())?;
+    if !(x >= min && x <= max) {
+        return Err(PyValueError::new_err(format!("parameter {name} = {} is outside its range {range}", num(x))));
+    }
+    Ok(x)
+}
+
+/// An Integer value for `name` in `[min, max]`.
+fn integer(name: &str, v: &Bound<'_, PyAny>, min: i64, max: i64, what: &str) -> PyResult<i32> {
+    let bad = || {
+        PyValueError::new_err(format!(
+            "parameter {name} must be an integer {what}, got {} ({})",
+            v.repr().map(|r| r.to_string()).unwrap_or_default(),
+            type_name(v)
+        ))
+    };
+    if v.is_instance_of::<PyBool>() {
+        return Err(bad());
+    }
+    let x: i64 = v.extract().map_err(|_| bad())?;
+    if x < min || x > max {
+        return Err(bad());
+    }
+    Ok(x as i32)
+}
+
+/// The elements of a group (`theta_s_0` -> `theta_s_0[1..3]`), empty if `base` is none.
+fn group(base: &str) -> Vec<Param> {
+    let prefix = format!("{base}[");
+    Param::all().filter(|p| p.name().starts_with(&prefix)).collect()
+}
+
+/// Sets `key = value` in `mp`, checked.
+pub fn apply(mp: &mut ModelParams, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
+    match key {
+        "mode" => mp.mode = integer("mode", value, 0, 1, "0 (torque input) or 1 (velocity loop)")?,
+        "max_internal_steps" => {
+            mp.max_internal_steps = integer(key, value, 1, i32::MAX as i64, "in [1, 2147483647]")?;
+        }
+        _ => {
+            if let Some(p) = Param::by_name(key) {
+                p.set(mp, real(key, p, value)?);
+                return Ok(());
+            }
+            let members = group(key);
+            if members.is_empty() {
+                return Err(PyValueError::new_err(format!(
+                    "unknown parameter {key:?}; the parameters are {}",
+                    names().join(", ")
+                )));
+            }
+            let n = members.len();
+            let wrong = || {
+                PyValueError::new_err(format!(
+                    "parameter {key} must be a sequence of {n} real numbers ({}), got {}",
+                    members.iter().map(|p| unit(*p)).collect::<Vec<_>>().join(", "),
+                    value.repr().map(|r| r.to_string()).unwrap_or_default()
+                ))
+            };
+            if value.is_instance_of::<PyString>() {
+                return Err(wrong());
+            }
+            let n_given = value.len().map_err(|_| wrong())?;
+            if n_given != n {
+                return Err(wrong());
+            }
+            for (i, p) in members.into_iter().enumerate() {
+                let x = real(&p.name(), p, &value.get_item(i)?)?;
+                p.set(mp, x);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The names `Params` takes one by one: `mode`, the Real parameters, `max_internal_steps`.
+fn names() -> Vec<String> {
+    let mut v = vec!["mode".to_string()];
+    v.extend(Param::all().map(Param::name));
+    v.push("max_internal_steps".into());
+    v
+}
+
+/// Parameters of a C3P run: every parameter of C3P.fmu by its FMI 2.0 name, defaults from the
+/// robot description (robots/c3p.toml), checked when set.
+///
+/// ``c3p.Params(mode=1, theta_s_0=[2.356, 2.365, 2.347], K_p=4.0)``: keyword arguments by FMI
+/// 2.0 name; a per-caster or per-axis group either as a sequence (``theta_s_0=[...]``,
+/// ``v_0=[...]``, ``e_int_max=[...]``) or element by element (``**{"theta_s_0[1]": 2.356}``).
+/// Units are SI (m, rad, s, kg, kg.m2, N.m); ``Params.info()`` lists every name with its unit,
+/// default, range and meaning. A bad name, type or value raises ValueError naming the parameter
+/// and its range. Params is immutable: ``p.replace(K_p=2.0)`` is a copy with changes.
+#[pyclass(module = "c3p", name = "Params", frozen, eq)]
+#[derive(Clone, PartialEq)]
+pub struct PyParams {
+    pub mp: ModelParams,
+}
+
+impl PyParams {
+    fn with(mut mp: ModelParams, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<PyParams> {
+        if let Some(kw) = overrides {
+            for (k, v) in kw.iter() {
+                let key: String = k.extract()?;
+                apply(&mut mp, &key, &v)?;
+            }
+        }
+        mp.refresh();
+        mp.validate().map_err(PyValueError::new_err)?;
+        Ok(PyParams { mp })
+    }
+}
+
+#[pymethods]
+impl PyParams {
+    #[new]
+    #[pyo3(signature = (**overrides))]
+    fn new(overrides: Option<&Bound<'_, PyDict>>) -> PyResult<PyParams> {
+        PyParams::with(ModelParams::default(), overrides)
+    }
+
+    /// A copy with the given parameters changed (the same keywords as ``Params``).
+    #[pyo3(signature = (**overrides))]
+    fn replace(&self, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<PyParams> {
+        PyParams::with(self.mp, overrides)
+    }
+
+    /// ``{name: value}`` of every parameter, FMI 2.0 names (``theta_s_0[1]``); ``mode`` and
+    /// ``max_internal_steps`` are ints. ``Params(**p.as_dict()) == p``.
+    fn as_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("mode", self.mp.mode)?;
+        for p in Param::all() {
+            d.set_item(p.name(), p.get(&self.mp))?;
+        }
+        d.set_item("max_internal_steps", self.mp.max_internal_steps)?;
+        Ok(d)
+    }
+
+    /// The value of one parameter, or of a group as a list (``p["theta_s_0"]``).
+    fn __getitem__<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+        match name {
+            "mode" => return Ok(self.mp.mode.into_pyobject(py)?.into_any()),
+            "max_internal_steps" => return Ok(self.mp.max_internal_steps.into_pyobject(py)?.into_any()),
+            _ => {}
+        }
+        if let Some(p) = Param::by_name(name) {
+            return Ok(p.get(&self.mp).into_pyobject(py)?.into_any());
+        }
+        let members = group(name);
+        if members.is_empty() {
+            return Err(pyo3::exceptions::PyKeyError::new_err(format!("no parameter {name:?}")));
+        }
+        Ok(PyList::new(py, members.iter().map(|p| p.get(&self.mp)))?.into_any())
+    }
+
+    /// Every parameter: ``{name: (unit, default, min, max, description)}``; ``mode`` and
+    /// ``max_internal_steps`` with their integer ranges.
+    #[staticmethod]
+    fn info(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+        let d = PyDict::new(py);
+        let def = ModelParams::default();
+        d.set_item("mode", ("1", 0, 0, 1, "0 = torque input (plant only); 1 = velocity control loop of [P] Fig. 4"))?;
+        for p in Param::all() {
+            let (min, max) = p.range();
+            d.set_item(p.name(), (unit(p), p.get(&def), min, max, description(p)))?;
+        }
+        let max_steps = (
+            "1",
+            def.max_internal_steps,
+            1,
+            i32::MAX,
+            "largest number of internal solver steps per communication step",
+        );
+        d.set_item("max_internal_steps", max_steps)?;
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        let def = ModelParams::default();
+        let mut parts = Vec::new();
+        if self.mp.mode != def.mode {
+            parts.push(format!("mode={}", self.mp.mode));
+        }
+        for p in Param::all().filter(|p| p.get(&self.mp).to_bits() != p.get(&def).to_bits()) {
+            let name = p.name();
+            let v = num(p.get(&self.mp));
+            parts.push(if name.contains('[') { format!("**{{{name:?}: {v}}}") } else { format!("{name}={v}") });
+        }
+        if self.mp.max_internal_steps != def.max_internal_steps {
+            parts.push(format!("max_internal_steps={}", self.mp.max_internal_steps));
+        }
+        format!("c3p.Params({})", parts.join(", "))
+    }
+
+    /// Pickling (multiprocessing, Dask): rebuilt from ``as_dict()``.
+    fn __getnewargs_ex__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyDict>)> {
+        Ok((PyTuple::empty(py), self.as_dict(py)?))
+    }
+}

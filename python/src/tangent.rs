@@ -1,0 +1,197 @@
+//! `rhs`, `jacobian`, `linearize`: the Model Exchange right-hand side of C3P.fmu and its exact
+//! Jacobians ([`Linearization`], from the generated symbolic derivatives), over a batch of
+//! points (a leading batch shape of any rank), computed with the GIL released.
+//!
+//! As in Model Exchange the reference is not extrapolated (`t_set = t`): `u` is `τ` (N m) in
+//! mode 0 and `[τ, v_ref, a_ref]` in mode 1, where `a_ref` is the PI feed-forward.
+
+use crate::outputs::{flat, N_OUT};
+use crate::params::PyParams;
+use c3p_generated::N_CASTERS as N;
+use c3p_model::tangent::{Direction, Linearization, N_INPUTS};
+use c3p_model::{derivative, Inputs, ModelParams, NS};
+use numpy::ndarray::{ArrayD, IxDyn};
+use numpy::{IntoPyArray, PyArrayDyn, PyReadonlyArrayDyn};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+/// Number of inputs `u` of a mode: the torques, or torques and reference.
+fn n_u(mode: i32) -> usize {
+    if mode == 1 {
+        N_INPUTS
+    } else {
+        N
+    }
+}
+
+/// The parameters with the mode of the call.
+fn params(p: &PyParams, mode: Option<i32>) -> PyResult<ModelParams> {
+    let mut mp = p.mp;
+    if let Some(m) = mode {
+        if m != 0 && m != 1 {
+            return Err(PyValueError::new_err(format!("mode = {m} must be 0 (torque input) or 1 (velocity loop)")));
+        }
+        mp.mode = m;
+    }
+    mp.refresh();
+    Ok(mp)
+}
+
+/// The points of a call: the leading (batch) shape and per point the state and the inputs.
+struct Batch {
+    lead: Vec<usize>,
+    points: Vec<([f64; NS], Inputs)>,
+}
+
+fn shape(s: &[usize]) -> String {
+    format!("({})", s.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", "))
+}
+
+/// `x` `(..., NS)` and `u` `(..., n_u)` as points; equal leading shapes, or one of them a
+/// single point (1-D), which is then used for every point of the other.
+fn batch(x: &PyReadonlyArrayDyn<'_, f64>, u: &PyReadonlyArrayDyn<'_, f64>, mode: i32) -> PyResult<Batch> {
+    let (x, u) = (x.as_array(), u.as_array());
+    let nu = n_u(mode);
+    if x.ndim() == 0 || x.shape()[x.ndim() - 1] != NS {
+        return Err(PyValueError::new_err(format!(
+            "x must have shape (..., {NS}) (the states of C3P.fmu in Model Exchange order), got {}",
+            shape(x.shape())
+        )));
+    }
+    if u.ndim() == 0 || u.shape()[u.ndim() - 1] != nu {
+        let what = if mode == 1 { "[tau, v_ref, a_ref] in mode 1" } else { "the torques tau in mode 0" };
+        return Err(PyValueError::new_err(format!("u must have shape (..., {nu}) ({what}), got {}", shape(u.shape()))));
+    }
+    let (lx, lu) = (&x.shape()[..x.ndim() - 1], &u.shape()[..u.ndim() - 1]);
+    let lead = if lx == lu || lu.is_empty() {
+        lx.to_vec()
+    } else if lx.is_empty() {
+        lu.to_vec()
+    } else {
+        return Err(PyValueError::new_err(format!(
+            "x has the batch shape {} and u {}: they must be equal, or one of them a single point",
+            shape(lx),
+            shape(lu)
+        )));
+    };
+    let xs: Vec<f64> = x.iter().copied().collect();
+    let us: Vec<f64> = u.iter().copied().collect();
+    if let Some(k) = xs.iter().chain(&us).position(|v| !v.is_finite()) {
+        let which = if k < xs.len() { "x" } else { "u" };
+        return Err(PyValueError::new_err(format!("{which} holds a non-finite value (NaN or inf)")));
+    }
+    let n: usize = lead.iter().product();
+    let (nx_pts, nu_pts) = (xs.len() / NS, us.len() / nu);
+    let points = (0..n)
+        .map(|k| {
+            let xk = &xs[(k % nx_pts) * NS..][..NS];
+            let uk = &us[(k % nu_pts) * nu..][..nu];
+            let mut y = [0.0; NS];
+            y.copy_from_slice(xk);
+            let mut inp = Inputs::new(0.0);
+            inp.tau.copy_from_slice(&uk[..N]);
+            if nu == N_INPUTS {
+                inp.v_ref.copy_from_slice(&uk[N..N + 3]);
+                inp.a_ref.copy_from_slice(&uk[N + 3..N + 6]);
+            }
+            (y, inp)
+        })
+        .collect();
+    Ok(Batch { lead, points })
+}
+
+/// An array of `lead + tail` from the row-major `data`.
+fn array<'py>(py: Python<'py>, lead: &[usize], tail: &[usize], data: Vec<f64>) -> Bound<'py, PyArrayDyn<f64>> {
+    let dims: Vec<usize> = lead.iter().chain(tail).copied().collect();
+    ArrayD::from_shape_vec(IxDyn(&dims), data).expect("shape of the batch").into_pyarray(py)
+}
+
+/// `ẏ = f(x, u)` per point.
+pub fn rhs<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArrayDyn<'py, f64>,
+    u: PyReadonlyArrayDyn<'py, f64>,
+    p: &PyParams,
+    mode: Option<i32>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let mp = params(p, mode)?;
+    let b = batch(&x, &u, mp.mode)?;
+    let data = py.detach(|| b.points.iter().flat_map(|(y, inp)| derivative(&mp, inp, 0.0, y)).collect());
+    Ok(array(py, &b.lead, &[NS], data))
+}
+
+/// `[∂ẏ/∂x | ∂ẏ/∂u]` per point: `(..., NS, NS + n_u)`.
+pub fn jacobian<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArrayDyn<'py, f64>,
+    u: PyReadonlyArrayDyn<'py, f64>,
+    p: &PyParams,
+    mode: Option<i32>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let mp = params(p, mode)?;
+    let b = batch(&x, &u, mp.mode)?;
+    let nu = n_u(mp.mode);
+    let data = py.detach(|| {
+        let mut data = Vec::with_capacity(b.points.len() * NS * (NS + nu));
+        for (y, inp) in &b.points {
+            let (a, bu) = Linearization::at(&mp, inp, 0.0, y).state_jacobian();
+            for i in 0..NS {
+                data.extend_from_slice(&a[i]);
+                data.extend_from_slice(&bu[i][..nu]);
+            }
+        }
+        data
+    });
+    Ok(array(py, &b.lead, &[NS, NS + nu], data))
+}
+
+/// The four matrices of the linearization, each row-major over the batch.
+type Abcd = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
+
+/// `A = ∂ẏ/∂x`, `B = ∂ẏ/∂u`, `C = ∂o/∂x`, `D = ∂o/∂u` per point (`o`: the outputs in the order
+/// of `output_names()`).
+pub fn linearize<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArrayDyn<'py, f64>,
+    u: PyReadonlyArrayDyn<'py, f64>,
+    p: &PyParams,
+    mode: Option<i32>,
+) -> PyResult<[Bound<'py, PyArrayDyn<f64>>; 4]> {
+    let mp = params(p, mode)?;
+    let b = batch(&x, &u, mp.mode)?;
+    let nu = n_u(mp.mode);
+    let (a, bm, c, d): Abcd = py.detach(|| {
+        let m = b.points.len();
+        let (mut av, mut bv) = (Vec::with_capacity(m * NS * NS), Vec::with_capacity(m * NS * nu));
+        let (mut cv, mut dv) = (vec![0.0; m * N_OUT * NS], vec![0.0; m * N_OUT * nu]);
+        for (k, (y, inp)) in b.points.iter().enumerate() {
+            let lin = Linearization::at(&mp, inp, 0.0, y);
+            let (ja, jb) = lin.state_jacobian();
+            for i in 0..NS {
+                av.extend_from_slice(&ja[i]);
+                bv.extend_from_slice(&jb[i][..nu]);
+            }
+            // One direction per column: the outputs' tangents.
+            for j in 0..NS + nu {
+                let mut dir = Direction::default();
+                match j {
+                    j if j < NS => dir.y[j] = 1.0,
+                    j if j < NS + N => dir.tau[j - NS] = 1.0,
+                    j if j < NS + N + 3 => dir.v_ref[j - NS - N] = 1.0,
+                    j => dir.a_ref[j - NS - N - 3] = 1.0,
+                }
+                let col = flat(&lin.along(&dir).outputs);
+                for (r, v) in col.into_iter().enumerate() {
+                    if j < NS {
+                        cv[(k * N_OUT + r) * NS + j] = v;
+                    } else {
+                        dv[(k * N_OUT + r) * nu + j - NS] = v;
+                    }
+                }
+            }
+        }
+        (av, bv, cv, dv)
+    });
+    let lead = &b.lead;
+    Ok([array(py, lead, &[NS, NS], a), array(py, lead, &[NS, nu], bm), array(py, lead, &[N_OUT, NS], c), array(py, lead, &[N_OUT, nu], d)])
+}
