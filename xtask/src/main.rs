@@ -10,11 +10,14 @@
 //!   (`--packages`: print the Debian packages they need).
 //! * `cargo xtask casters` — only the N-caster stage of `cargo xtask test` (`casters.rs`): the
 //!   4- and 6-caster FMUs from `bench/robots/`, built in a variant workspace and tested.
+//! * `cargo xtask wheel` — the Python package `c3p` (crate `python/`) built by maturin (from
+//!   PyPI, into `target/wheel-venv`) into `target/wheels/c3p-*.whl` (`wheel.rs`).
 //! * `cargo xtask lint` — `cargo fmt --check`, `cargo doc --workspace --no-deps` and `cargo
 //!   clippy --workspace --all-targets`, warnings denied.
 //! * `cargo xtask test`  — cargo test --workspace, regen --check, lint, set up `tests/.venv` from
 //!   `tests/requirements.txt` (and `examples/requirements.txt`), build and validate the FMU, run
-//!   the Python suite, regenerate, build and test a 4- and a 6-caster FMU (`casters.rs`); with
+//!   the Python suite, build the `c3p` wheel, install it and run `python/tests` (`wheel.rs`),
+//!   regenerate, build and test a 4- and a 6-caster FMU (`casters.rs`); with
 //!   the cross tools installed (`platforms::PLATFORM_PACKAGES`) the FMU has all three platforms
 //!   and the platform stage runs win64 under wine, aarch64 under qemu.
 
@@ -27,6 +30,7 @@ mod regen;
 mod schema;
 mod setup;
 mod variant;
+mod wheel;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
@@ -265,6 +269,9 @@ fn task_test() -> Result<(), String> {
     let pytest = ["-m", "pytest", "tests", "-q", "--ignore=tests/test_n_casters.py"];
     run(Command::new(&py).current_dir(&root).args(pytest).env("C3P_FMU", &fmu))?;
 
+    // The Python package: wheel built (maturin), installed into tests/.venv, tested (wheel.rs).
+    wheel::test_stage(&root, &py, &fmu)?;
+
     // bench/robots/c4p.toml and c6p.toml regenerated, built and run as FMUs (casters.rs).
     casters::test_stage(&root, &py)?;
 
@@ -319,7 +326,7 @@ fn task_casters() -> Result<(), String> {
 }
 
 fn usage() -> String {
-    "usage: cargo xtask <fmu [--all-platforms] | regen [--check] [--robot FILE] | test | lint | platforms [--packages] | bench [--smoke] | casters>".into()
+    "usage: cargo xtask <fmu [--all-platforms] | regen [--check] [--robot FILE] | test | lint | platforms [--packages] | bench [--smoke] | casters | wheel>".into()
 }
 
 fn main() -> ExitCode {
@@ -336,6 +343,7 @@ fn main() -> ExitCode {
         Some("platforms") => task_fmu(true).and_then(|(_, b)| platforms::test_stage(&workspace_root(), &b)),
         Some("bench") => task_bench(&args[1..]),
         Some("casters") => task_casters(),
+        Some("wheel") => wheel::build(&workspace_root()).map(|_| ()),
         _ => Err(usage()),
     };
     match result {
