@@ -1,7 +1,7 @@
 //! # c3p-python — the extension module `c3p._native` of the Python package `c3p`
 //!
 //! The C3P model runtime of C3P.fmu ([`c3p_model`]) for numpy: runs on a communication grid
-//! through [`c3p_model::simulate`] (bit for bit what the FMU's Co-Simulation computes), batches
+//! through [`c3p_model::simulate()`] (bit for bit what the FMU's Co-Simulation computes), batches
 //! of runs on native threads, and the Model Exchange right-hand side with its exact Jacobians.
 //! The GIL is released while Rust runs. The public API and its documentation are in
 //! `python/c3p/__init__.py` (normative: `python-api.md` of the specs); this module is its
@@ -84,9 +84,9 @@ fn simulate_many<'py>(
     };
     let mut specs = Vec::with_capacity(params.len());
     for (i, p) in params.iter().enumerate() {
-        let p = p.cast::<PyParams>().map_err(|_| {
-            PyValueError::new_err(format!("params[{i}] is not a c3p.Params but {}", p.get_type()))
-        })?;
+        let p = p
+            .cast::<PyParams>()
+            .map_err(|_| PyValueError::new_err(format!("params[{i}] is not a c3p.Params but {}", p.get_type())))?;
         specs.push(Spec::new(p.get(), &opt).map_err(|e| PyValueError::new_err(format!("run {i}: {}", e.value(py))))?);
     }
     let threads = match threads {
@@ -158,9 +158,7 @@ fn input_names(mode: i32) -> Vec<(String, &'static str)> {
     let mut v: Vec<(String, &'static str)> = (1..=n).map(|i| (format!("tau[{i}]"), "N.m")).collect();
     if mode == 1 {
         v.extend([("v_ref[1]", "m/s"), ("v_ref[2]", "m/s"), ("v_ref[3]", "rad/s")].map(|(a, b)| (a.to_string(), b)));
-        v.extend(
-            [("a_ref[1]", "m/s2"), ("a_ref[2]", "m/s2"), ("a_ref[3]", "rad/s2")].map(|(a, b)| (a.to_string(), b)),
-        );
+        v.extend([("a_ref[1]", "m/s2"), ("a_ref[2]", "m/s2"), ("a_ref[3]", "rad/s2")].map(|(a, b)| (a.to_string(), b)));
     }
     v
 }

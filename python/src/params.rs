@@ -41,7 +41,9 @@ fn description(p: Param) -> String {
         ThetaS0(i) => format!("initial steering angle of caster {}", i + 1),
         ThetaX0(i) => format!("initial wheel angle of caster {}", i + 1),
         V0(k) => format!("initial platform velocity d{}/dt (world frame)", axis(k)),
-        EIntMax(k) => format!("anti-windup bound of the PI integrator e_int[{}] (mode 1); the default means no limit", k + 1),
+        EIntMax(k) => {
+            format!("anti-windup bound of the PI integrator e_int[{}] (mode 1); the default means no limit", k + 1)
+        }
     }
 }
 
@@ -255,10 +257,21 @@ impl PyParams {
         if self.mp.mode != def.mode {
             parts.push(format!("mode={}", self.mp.mode));
         }
-        for p in Param::all().filter(|p| p.get(&self.mp).to_bits() != p.get(&def).to_bits()) {
+        let changed = |p: &Param| p.get(&self.mp).to_bits() != p.get(&def).to_bits();
+        let mut groups_done = Vec::new();
+        for p in Param::all().filter(changed) {
             let name = p.name();
-            let v = num(p.get(&self.mp));
-            parts.push(if name.contains('[') { format!("**{{{name:?}: {v}}}") } else { format!("{name}={v}") });
+            match name.split_once('[') {
+                // a group as one sequence, as it is given
+                Some((base, _)) => {
+                    if !groups_done.contains(&base.to_string()) {
+                        let values: Vec<String> = group(base).iter().map(|q| num(q.get(&self.mp))).collect();
+                        parts.push(format!("{base}=[{}]", values.join(", ")));
+                        groups_done.push(base.to_string());
+                    }
+                }
+                None => parts.push(format!("{name}={}", num(p.get(&self.mp)))),
+            }
         }
         if self.mp.max_internal_steps != def.max_internal_steps {
             parts.push(format!("max_internal_steps={}", self.mp.max_internal_steps));

@@ -90,7 +90,9 @@ fn reference(v: &Bound<'_, PyAny>) -> PyResult<InputSet> {
         match k.extract::<String>().as_deref() {
             Ok("v_ref") => set.v_ref = Some(reals::<3>("reference[\"v_ref\"]", "m/s, m/s, rad/s", &x)?),
             Ok("a_ref") => set.a_ref = Some(reals::<3>("reference[\"a_ref\"]", "m/s2, m/s2, rad/s2", &x)?),
-            _ => return Err(PyValueError::new_err(format!("reference takes the keys \"v_ref\" and \"a_ref\", not {k}"))),
+            _ => {
+                return Err(PyValueError::new_err(format!("reference takes the keys \"v_ref\" and \"a_ref\", not {k}")))
+            }
         }
     }
     Ok(set)
@@ -102,9 +104,7 @@ impl Spec {
         let mut mp = params.mp;
         if let Some(m) = opt.mode {
             if m != 0 && m != 1 {
-                return Err(PyValueError::new_err(format!(
-                    "mode = {m} must be 0 (torque input) or 1 (velocity loop)"
-                )));
+                return Err(PyValueError::new_err(format!("mode = {m} must be 0 (torque input) or 1 (velocity loop)")));
             }
             mp.mode = m;
         }
@@ -150,7 +150,9 @@ impl Failure {
     fn reason(&self, py: Python<'_>) -> String {
         match self {
             Failure::Sim(e) => e.to_string(),
-            Failure::Callback(e) => format!("the input function raised {}", e.value(py).repr().map(|r| r.to_string()).unwrap_or_default()),
+            Failure::Callback(e) => {
+                format!("the input function raised {}", e.value(py).repr().map(|r| r.to_string()).unwrap_or_default())
+            }
             Failure::Panic(m) => format!("internal error (a panic in the runtime): {m}"),
         }
     }
@@ -187,9 +189,8 @@ pub fn execute(spec: &Spec) -> Result<Trajectory, Failure> {
         }
         Drive::Torque(f) | Drive::Reference(f) => {
             let torque = matches!(drive, Drive::Torque(_));
-            let names: Vec<Py<PyString>> = Python::attach(|py| {
-                names_and_units().iter().map(|(n, _)| PyString::intern(py, n).unbind()).collect()
-            });
+            let names: Vec<Py<PyString>> =
+                Python::attach(|py| names_and_units().iter().map(|(n, _)| PyString::intern(py, n).unbind()).collect());
             simulate(mp, grid, |t, o| {
                 if failed.is_some() {
                     return POISON;
@@ -299,7 +300,11 @@ pub fn run_many<'py>(
                 loop {
                     let k = done.load(Ordering::Acquire);
                     let mut err = std::io::stderr().lock();
-                    let _ = write!(err, "\rc3p.simulate_many: {k}/{n} runs, {threads} threads, {:.1} s", t0.elapsed().as_secs_f64());
+                    let _ = write!(
+                        err,
+                        "\rc3p.simulate_many: {k}/{n} runs, {threads} threads, {:.1} s",
+                        t0.elapsed().as_secs_f64()
+                    );
                     if k == n {
                         let _ = writeln!(err);
                         break;

@@ -193,5 +193,10 @@ pub fn linearize<'py>(
         (av, bv, cv, dv)
     });
     let lead = &b.lead;
-    Ok([array(py, lead, &[NS, NS], a), array(py, lead, &[NS, nu], bm), array(py, lead, &[N_OUT, NS], c), array(py, lead, &[N_OUT, nu], d)])
+    Ok([
+        array(py, lead, &[NS, NS], a),
+        array(py, lead, &[NS, nu], bm),
+        array(py, lead, &[N_OUT, NS], c),
+        array(py, lead, &[N_OUT, nu], d),
+    ])
 }
