@@ -11,7 +11,8 @@
 //! * `cargo xtask casters` — only the N-caster stage of `cargo xtask test` (`casters.rs`): the
 //!   4- and 6-caster FMUs from `bench/robots/`, built in a variant workspace and tested.
 //! * `cargo xtask wheel` — the Python package `c3p` (crate `python/`) built by maturin (from
-//!   PyPI, into `target/wheel-venv`) into `target/wheels/c3p-*.whl` (`wheel.rs`).
+//!   PyPI, into `target/wheel-venv`) into `target/wheels/c3p-*.whl` (`wheel.rs`); `--test`: only
+//!   the package stage of `cargo xtask test` (needs `tests/.venv` and the built FMU).
 //! * `cargo xtask lint` — `cargo fmt --check`, `cargo doc --workspace --no-deps` and `cargo
 //!   clippy --workspace --all-targets`, warnings denied.
 //! * `cargo xtask test`  — cargo test --workspace, regen --check, lint, set up `tests/.venv` from
@@ -326,7 +327,7 @@ fn task_casters() -> Result<(), String> {
 }
 
 fn usage() -> String {
-    "usage: cargo xtask <fmu [--all-platforms] | regen [--check] [--robot FILE] | test | lint | platforms [--packages] | bench [--smoke] | casters | wheel>".into()
+    "usage: cargo xtask <fmu [--all-platforms] | regen [--check] [--robot FILE] | test | lint | platforms [--packages] | bench [--smoke] | casters | wheel [--test]>".into()
 }
 
 fn main() -> ExitCode {
@@ -343,6 +344,7 @@ fn main() -> ExitCode {
         Some("platforms") => task_fmu(true).and_then(|(_, b)| platforms::test_stage(&workspace_root(), &b)),
         Some("bench") => task_bench(&args[1..]),
         Some("casters") => task_casters(),
+        Some("wheel") if args.get(1).map(String::as_str) == Some("--test") => wheel::task_test(&workspace_root()),
         Some("wheel") => wheel::build(&workspace_root()).map(|_| ()),
         _ => Err(usage()),
     };

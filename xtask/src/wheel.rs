@@ -75,3 +75,19 @@ pub fn test_stage(root: &Path, py: &Path, fmu: &Path) -> Result<(), String> {
     stage("python -m pytest python/tests -q (the c3p package against C3P.fmu)");
     run(Command::new(py).current_dir(root).args(["-m", "pytest", "python/tests", "-q"]).env("C3P_FMU", fmu))
 }
+
+/// `cargo xtask wheel --test`: only [`test_stage`], on `tests/.venv` and the FMU of `cargo xtask
+/// fmu` (or `$C3P_FMU`).
+pub fn task_test(root: &Path) -> Result<(), String> {
+    let py = root.join("tests/.venv/bin/python");
+    if !py.exists() {
+        return Err(format!("{} missing: `cargo xtask test` makes it", py.display()));
+    }
+    let fmu = std::env::var_os("C3P_FMU").map(PathBuf::from).unwrap_or_else(|| root.join("target/fmu/C3P.fmu"));
+    if !fmu.is_file() {
+        return Err(format!("{} missing: build it with `cargo xtask fmu` (or set $C3P_FMU)", fmu.display()));
+    }
+    test_stage(root, &py, &fmu)?;
+    crate::progress::summary("cargo xtask wheel --test: the c3p package passes");
+    Ok(())
+}
