@@ -4,12 +4,16 @@
 The base case is the paper's Fig. 9 (step v_ref = (0.5, 0.5, 0), PI velocity loop), started
 near its unstable (leading) equilibrium: theta_s0 = (135, 135 + delta, 135 - delta) deg.  The
 smaller delta, the longer the casters sit on the unstable equilibrium before they flip; the
-parameter changes how violently they flip.  Every grid point is one FMU run in a Dask task.
+parameter changes how violently they flip.  Every grid point is one run in a Dask task: of
+C3P.fmu through fmpy (--engine fmu, the default), or of the same runtime natively through the
+Python package c3p (--engine native: `cargo xtask wheel`, pip install target/wheels/c3p-*.whl;
+the same results bit for bit, without FMI calls per step; no FMU needed).
 
     python examples/parameter_sweep.py                           # K_p x delta, LocalCluster(2)
     python examples/parameter_sweep.py --param e_l --values 0,0.25,0.5,0.75,1
     python examples/parameter_sweep.py --scheduler tcp://host:8786   # a running cluster
     python examples/parameter_sweep.py --smoke                   # 2 x 2 grid, threads (CI)
+    python examples/parameter_sweep.py --engine native           # the runs through c3p, no FMU
 
 --param K_p also sets K_i = K_p²/4 (critically damped PI for an ideal inverse, as the
 defaults 4/4).  Any other FMU parameter name (e_l, m_w, m_l, lambda2, d, ...) is set as is.
@@ -34,9 +38,11 @@ DEFAULT_VALUES = {"K_p": [1.0, 2.0, 4.0, 8.0], "e_l": [0.0, 0.25, 0.5, 0.75, 1.0
 DEFAULT_DELTAS = [0.01, 0.1, 0.5, 2.0, 10.0]   # deg
 
 
-def run_point(fmu_path: str, param: str, value: float, delta_deg: float, t_end: float) -> dict:
+def run_point(fmu_path: str, param: str, value: float, delta_deg: float, t_end: float,
+              engine: str = "fmu") -> dict:
     """One grid point, executed on a Dask worker.  Imports inside so the task is self-contained
-    (the worker only needs examples/ on its path: see --scheduler in the README)."""
+    (the worker only needs examples/ on its path, and c3p installed for --engine native: see
+    --scheduler in the README)."""
     import c3p_fmu as c
 
     t0 = time.perf_counter()
@@ -49,9 +55,8 @@ def run_point(fmu_path: str, param: str, value: float, delta_deg: float, t_end: 
     sc = base.with_(id=f"{param}={value:g},delta={delta_deg:g}",
                     theta_s0_deg=(135.0, 135.0 + delta_deg, 135.0 - delta_deg),
                     k_p=kp, k_i=ki, params=extra)
-    fmu = _cached_fmu(fmu_path)
     try:
-        res = fmu.run(sc, t_end=t_end)
+        res = native_run(sc, t_end) if engine == "native" else _cached_fmu(fmu_path).run(sc, t_end=t_end)
         s = c.summary(sc, res)
         err = ""
     except Exception as e:  # a discard/refusal of the FMU is a result, not a crash of the sweep
@@ -67,6 +72,21 @@ def run_point(fmu_path: str, param: str, value: float, delta_deg: float, t_end: 
             "v_err_final": s["v_err_final"], "det_J_inx_final": s["det_final"],
         })
     return row
+
+
+def native_run(sc, t_end: float, dt: float = 0.005, rel_tol: float = 1e-10, abs_tol: float = 1e-12):
+    """`sc` through c3p.simulate, as C3PFmu.run drives C3P.fmu: the same grid, tolerances and
+    segment inputs (each set once at its start), so the same outputs."""
+    import math
+
+    import c3p
+
+    p = c3p.Params(mode=1, K_p=sc.k_p, K_i=sc.k_i, rel_tol=rel_tol, abs_tol=abs_tol,
+                   theta_s_0=[math.radians(a) for a in sc.theta_s0_deg], **sc.params)
+    segs = {int(round(g.t_start / dt)): {"v_ref": list(g.v_ref), "a_ref": list(g.a_ref)}
+            for g in sc.segments}
+    reference = segs[0] if len(segs) == 1 else (lambda t: segs.get(int(round(t / dt))))
+    return c3p.simulate(p, t_end, reference=reference, output_interval=dt)
 
 
 _FMUS: dict = {}
@@ -135,6 +155,8 @@ def main(argv=None) -> int:
     ap.add_argument("--threads", action="store_true",
                     help="LocalCluster with processes=False (one process, worker threads)")
     ap.add_argument("--smoke", action="store_true", help="CI mode: 2 x 2 grid, 3 s, 1 threaded worker")
+    ap.add_argument("--engine", choices=("fmu", "native"), default="fmu",
+                    help="fmu: C3P.fmu through fmpy (default); native: the Python package c3p")
     args = ap.parse_args(argv)
 
     values = args.values or DEFAULT_VALUES.get(args.param)
@@ -146,7 +168,14 @@ def main(argv=None) -> int:
         values, deltas, t_end = values[:1] + values[-1:], [0.5, 10.0], min(t_end, 3.0)
         args.threads, args.workers = True, 1
     fmu_path = str(pathlib.Path(args.fmu).resolve())
-    if not pathlib.Path(fmu_path).is_file():
+    if args.engine == "native":
+        try:
+            import c3p  # noqa: F401  (the workers need it too)
+        except ImportError:
+            print("error: --engine native needs the c3p package: `cargo xtask wheel`, then "
+                  "pip install target/wheels/c3p-*.whl", file=sys.stderr)
+            return 2
+    elif not pathlib.Path(fmu_path).is_file():
         print(f"error: {fmu_path} not found; build it with `cargo xtask fmu` or pass --fmu", file=sys.stderr)
         return 2
     out = pathlib.Path(args.out)
@@ -168,10 +197,10 @@ def main(argv=None) -> int:
 
     t0 = time.perf_counter()
     grid = [(v, dl) for v in values for dl in deltas]
-    futures = [client.submit(run_point, fmu_path, args.param, v, dl, t_end, pure=False)
+    futures = [client.submit(run_point, fmu_path, args.param, v, dl, t_end, args.engine, pure=False)
                for v, dl in grid]
     rows = []
-    for fut in tqdm(as_completed(futures), total=len(futures), desc=f"sweep {args.param}", unit="run"):
+    for fut in tqdm(as_completed(futures), total=len(futures), desc=f"sweep {args.param} ({args.engine})", unit="run"):
         rows.append(fut.result())
     wall = time.perf_counter() - t0
     client.close()
