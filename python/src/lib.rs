@@ -133,6 +133,20 @@ fn linearize<'py>(
     tangent::linearize(py, x, u, params.get(), mode)
 }
 
+/// Seconds per state of the bare runtime right-hand side over the points (for the bench).
+#[pyfunction]
+#[pyo3(signature = (x, u, params, mode=None, repeats=5))]
+fn _bare_rhs_seconds<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArrayDyn<'py, f64>,
+    u: PyReadonlyArrayDyn<'py, f64>,
+    params: &Bound<'py, PyParams>,
+    mode: Option<i32>,
+    repeats: usize,
+) -> PyResult<f64> {
+    tangent::bare_rhs_seconds(py, x, u, params.get(), mode, repeats)
+}
+
 /// `[(name, unit)]` of the outputs, in the order of the rows of `simulate`'s data.
 #[pyfunction]
 fn output_names() -> Vec<(String, &'static str)> {
@@ -174,6 +188,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(rhs, m)?)?;
     m.add_function(wrap_pyfunction!(jacobian, m)?)?;
     m.add_function(wrap_pyfunction!(linearize, m)?)?;
+    m.add_function(wrap_pyfunction!(_bare_rhs_seconds, m)?)?;
     m.add_function(wrap_pyfunction!(output_names, m)?)?;
     m.add_function(wrap_pyfunction!(state_names, m)?)?;
     m.add_function(wrap_pyfunction!(input_names, m)?)?;

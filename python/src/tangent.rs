@@ -120,6 +120,32 @@ pub fn rhs<'py>(
     Ok(array(py, &b.lead, &[NS], data))
 }
 
+/// The bench's reference: seconds per state of the bare runtime `derivative` over the points
+/// (already in Rust arrays: no numpy, no copies), the best of `repeats` passes.
+pub fn bare_rhs_seconds(
+    py: Python<'_>,
+    x: PyReadonlyArrayDyn<'_, f64>,
+    u: PyReadonlyArrayDyn<'_, f64>,
+    p: &PyParams,
+    mode: Option<i32>,
+    repeats: usize,
+) -> PyResult<f64> {
+    let mp = params(p, mode)?;
+    let b = batch(&x, &u, mp.mode)?;
+    let n = b.points.len().max(1) as f64;
+    Ok(py.detach(|| {
+        let mut best = f64::INFINITY;
+        for _ in 0..repeats.max(1) {
+            let t0 = std::time::Instant::now();
+            for (y, inp) in &b.points {
+                std::hint::black_box(derivative(&mp, std::hint::black_box(inp), 0.0, std::hint::black_box(y)));
+            }
+            best = best.min(t0.elapsed().as_secs_f64() / n);
+        }
+        best
+    }))
+}
+
 /// `[∂ẏ/∂x | ∂ẏ/∂u]` per point: `(..., NS, NS + n_u)`.
 pub fn jacobian<'py>(
     py: Python<'py>,

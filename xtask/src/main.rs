@@ -304,11 +304,32 @@ fn task_lint() -> Result<(), String> {
     run(Command::new(cargo()).current_dir(&root).args(clippy))
 }
 
-/// `cargo xtask bench [--smoke]`: the c3p-bench binary (table + target/bench/summary.json).
+/// `cargo xtask bench [--smoke]`: the c3p-bench binary (table + target/bench/summary.json), then
+/// the Python package's figures (`bench/c3p_package.py` -> target/bench/c3p_package.json) when
+/// tests/.venv has the c3p wheel and fmpy and the FMU is built (`cargo xtask wheel --test`).
 fn task_bench(args: &[String]) -> Result<(), String> {
     let root = workspace_root();
     stage(&format!("cargo run --release -p c3p-bench -- {}", args.join(" ")));
-    run(Command::new(cargo()).current_dir(&root).args(["run", "--release", "-p", "c3p-bench", "--"]).args(args))
+    run(Command::new(cargo()).current_dir(&root).args(["run", "--release", "-p", "c3p-bench", "--"]).args(args))?;
+    let py = root.join("tests/.venv/bin/python");
+    let fmu = root.join("target/fmu/C3P.fmu");
+    let has_package = Command::new(&py)
+        .args(["-c", "import c3p, fmpy"])
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !(has_package && fmu.is_file()) {
+        println!("    the c3p package's figures skipped: tests/.venv has no c3p wheel and fmpy, or no target/fmu/C3P.fmu (`cargo xtask wheel --test` sets both up)");
+        return Ok(());
+    }
+    stage("python bench/c3p_package.py: the c3p package against fmpy and the bare runtime");
+    let mut cmd = Command::new(&py);
+    cmd.current_dir(&root).arg("bench/c3p_package.py").arg("--fmu").arg(&fmu);
+    cmd.arg("--json").arg(root.join("target/bench/c3p_package.json"));
+    if args.iter().any(|a| a == "--smoke") {
+        cmd.arg("--smoke");
+    }
+    run(&mut cmd)
 }
 
 /// `cargo xtask casters`: only the N-caster stage of `cargo xtask test` (needs `tests/.venv`).
