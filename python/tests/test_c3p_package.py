@@ -243,6 +243,32 @@ def test_simulate_many_takes_initial_states_per_run():
         c3p.simulate_many(ps, 0.1, initial=[{}, {"theta_s_0": [1.0]}, {}], progress=False)
 
 
+def test_the_gil_is_released_while_runs_go_on():
+    """Python in the main thread goes on while another thread is inside simulate_many (with the
+    GIL held, the main thread could not run a single bytecode until the call returned)."""
+    import threading
+    import time
+
+    ps = sweep() * 4
+    span = {}
+
+    def runs():
+        span["start"] = time.perf_counter()
+        c3p.simulate_many(ps, 4.0, threads=1, progress=False, reference={"v_ref": [0.5, 0.5, 0.0]})
+        span["end"] = time.perf_counter()
+
+    th = threading.Thread(target=runs)
+    ticks = []
+    th.start()
+    while th.is_alive():
+        ticks.append(time.perf_counter())
+        time.sleep(0.001)
+    th.join()
+    inside = [t for t in ticks if span["start"] + 0.01 < t < span["end"] - 0.01]
+    assert span["end"] - span["start"] > 0.05
+    assert len(inside) >= 5, f"{len(inside)} main-thread ticks during {span['end'] - span['start']:.3f} s of runs"
+
+
 # ------------------------------------------------------------------ Params and bad input
 def test_params_cover_every_fmu_parameter_by_name_with_defaults(fmu):
     d = c3p.Params().as_dict()
