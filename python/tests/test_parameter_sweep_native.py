@@ -7,14 +7,13 @@ from __future__ import annotations
 
 import csv
 import importlib.util
+import pathlib
 import subprocess
 import sys
 
 import pytest
 
-from conftest import REPO_ROOT
-
-SWEEP = REPO_ROOT / "examples" / "parameter_sweep.py"
+SWEEP = pathlib.Path(__file__).resolve().parents[2] / "examples" / "parameter_sweep.py"
 
 
 def sweep(engine, fmu_path, out):
