@@ -37,32 +37,65 @@ fn params(p: &PyParams, mode: Option<i32>) -> PyResult<ModelParams> {
     Ok(mp)
 }
 
-/// The points of a call: the leading (batch) shape and per point the state and the inputs.
+/// The points of a call: the leading (batch) shape and the states and inputs, row-major;
+/// [`Batch::point`] reads one.
 struct Batch {
     lead: Vec<usize>,
-    points: Vec<([f64; NS], Inputs)>,
+    xs: Vec<f64>,
+    us: Vec<f64>,
+    nu: usize,
+    n: usize,
+}
+
+impl Batch {
+    /// Point `k`: its state and inputs (a single `x` or `u` serves every point).
+    fn point(&self, k: usize) -> ([f64; NS], Inputs) {
+        let (nx_pts, nu_pts) = (self.xs.len() / NS, self.us.len() / self.nu);
+        let mut y = [0.0; NS];
+        y.copy_from_slice(&self.xs[(k % nx_pts) * NS..][..NS]);
+        let uk = &self.us[(k % nu_pts) * self.nu..][..self.nu];
+        let mut inp = Inputs::new(0.0);
+        inp.tau.copy_from_slice(&uk[..N]);
+        if self.nu == N_INPUTS {
+            inp.v_ref.copy_from_slice(&uk[N..N + 3]);
+            inp.a_ref.copy_from_slice(&uk[N + 3..N + 6]);
+        }
+        (y, inp)
+    }
 }
 
 fn shape(s: &[usize]) -> String {
     format!("({})", s.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", "))
 }
 
+/// The values of `a` in row-major order, copied: the GIL is released while they are read, and
+/// Python code in another thread may write into the array meanwhile.
+fn values(a: &PyReadonlyArrayDyn<'_, f64>) -> Vec<f64> {
+    match a.as_slice() {
+        Ok(s) => s.to_vec(),
+        Err(_) => a.as_array().iter().copied().collect(),
+    }
+}
+
 /// `x` `(..., NS)` and `u` `(..., n_u)` as points; equal leading shapes, or one of them a
 /// single point (1-D), which is then used for every point of the other.
 fn batch(x: &PyReadonlyArrayDyn<'_, f64>, u: &PyReadonlyArrayDyn<'_, f64>, mode: i32) -> PyResult<Batch> {
-    let (x, u) = (x.as_array(), u.as_array());
+    let (xv, uv) = (x.as_array(), u.as_array());
     let nu = n_u(mode);
-    if x.ndim() == 0 || x.shape()[x.ndim() - 1] != NS {
+    if xv.ndim() == 0 || xv.shape()[xv.ndim() - 1] != NS {
         return Err(PyValueError::new_err(format!(
             "x must have shape (..., {NS}) (the states of C3P.fmu in Model Exchange order), got {}",
-            shape(x.shape())
+            shape(xv.shape())
         )));
     }
-    if u.ndim() == 0 || u.shape()[u.ndim() - 1] != nu {
+    if uv.ndim() == 0 || uv.shape()[uv.ndim() - 1] != nu {
         let what = if mode == 1 { "[tau, v_ref, a_ref] in mode 1" } else { "the torques tau in mode 0" };
-        return Err(PyValueError::new_err(format!("u must have shape (..., {nu}) ({what}), got {}", shape(u.shape()))));
+        return Err(PyValueError::new_err(format!(
+            "u must have shape (..., {nu}) ({what}), got {}",
+            shape(uv.shape())
+        )));
     }
-    let (lx, lu) = (&x.shape()[..x.ndim() - 1], &u.shape()[..u.ndim() - 1]);
+    let (lx, lu) = (&xv.shape()[..xv.ndim() - 1], &uv.shape()[..uv.ndim() - 1]);
     let lead = if lx == lu || lu.is_empty() {
         lx.to_vec()
     } else if lx.is_empty() {
@@ -74,30 +107,14 @@ fn batch(x: &PyReadonlyArrayDyn<'_, f64>, u: &PyReadonlyArrayDyn<'_, f64>, mode:
             shape(lu)
         )));
     };
-    let xs: Vec<f64> = x.iter().copied().collect();
-    let us: Vec<f64> = u.iter().copied().collect();
-    if let Some(k) = xs.iter().chain(&us).position(|v| !v.is_finite()) {
-        let which = if k < xs.len() { "x" } else { "u" };
-        return Err(PyValueError::new_err(format!("{which} holds a non-finite value (NaN or inf)")));
+    let (xs, us) = (values(x), values(u));
+    for (which, v) in [("x", &xs), ("u", &us)] {
+        if v.iter().any(|v| !v.is_finite()) {
+            return Err(PyValueError::new_err(format!("{which} holds a non-finite value (NaN or inf)")));
+        }
     }
-    let n: usize = lead.iter().product();
-    let (nx_pts, nu_pts) = (xs.len() / NS, us.len() / nu);
-    let points = (0..n)
-        .map(|k| {
-            let xk = &xs[(k % nx_pts) * NS..][..NS];
-            let uk = &us[(k % nu_pts) * nu..][..nu];
-            let mut y = [0.0; NS];
-            y.copy_from_slice(xk);
-            let mut inp = Inputs::new(0.0);
-            inp.tau.copy_from_slice(&uk[..N]);
-            if nu == N_INPUTS {
-                inp.v_ref.copy_from_slice(&uk[N..N + 3]);
-                inp.a_ref.copy_from_slice(&uk[N + 3..N + 6]);
-            }
-            (y, inp)
-        })
-        .collect();
-    Ok(Batch { lead, points })
+    let n = lead.iter().product();
+    Ok(Batch { lead, xs, us, nu, n })
 }
 
 /// An array of `lead + tail` from the row-major `data`.
@@ -116,7 +133,14 @@ pub fn rhs<'py>(
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let mp = params(p, mode)?;
     let b = batch(&x, &u, mp.mode)?;
-    let data = py.detach(|| b.points.iter().flat_map(|(y, inp)| derivative(&mp, inp, 0.0, y)).collect());
+    let data = py.detach(|| {
+        let mut data = Vec::with_capacity(b.n * NS);
+        for k in 0..b.n {
+            let (y, inp) = b.point(k);
+            data.extend_from_slice(&derivative(&mp, &inp, 0.0, &y));
+        }
+        data
+    });
     Ok(array(py, &b.lead, &[NS], data))
 }
 
@@ -132,12 +156,13 @@ pub fn bare_rhs_seconds(
 ) -> PyResult<f64> {
     let mp = params(p, mode)?;
     let b = batch(&x, &u, mp.mode)?;
-    let n = b.points.len().max(1) as f64;
+    let points: Vec<_> = (0..b.n).map(|k| b.point(k)).collect();
+    let n = b.n.max(1) as f64;
     Ok(py.detach(|| {
         let mut best = f64::INFINITY;
         for _ in 0..repeats.max(1) {
             let t0 = std::time::Instant::now();
-            for (y, inp) in &b.points {
+            for (y, inp) in &points {
                 std::hint::black_box(derivative(&mp, std::hint::black_box(inp), 0.0, std::hint::black_box(y)));
             }
             best = best.min(t0.elapsed().as_secs_f64() / n);
@@ -158,9 +183,10 @@ pub fn jacobian<'py>(
     let b = batch(&x, &u, mp.mode)?;
     let nu = n_u(mp.mode);
     let data = py.detach(|| {
-        let mut data = Vec::with_capacity(b.points.len() * NS * (NS + nu));
-        for (y, inp) in &b.points {
-            let (a, bu) = Linearization::at(&mp, inp, 0.0, y).state_jacobian();
+        let mut data = Vec::with_capacity(b.n * NS * (NS + nu));
+        for k in 0..b.n {
+            let (y, inp) = b.point(k);
+            let (a, bu) = Linearization::at(&mp, &inp, 0.0, &y).state_jacobian();
             for i in 0..NS {
                 data.extend_from_slice(&a[i]);
                 data.extend_from_slice(&bu[i][..nu]);
@@ -187,11 +213,12 @@ pub fn linearize<'py>(
     let b = batch(&x, &u, mp.mode)?;
     let nu = n_u(mp.mode);
     let (a, bm, c, d): Abcd = py.detach(|| {
-        let m = b.points.len();
+        let m = b.n;
         let (mut av, mut bv) = (Vec::with_capacity(m * NS * NS), Vec::with_capacity(m * NS * nu));
         let (mut cv, mut dv) = (vec![0.0; m * N_OUT * NS], vec![0.0; m * N_OUT * nu]);
-        for (k, (y, inp)) in b.points.iter().enumerate() {
-            let lin = Linearization::at(&mp, inp, 0.0, y);
+        for k in 0..m {
+            let (y, inp) = b.point(k);
+            let lin = Linearization::at(&mp, &inp, 0.0, &y);
             let (ja, jb) = lin.state_jacobian();
             for i in 0..NS {
                 av.extend_from_slice(&ja[i]);
