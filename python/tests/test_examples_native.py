@@ -1,0 +1,67 @@
+"""The examples that use the c3p package.
+
+examples/parameter_sweep.py --engine native (the runs through c3p in Dask tasks) gives the
+same table as the default engine (C3P.fmu through fmpy): the same runs, to 1e-9. Not to the
+1e-12 of test_c3p_package.py: the sweep's fmpy driver (examples/c3p_fmu.py) steps from (k-1) dt
+by dt, so the FMU's own time is a running sum that leaves the grid k dt of c3p.simulate in the
+last bits, and after 600 steps det J_inx differs by ~2e-12.
+
+examples/sensitivity_map.py: the exact Jacobians along fig9p, an unstable start (a growing
+mode while the casters lead) and none left once they trail."""
+from __future__ import annotations
+
+import csv
+import importlib.util
+import pathlib
+import subprocess
+import sys
+
+import pytest
+
+EXAMPLES = pathlib.Path(__file__).resolve().parents[2] / "examples"
+SWEEP = EXAMPLES / "parameter_sweep.py"
+
+
+def need(*mods):
+    missing = [m for m in mods if importlib.util.find_spec(m) is None]
+    if missing:
+        pytest.fail(f"python modules {missing} missing: pip install -r examples/requirements.txt", pytrace=False)
+
+
+def sweep(engine, fmu_path, out):
+    cmd = [sys.executable, str(SWEEP), "--smoke", "--engine", engine, "--fmu", fmu_path, "--out", str(out)]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, f"{' '.join(cmd)} failed:\n{p.stdout}\n{p.stderr}"
+    with open(out / "sweep_K_p.csv", newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_the_native_engine_of_the_sweep_gives_the_fmus_table(fmu, tmp_path):
+    need("dask", "distributed", "tqdm", "matplotlib")
+    native = sweep("native", fmu.path, tmp_path / "native")
+    via_fmu = sweep("fmu", fmu.path, tmp_path / "fmu")
+    assert len(native) == len(via_fmu) == 4
+    for a, b in zip(native, via_fmu):
+        assert a["error"] == "" and b["error"] == ""
+        for k in a:
+            if k in ("param", "error"):
+                assert a[k] == b[k], k
+            elif k != "wall_s":
+                x, y = float(a[k]), float(b[k])
+                assert abs(x - y) <= 1e-9 * max(1.0, abs(y)), f"{k}: native {x} != fmu {y}"
+
+
+def test_the_sensitivity_map_shows_the_unstable_start_and_the_stable_end(tmp_path):
+    need("matplotlib")
+    cmd = [sys.executable, str(EXAMPLES / "sensitivity_map.py"), "--smoke", "--out", str(tmp_path)]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, f"{' '.join(cmd)} failed:\n{p.stdout}\n{p.stderr}"
+    assert (tmp_path / "sensitivity_map.png").stat().st_size > 10_000
+    with open(tmp_path / "sensitivity_map.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 401
+    growth = [float(r["max_re_eig"]) for r in rows]
+    assert max(growth[:100]) > 1.0          # leading casters: a growing mode (1/s)
+    assert max(growth[-100:]) <= 1e-9       # trailing: none left
+    # a does not depend on X, Y or the wheel angles (cyclic states), exactly
+    assert all(float(r["max|d a/d X|"]) == 0.0 and float(r["max|d a/d theta_x[2]|"]) == 0.0 for r in rows)
