@@ -10,11 +10,15 @@
 //!   (`--packages`: print the Debian packages they need).
 //! * `cargo xtask casters` — only the N-caster stage of `cargo xtask test` (`casters.rs`): the
 //!   4- and 6-caster FMUs from `bench/robots/`, built in a variant workspace and tested.
+//! * `cargo xtask wheel` — the Python package `c3p` (crate `python/`) built by maturin (from
+//!   PyPI, into `target/wheel-venv`) into `target/wheels/c3p-*.whl` (`wheel.rs`); `--test`: only
+//!   the package stage of `cargo xtask test` (needs `tests/.venv` and the built FMU).
 //! * `cargo xtask lint` — `cargo fmt --check`, `cargo doc --workspace --no-deps` and `cargo
 //!   clippy --workspace --all-targets`, warnings denied.
 //! * `cargo xtask test`  — cargo test --workspace, regen --check, lint, set up `tests/.venv` from
 //!   `tests/requirements.txt` (and `examples/requirements.txt`), build and validate the FMU, run
-//!   the Python suite, regenerate, build and test a 4- and a 6-caster FMU (`casters.rs`); with
+//!   the Python suite, build the `c3p` wheel, install it and run `python/tests` (`wheel.rs`),
+//!   regenerate, build and test a 4- and a 6-caster FMU (`casters.rs`); with
 //!   the cross tools installed (`platforms::PLATFORM_PACKAGES`) the FMU has all three platforms
 //!   and the platform stage runs win64 under wine, aarch64 under qemu.
 
@@ -27,6 +31,7 @@ mod regen;
 mod schema;
 mod setup;
 mod variant;
+mod wheel;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
@@ -265,6 +270,9 @@ fn task_test() -> Result<(), String> {
     let pytest = ["-m", "pytest", "tests", "-q", "--ignore=tests/test_n_casters.py"];
     run(Command::new(&py).current_dir(&root).args(pytest).env("C3P_FMU", &fmu))?;
 
+    // The Python package: wheel built (maturin), installed into tests/.venv, tested (wheel.rs).
+    wheel::test_stage(&root, &py, &fmu)?;
+
     // bench/robots/c4p.toml and c6p.toml regenerated, built and run as FMUs (casters.rs).
     casters::test_stage(&root, &py)?;
 
@@ -296,11 +304,32 @@ fn task_lint() -> Result<(), String> {
     run(Command::new(cargo()).current_dir(&root).args(clippy))
 }
 
-/// `cargo xtask bench [--smoke]`: the c3p-bench binary (table + target/bench/summary.json).
+/// `cargo xtask bench [--smoke]`: the c3p-bench binary (table + target/bench/summary.json), then
+/// the Python package's figures (`bench/c3p_package.py` -> target/bench/c3p_package.json) when
+/// tests/.venv has the c3p wheel and fmpy and the FMU is built (`cargo xtask wheel --test`).
 fn task_bench(args: &[String]) -> Result<(), String> {
     let root = workspace_root();
     stage(&format!("cargo run --release -p c3p-bench -- {}", args.join(" ")));
-    run(Command::new(cargo()).current_dir(&root).args(["run", "--release", "-p", "c3p-bench", "--"]).args(args))
+    run(Command::new(cargo()).current_dir(&root).args(["run", "--release", "-p", "c3p-bench", "--"]).args(args))?;
+    let py = root.join("tests/.venv/bin/python");
+    let fmu = root.join("target/fmu/C3P.fmu");
+    let has_package = Command::new(&py)
+        .args(["-c", "import c3p, fmpy"])
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !(has_package && fmu.is_file()) {
+        println!("    the c3p package's figures skipped: tests/.venv has no c3p wheel and fmpy, or no target/fmu/C3P.fmu (`cargo xtask wheel --test` sets both up)");
+        return Ok(());
+    }
+    stage("python bench/c3p_package.py: the c3p package against fmpy and the bare runtime");
+    let mut cmd = Command::new(&py);
+    cmd.current_dir(&root).arg("bench/c3p_package.py").arg("--fmu").arg(&fmu);
+    cmd.arg("--json").arg(root.join("target/bench/c3p_package.json"));
+    if args.iter().any(|a| a == "--smoke") {
+        cmd.arg("--smoke");
+    }
+    run(&mut cmd)
 }
 
 /// `cargo xtask casters`: only the N-caster stage of `cargo xtask test` (needs `tests/.venv`).
@@ -319,7 +348,7 @@ fn task_casters() -> Result<(), String> {
 }
 
 fn usage() -> String {
-    "usage: cargo xtask <fmu [--all-platforms] | regen [--check] [--robot FILE] | test | lint | platforms [--packages] | bench [--smoke] | casters>".into()
+    "usage: cargo xtask <fmu [--all-platforms] | regen [--check] [--robot FILE] | test | lint | platforms [--packages] | bench [--smoke] | casters | wheel [--test]>".into()
 }
 
 fn main() -> ExitCode {
@@ -336,6 +365,8 @@ fn main() -> ExitCode {
         Some("platforms") => task_fmu(true).and_then(|(_, b)| platforms::test_stage(&workspace_root(), &b)),
         Some("bench") => task_bench(&args[1..]),
         Some("casters") => task_casters(),
+        Some("wheel") if args.get(1).map(String::as_str) == Some("--test") => wheel::task_test(&workspace_root()),
+        Some("wheel") => wheel::build(&workspace_root()).map(|_| ()),
         _ => Err(usage()),
     };
     match result {

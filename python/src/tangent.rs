@@ -1,0 +1,255 @@
+//! `rhs`, `jacobian`, `linearize`: the Model Exchange right-hand side of C3P.fmu and its exact
+//! Jacobians ([`Linearization`], from the generated symbolic derivatives), over a batch of
+//! points (a leading batch shape of any rank), computed with the GIL released.
+//!
+//! As in Model Exchange the reference is not extrapolated (`t_set = t`): `u` is `τ` (N m) in
+//! mode 0 and `[τ, v_ref, a_ref]` in mode 1, where `a_ref` is the PI feed-forward.
+
+use crate::outputs::{flat, N_OUT};
+use crate::params::PyParams;
+use c3p_generated::N_CASTERS as N;
+use c3p_model::tangent::{Direction, Linearization, N_INPUTS};
+use c3p_model::{derivative, Inputs, ModelParams, NS};
+use numpy::ndarray::{ArrayD, IxDyn};
+use numpy::{IntoPyArray, PyArrayDyn, PyReadonlyArrayDyn};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+/// Number of inputs `u` of a mode: the torques, or torques and reference.
+fn n_u(mode: i32) -> usize {
+    if mode == 1 {
+        N_INPUTS
+    } else {
+        N
+    }
+}
+
+/// The parameters with the mode of the call.
+fn params(p: &PyParams, mode: Option<i32>) -> PyResult<ModelParams> {
+    let mut mp = p.mp;
+    if let Some(m) = mode {
+        if m != 0 && m != 1 {
+            return Err(PyValueError::new_err(format!("mode = {m} must be 0 (torque input) or 1 (velocity loop)")));
+        }
+        mp.mode = m;
+    }
+    mp.refresh();
+    Ok(mp)
+}
+
+/// The points of a call: the leading (batch) shape and the states and inputs, row-major;
+/// [`Batch::point`] reads one.
+struct Batch {
+    lead: Vec<usize>,
+    xs: Vec<f64>,
+    us: Vec<f64>,
+    nu: usize,
+    n: usize,
+}
+
+impl Batch {
+    /// Point `k`: its state and inputs (a single `x` or `u` serves every point).
+    fn point(&self, k: usize) -> ([f64; NS], Inputs) {
+        let (nx_pts, nu_pts) = (self.xs.len() / NS, self.us.len() / self.nu);
+        let mut y = [0.0; NS];
+        y.copy_from_slice(&self.xs[(k % nx_pts) * NS..][..NS]);
+        let uk = &self.us[(k % nu_pts) * self.nu..][..self.nu];
+        let mut inp = Inputs::new(0.0);
+        inp.tau.copy_from_slice(&uk[..N]);
+        if self.nu == N_INPUTS {
+            inp.v_ref.copy_from_slice(&uk[N..N + 3]);
+            inp.a_ref.copy_from_slice(&uk[N + 3..N + 6]);
+        }
+        (y, inp)
+    }
+}
+
+fn shape(s: &[usize]) -> String {
+    format!("({})", s.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", "))
+}
+
+/// The values of `a` in row-major order, copied: the GIL is released while they are read, and
+/// Python code in another thread may write into the array meanwhile.
+fn values(a: &PyReadonlyArrayDyn<'_, f64>) -> Vec<f64> {
+    match a.as_slice() {
+        Ok(s) => s.to_vec(),
+        Err(_) => a.as_array().iter().copied().collect(),
+    }
+}
+
+/// `x` `(..., NS)` and `u` `(..., n_u)` as points; equal leading shapes, or one of them a
+/// single point (1-D), which is then used for every point of the other.
+fn batch(x: &PyReadonlyArrayDyn<'_, f64>, u: &PyReadonlyArrayDyn<'_, f64>, mode: i32) -> PyResult<Batch> {
+    let (xv, uv) = (x.as_array(), u.as_array());
+    let nu = n_u(mode);
+    if xv.ndim() == 0 || xv.shape()[xv.ndim() - 1] != NS {
+        return Err(PyValueError::new_err(format!(
+            "x must have shape (..., {NS}) (the states of C3P.fmu in Model Exchange order), got {}",
+            shape(xv.shape())
+        )));
+    }
+    if uv.ndim() == 0 || uv.shape()[uv.ndim() - 1] != nu {
+        let what = if mode == 1 { "[tau, v_ref, a_ref] in mode 1" } else { "the torques tau in mode 0" };
+        return Err(PyValueError::new_err(format!(
+            "u must have shape (..., {nu}) ({what}), got {}",
+            shape(uv.shape())
+        )));
+    }
+    let (lx, lu) = (&xv.shape()[..xv.ndim() - 1], &uv.shape()[..uv.ndim() - 1]);
+    let lead = if lx == lu || lu.is_empty() {
+        lx.to_vec()
+    } else if lx.is_empty() {
+        lu.to_vec()
+    } else {
+        return Err(PyValueError::new_err(format!(
+            "x has the batch shape {} and u {}: they must be equal, or one of them a single point",
+            shape(lx),
+            shape(lu)
+        )));
+    };
+    let (xs, us) = (values(x), values(u));
+    for (which, v) in [("x", &xs), ("u", &us)] {
+        if v.iter().any(|v| !v.is_finite()) {
+            return Err(PyValueError::new_err(format!("{which} holds a non-finite value (NaN or inf)")));
+        }
+    }
+    let n = lead.iter().product();
+    Ok(Batch { lead, xs, us, nu, n })
+}
+
+/// An array of `lead + tail` from the row-major `data`.
+fn array<'py>(py: Python<'py>, lead: &[usize], tail: &[usize], data: Vec<f64>) -> Bound<'py, PyArrayDyn<f64>> {
+    let dims: Vec<usize> = lead.iter().chain(tail).copied().collect();
+    ArrayD::from_shape_vec(IxDyn(&dims), data).expect("shape of the batch").into_pyarray(py)
+}
+
+/// `ẏ = f(x, u)` per point.
+pub fn rhs<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArrayDyn<'py, f64>,
+    u: PyReadonlyArrayDyn<'py, f64>,
+    p: &PyParams,
+    mode: Option<i32>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let mp = params(p, mode)?;
+    let b = batch(&x, &u, mp.mode)?;
+    let data = py.detach(|| {
+        let mut data = Vec::with_capacity(b.n * NS);
+        for k in 0..b.n {
+            let (y, inp) = b.point(k);
+            data.extend_from_slice(&derivative(&mp, &inp, 0.0, &y));
+        }
+        data
+    });
+    Ok(array(py, &b.lead, &[NS], data))
+}
+
+/// The bench's reference: seconds per state of the bare runtime `derivative` over the points
+/// (already in Rust arrays: no numpy, no copies), the best of `repeats` passes.
+pub fn bare_rhs_seconds(
+    py: Python<'_>,
+    x: PyReadonlyArrayDyn<'_, f64>,
+    u: PyReadonlyArrayDyn<'_, f64>,
+    p: &PyParams,
+    mode: Option<i32>,
+    repeats: usize,
+) -> PyResult<f64> {
+    let mp = params(p, mode)?;
+    let b = batch(&x, &u, mp.mode)?;
+    let points: Vec<_> = (0..b.n).map(|k| b.point(k)).collect();
+    let n = b.n.max(1) as f64;
+    Ok(py.detach(|| {
+        let mut best = f64::INFINITY;
+        for _ in 0..repeats.max(1) {
+            let t0 = std::time::Instant::now();
+            for (y, inp) in &points {
+                std::hint::black_box(derivative(&mp, std::hint::black_box(inp), 0.0, std::hint::black_box(y)));
+            }
+            best = best.min(t0.elapsed().as_secs_f64() / n);
+        }
+        best
+    }))
+}
+
+/// `[∂ẏ/∂x | ∂ẏ/∂u]` per point: `(..., NS, NS + n_u)`.
+pub fn jacobian<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArrayDyn<'py, f64>,
+    u: PyReadonlyArrayDyn<'py, f64>,
+    p: &PyParams,
+    mode: Option<i32>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let mp = params(p, mode)?;
+    let b = batch(&x, &u, mp.mode)?;
+    let nu = n_u(mp.mode);
+    let data = py.detach(|| {
+        let mut data = Vec::with_capacity(b.n * NS * (NS + nu));
+        for k in 0..b.n {
+            let (y, inp) = b.point(k);
+            let (a, bu) = Linearization::at(&mp, &inp, 0.0, &y).state_jacobian();
+            for i in 0..NS {
+                data.extend_from_slice(&a[i]);
+                data.extend_from_slice(&bu[i][..nu]);
+            }
+        }
+        data
+    });
+    Ok(array(py, &b.lead, &[NS, NS + nu], data))
+}
+
+/// The four matrices of the linearization, each row-major over the batch.
+type Abcd = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
+
+/// `A = ∂ẏ/∂x`, `B = ∂ẏ/∂u`, `C = ∂o/∂x`, `D = ∂o/∂u` per point (`o`: the outputs in the order
+/// of `output_names()`).
+pub fn linearize<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArrayDyn<'py, f64>,
+    u: PyReadonlyArrayDyn<'py, f64>,
+    p: &PyParams,
+    mode: Option<i32>,
+) -> PyResult<[Bound<'py, PyArrayDyn<f64>>; 4]> {
+    let mp = params(p, mode)?;
+    let b = batch(&x, &u, mp.mode)?;
+    let nu = n_u(mp.mode);
+    let (a, bm, c, d): Abcd = py.detach(|| {
+        let m = b.n;
+        let (mut av, mut bv) = (Vec::with_capacity(m * NS * NS), Vec::with_capacity(m * NS * nu));
+        let (mut cv, mut dv) = (vec![0.0; m * N_OUT * NS], vec![0.0; m * N_OUT * nu]);
+        for k in 0..m {
+            let (y, inp) = b.point(k);
+            let lin = Linearization::at(&mp, &inp, 0.0, &y);
+            let (ja, jb) = lin.state_jacobian();
+            for i in 0..NS {
+                av.extend_from_slice(&ja[i]);
+                bv.extend_from_slice(&jb[i][..nu]);
+            }
+            // One direction per column: the outputs' tangents.
+            for j in 0..NS + nu {
+                let mut dir = Direction::default();
+                match j {
+                    j if j < NS => dir.y[j] = 1.0,
+                    j if j < NS + N => dir.tau[j - NS] = 1.0,
+                    j if j < NS + N + 3 => dir.v_ref[j - NS - N] = 1.0,
+                    j => dir.a_ref[j - NS - N - 3] = 1.0,
+                }
+                let col = flat(&lin.along(&dir).outputs);
+                for (r, v) in col.into_iter().enumerate() {
+                    if j < NS {
+                        cv[(k * N_OUT + r) * NS + j] = v;
+                    } else {
+                        dv[(k * N_OUT + r) * nu + j - NS] = v;
+                    }
+                }
+            }
+        }
+        (av, bv, cv, dv)
+    });
+    let lead = &b.lead;
+    Ok([
+        array(py, lead, &[NS, NS], a),
+        array(py, lead, &[NS, nu], bm),
+        array(py, lead, &[N_OUT, NS], c),
+        array(py, lead, &[N_OUT, nu], d),
+    ])
+}
