@@ -94,6 +94,7 @@ fn install_panic_hook() {
 
 /// `catch_unwind` with the panic kept out of the host's stderr; Err: the panic message with
 /// its location.
+#[inline]
 pub fn catch_quietly<R>(f: impl FnOnce() -> R) -> Result<R, String> {
     install_panic_hook();
     // One thread-local look-up per call (in a shared library each costs a __tls_get_addr).
@@ -105,13 +106,18 @@ pub fn catch_quietly<R>(f: impl FnOnce() -> R) -> Result<R, String> {
         d.set(d.get().saturating_sub(1));
         r
     });
-    r.map_err(|p| {
-        let at = PANIC_AT.with(|p| p.take());
-        match at {
-            Some(at) => format!("{} at {at}", panic_text(&*p)),
-            None => panic_text(&*p),
-        }
-    })
+    r.map_err(|p| panic_message(&*p))
+}
+
+/// The message of a caught panic, with its location (out of line: not on any call's path).
+#[cold]
+#[inline(never)]
+fn panic_message(p: &(dyn Any + Send)) -> String {
+    let at = PANIC_AT.with(|p| p.take());
+    match at {
+        Some(at) => format!("{} at {at}", panic_text(p)),
+        None => panic_text(p),
+    }
 }
 
 /// Runs `f` on the instance behind the handle `c`, catching panics. A handle that is not a live
@@ -119,24 +125,49 @@ pub fn catch_quietly<R>(f: impl FnOnce() -> R) -> Result<R, String> {
 /// so is an instance of the other FMI version; a call while another thread is in a call on the
 /// same instance is refused with Error and a log line; a broken (fatal) instance refuses all
 /// calls but FreeInstance. Both versions' status codes are those of [`Status::to_c`].
+///
+/// Inlined into every C function, so that the path of an accepted call is the registry's
+/// look-up, two compares, the panic guard and `f`; every refusal and the report of a panic (with
+/// their messages) are out of line.
+#[inline]
 pub fn guard_in(version: Version, c: usize, func: Func, f: impl FnOnce(&mut Instance) -> Status) -> Status {
-    let name = func.name(version);
     let mut entered = match registry::enter(c) {
         Ok(e) => e,
-        Err(registry::Refused::Unknown) => return Status::Error,
-        Err(registry::Refused::Busy(echo)) => {
-            let _ = catch_quietly(|| {
-                if let Some(e) = echo {
-                    e.status(
-                        Status::Error,
-                        &format!("{name}: called concurrently: another thread is in a call on this instance; refused"),
-                    )
-                }
-            });
-            return Status::Error;
-        }
+        Err(r) => return refused(version, func, r),
     };
     let inner = entered.inner();
+    if inner.inst.version != version || inner.fatal {
+        return not_callable(version, func, inner);
+    }
+    match catch_quietly(|| f(&mut inner.inst)) {
+        Ok(s) => s,
+        Err(p) => broken(version, func, inner, p),
+    }
+    // `entered` is dropped here: the instance's busy flag is cleared after the last access
+}
+
+/// A handle the registry refused: unknown, or busy with another thread's call (logged).
+#[cold]
+#[inline(never)]
+fn refused(version: Version, func: Func, r: registry::Refused) -> Status {
+    if let registry::Refused::Busy(Some(e)) = r {
+        let name = func.name(version);
+        let _ = catch_quietly(|| {
+            e.status(
+                Status::Error,
+                &format!("{name}: called concurrently: another thread is in a call on this instance; refused"),
+            )
+        });
+    }
+    Status::Error
+}
+
+/// The instance belongs to the other FMI version, or is broken by an earlier panic (logged; the
+/// caller still holds the instance).
+#[cold]
+#[inline(never)]
+fn not_callable(version: Version, func: Func, inner: &mut registry::Inner) -> Status {
+    let name = func.name(version);
     if inner.inst.version != version {
         let other = inner.inst.version;
         let _ = catch_quietly(|| {
@@ -147,25 +178,25 @@ pub fn guard_in(version: Version, c: usize, func: Func, f: impl FnOnce(&mut Inst
         });
         return Status::Error;
     }
-    if inner.fatal {
-        let free = Func::FreeInstance.name(version);
-        let _ = catch_quietly(|| {
-            inner.inst.logger.status(
-                Status::Fatal,
-                &format!("{name}: the instance is broken by an earlier fatal error; only {free} is allowed"),
-            )
-        });
-        return Status::Fatal;
-    }
-    match catch_quietly(|| f(&mut inner.inst)) {
-        Ok(s) => s,
-        Err(p) => {
-            inner.fatal = true;
-            let msg = format!("{name}: internal error (panic: {p}); the instance is broken");
-            let _ = catch_quietly(|| inner.inst.logger.status(Status::Fatal, &msg));
-            Status::Fatal
-        }
-    }
+    let free = Func::FreeInstance.name(version);
+    let _ = catch_quietly(|| {
+        inner.inst.logger.status(
+            Status::Fatal,
+            &format!("{name}: the instance is broken by an earlier fatal error; only {free} is allowed"),
+        )
+    });
+    Status::Fatal
+}
+
+/// A panic was caught in `func`: the instance is broken from now on (logged).
+#[cold]
+#[inline(never)]
+fn broken(version: Version, func: Func, inner: &mut registry::Inner, p: String) -> Status {
+    inner.fatal = true;
+    let name = func.name(version);
+    let msg = format!("{name}: internal error (panic: {p}); the instance is broken");
+    let _ = catch_quietly(|| inner.inst.logger.status(Status::Fatal, &msg));
+    Status::Fatal
 }
 
 /// `n` elements at `p`; NULL is fine only for n = 0.
@@ -189,6 +220,8 @@ pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]
     }
 }
 
+#[cold]
+#[inline(never)]
 pub(crate) fn null_arg(inst: &mut Instance, func: &str, what: &str) -> Status {
     inst.logger.status(Status::Error, &format!("{func}: argument {what} is NULL"));
     Status::Error

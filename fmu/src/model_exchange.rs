@@ -13,7 +13,7 @@ use crate::instance::{Instance, Interface, Phase, Row};
 use crate::variables::{self, output_value, Causality, Field, Type};
 use c3p_generated::N_CASTERS as N;
 use c3p_model::tangent::{tangent, Direction};
-use c3p_model::{derivative, I_EINT, I_PDOT, NS};
+use c3p_model::{all_finite, derivative, finite_derivative_into, I_EINT, I_PDOT, NS};
 
 /// What fmi2NewDiscreteStates reports (the FMU has no events).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -23,12 +23,6 @@ pub struct EventInfo {
     pub nominals_changed: bool,
     pub values_changed: bool,
     pub next_event_time_defined: bool,
-}
-
-/// No element is infinite or NaN (one pass without early exits, which the compiler vectorises).
-#[inline]
-fn all_finite(x: &[f64; NS]) -> bool {
-    !x.iter().fold(false, |bad, v| bad | !v.is_finite())
 }
 
 /// Where a known of a directional derivative goes in the [`Direction`].
@@ -84,6 +78,8 @@ impl Instance {
 
     /// On the path of every Model Exchange right-hand side (with [`Self::get_derivatives`]):
     /// the checks are a few compares and one pass over `x`, their messages out of line.
+    /// Inlined into the C functions (no call, no second prologue on the path).
+    #[inline(always)]
     pub fn set_continuous_states(&mut self, x: &[f64]) -> Status {
         if let Err(s) = self.require(Func::SetContinuousStates) {
             return s;
@@ -118,6 +114,10 @@ impl Instance {
         Status::Ok
     }
 
+    /// The other half of a Model Exchange right-hand side (see [`Self::set_continuous_states`]):
+    /// [`finite_derivative_into`] writes straight into the caller's `dx`, with the instance's
+    /// prepared parameters unchecked (fresh by construction, see [`c3p_model::FreshParams`]).
+    #[inline(always)]
     pub fn get_derivatives(&mut self, dx: &mut [f64]) -> Status {
         if let Err(s) = self.require(Func::GetDerivatives) {
             return s;
@@ -127,18 +127,19 @@ impl Instance {
             return self.wrong_nx(Func::GetDerivatives, nx);
         };
         let c = &self.core;
-        let d = derivative(&c.params, &c.inputs, c.t, &c.y);
-        if !all_finite(&d) {
-            return self.non_finite_derivative(&d);
+        // dx is written only when finite (else left as it was, and the call refused)
+        if !finite_derivative_into(&c.params, &c.inputs, c.t, &c.y, dx) {
+            return self.non_finite_derivative();
         }
-        *dx = d;
         Status::Ok
     }
 
     #[cold]
     #[inline(never)]
-    fn non_finite_derivative(&mut self, d: &[f64; NS]) -> Status {
+    fn non_finite_derivative(&mut self) -> Status {
         let f = self.name(Func::GetDerivatives);
+        let c = &self.core;
+        let d = derivative(&c.params, &c.inputs, c.t, &c.y); // the same bits again
         let j = d.iter().position(|v| !v.is_finite()).unwrap_or(0);
         let t = self.core.t;
         self.error(format!(

@@ -189,7 +189,7 @@ pub fn deserialize(b: &[u8]) -> Result<Core, String> {
     }
     let core = Core {
         phase,
-        params,
+        params: params.into(),
         inputs,
         t,
         y,

@@ -5,9 +5,9 @@
 use crate::control::{desired_acceleration, dls_torque, sensed_velocity, AntiWindup};
 use crate::inputs::Inputs;
 use crate::linalg::{det, gram, mat_t_vec, mat_vec, Cholesky};
-use crate::params::ModelParams;
-use crate::state::{split, I_EINT, I_PDOT, NS};
-use c3p_generated::{self as gen, N_CASTERS as N};
+use crate::params::{FreshParams, ModelParams};
+use crate::state::{all_finite, split, I_EINT, I_PDOT, NS};
+use c3p_generated::{self as gen, N_CASTERS as N, N_Q};
 
 /// One evaluation of the model at (t, y) with the held inputs.
 #[derive(Clone, Copy, Debug)]
@@ -53,7 +53,48 @@ pub fn evaluate(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> Eval {
 
 /// dy/dt.
 pub fn derivative(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> [f64; NS] {
-    let ev = evaluate(mp, inp, t, y);
+    derivative_of_eval(&evaluate(mp, inp, t, y), y)
+}
+
+/// [`derivative`] written into `dy` if every element is finite (true); otherwise `dy` is left as
+/// it was (false). The same bits as [`derivative`]. The path of a Model Exchange right-hand
+/// side: the prepared parameters are used without a check ([`FreshParams`]), and in mode 0 the
+/// generated `rhs` reads `q` in place and its results are checked in place and written straight
+/// into `dy` (no intermediate [`Eval`] or state-sized copies); mode 1 and parameters marked
+/// stale take the general path out of line.
+#[inline(always)]
+pub fn finite_derivative_into(fp: &FreshParams, inp: &Inputs, t: f64, y: &[f64; NS], dy: &mut [f64; NS]) -> bool {
+    let Some(p) = fp.fresh_prepared().filter(|_| fp.mode != 1) else {
+        return finite_derivative_general(fp, inp, t, y, dy);
+    };
+    let q: &[f64; N_Q] = y[..N_Q].try_into().expect("N_Q < NS");
+    let pdot = [y[I_PDOT], y[I_PDOT + 1], y[I_PDOT + 2]];
+    let r = gen::rhs(p, q, &pdot, &inp.tau);
+    // `&`, not `&&`: one pass without early exits
+    if !(all_finite(&pdot) & all_finite(&r.pdd) & all_finite(&r.theta_s_dot) & all_finite(&r.theta_x_dot)) {
+        return false;
+    }
+    // as derivative_of_eval with evaluate's mode 0 (AntiWindup::inactive: d(e_int)/dt = +0)
+    dy[..3].copy_from_slice(&pdot);
+    dy[3..3 + N].copy_from_slice(&r.theta_s_dot);
+    dy[3 + N..3 + 2 * N].copy_from_slice(&r.theta_x_dot);
+    dy[I_PDOT..I_PDOT + 3].copy_from_slice(&r.pdd);
+    dy[I_EINT..I_EINT + 3].copy_from_slice(&[0.0; 3]);
+    true
+}
+
+/// [`finite_derivative_into`] through [`derivative`] (mode 1, or parameters marked stale).
+#[inline(never)]
+fn finite_derivative_general(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS], dy: &mut [f64; NS]) -> bool {
+    let d = derivative(mp, inp, t, y);
+    if !all_finite(&d) {
+        return false;
+    }
+    *dy = d;
+    true
+}
+
+fn derivative_of_eval(ev: &Eval, y: &[f64; NS]) -> [f64; NS] {
     let mut dy = [0.0; NS];
     dy[0] = y[I_PDOT];
     dy[1] = y[I_PDOT + 1];

@@ -51,10 +51,10 @@ pub mod step;
 pub mod tangent;
 
 pub use control::AntiWindup;
-pub use dynamics::{conditioning, derivative, det_j_inx, evaluate, Eval};
+pub use dynamics::{conditioning, derivative, det_j_inx, evaluate, finite_derivative_into, Eval};
 pub use inputs::Inputs;
 pub use outputs::{outputs, Outputs};
 pub use param::Param;
 pub use params::*;
 pub use simulate::{simulate, Grid, InputSet, SimError, Trajectory};
-pub use state::{I_EINT, I_PDOT, NS};
+pub use state::{all_finite, I_EINT, I_PDOT, NS};

@@ -69,6 +69,91 @@ impl std::fmt::Debug for Prepared {
     }
 }
 
+/// [`ModelParams`] whose stored prepared parameters are those of `phys` by construction, so that
+/// a hot path can use them without [`ModelParams::prepared`]'s bit-compare of every physical
+/// parameter. Made by [`FreshParams::new`] (which refreshes); read through `Deref`; every
+/// mutable access (`DerefMut`, e.g. `fp.phys.d = 0.05` or `&mut *fp`) marks them stale until
+/// [`FreshParams::refresh`], and while they are marked [`FreshParams::fresh_prepared`] refuses
+/// them and the caller uses the checked [`ModelParams::prepared`]. So it can never hand out parameters prepared
+/// from other values, whatever the caller does. Equality and `Debug` are those of the
+/// [`ModelParams`] (the mark is bookkeeping, not a value).
+#[derive(Clone, Copy)]
+pub struct FreshParams {
+    mp: ModelParams,
+    /// A mutable reference was handed out since the last refresh.
+    stale: bool,
+}
+
+impl FreshParams {
+    pub fn new(mut mp: ModelParams) -> Self {
+        mp.refresh();
+        Self { mp, stale: false }
+    }
+
+    /// Prepares `phys` again if it changed; clears the stale mark.
+    pub fn refresh(&mut self) {
+        self.mp.refresh();
+        self.stale = false;
+    }
+
+    /// The stored prepared parameters, without a check, when they are guaranteed to be those of
+    /// `phys` (no mutable access since the last refresh); None after a mutable access (then
+    /// [`ModelParams::prepared`], through `Deref`, checks and prepares if need be). When Some,
+    /// bit for bit what `self.prepared()` gives.
+    #[inline]
+    pub fn fresh_prepared(&self) -> Option<&PreparedParams> {
+        if self.stale {
+            None
+        } else {
+            Some(&self.mp.prepared.0)
+        }
+    }
+
+    /// The parameters (also reachable through `Deref`).
+    pub fn get(&self) -> &ModelParams {
+        &self.mp
+    }
+}
+
+impl Default for FreshParams {
+    fn default() -> Self {
+        Self::new(ModelParams::default())
+    }
+}
+
+impl From<ModelParams> for FreshParams {
+    fn from(mp: ModelParams) -> Self {
+        Self::new(mp)
+    }
+}
+
+impl std::ops::Deref for FreshParams {
+    type Target = ModelParams;
+    fn deref(&self) -> &ModelParams {
+        &self.mp
+    }
+}
+
+impl std::ops::DerefMut for FreshParams {
+    /// Marks the prepared parameters stale: the caller may change `phys` through the reference.
+    fn deref_mut(&mut self) -> &mut ModelParams {
+        self.stale = true;
+        &mut self.mp
+    }
+}
+
+impl PartialEq for FreshParams {
+    fn eq(&self, other: &FreshParams) -> bool {
+        self.mp == other.mp
+    }
+}
+
+impl std::fmt::Debug for FreshParams {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.mp.fmt(f)
+    }
+}
+
 impl Default for ModelParams {
     fn default() -> Self {
         Self {
@@ -188,5 +273,23 @@ mod tests {
         let mut stale = mp;
         stale.prepared = Prepared::of(&Params::DEFAULT);
         assert_eq!(stale, mp);
+    }
+
+    #[test]
+    fn fresh_parameters_are_never_stale() {
+        let mut fp = FreshParams::default();
+        assert_eq!(fp.fresh_prepared(), Some(&fp.phys.prepare()));
+        fp.phys.d = 0.05; // through DerefMut: marked
+        assert!(fp.fresh_prepared().is_none());
+        assert_eq!(*fp.prepared(), fp.phys.prepare(), "the checked one, through Deref");
+        fp.refresh();
+        assert_eq!(fp.fresh_prepared(), Some(&fp.phys.prepare()));
+        // a stale ModelParams put in is refreshed
+        let mut mp = ModelParams::default();
+        mp.phys.e_l = 0.3;
+        let fp = FreshParams::from(mp);
+        assert_eq!(fp.fresh_prepared(), Some(&mp.phys.prepare()));
+        assert_eq!(fp, FreshParams::new(mp));
+        assert_eq!(*fp, mp);
     }
 }

@@ -28,6 +28,7 @@ pub use state::*;
 pub use values::*;
 
 /// [`guard_in`] for FMI 2.0 handles and status codes.
+#[inline]
 pub fn guard(c: fmi2Component, func: Func, f: impl FnOnce(&mut Instance) -> Status) -> fmi2Status {
     guard_in(Version::Fmi2, c as usize, func, f).to_c()
 }

@@ -29,6 +29,7 @@ pub use model_exchange::*;
 pub use state::*;
 pub use values::*;
 
+#[inline]
 pub(crate) fn guard(c: fmi3Instance, func: Func, f: impl FnOnce(&mut Instance) -> Status) -> fmi3Status {
     guard_in(Version::Fmi3, c as usize, func, f).to_c()
 }

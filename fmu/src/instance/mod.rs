@@ -13,7 +13,7 @@ use crate::func::{Func, Version};
 use crate::logger::{Category, Logger};
 use crate::variables::{self, Variable};
 use c3p_model::solver::Stats;
-use c3p_model::{outputs, Inputs, ModelParams, Outputs, NS};
+use c3p_model::{outputs, FreshParams, Inputs, ModelParams, Outputs, NS};
 use std::sync::Arc;
 
 mod step;
@@ -95,7 +95,9 @@ pub enum Interface {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Core {
     pub phase: Phase,
-    pub params: ModelParams,
+    /// Read as a [`ModelParams`]; its prepared parameters are those of `phys` by construction
+    /// (see [`FreshParams`]), which the Model Exchange right-hand side relies on.
+    pub params: FreshParams,
     pub inputs: Inputs,
     pub t: f64,
     pub y: [f64; NS],
@@ -111,7 +113,7 @@ impl Core {
         let params = ModelParams::default();
         Self {
             phase: Phase::Instantiated,
-            params,
+            params: FreshParams::new(params),
             inputs: Inputs::new(0.0),
             t: 0.0,
             y: params.initial_state(),
