@@ -432,6 +432,34 @@ mod tests {
     }
 
     #[test]
+    fn a_non_finite_derivative_is_refused_and_not_written() {
+        let mut i = me();
+        i.setup_experiment(None, 0.0, None);
+        i.enter_initialization_mode();
+        i.exit_initialization_mode();
+        i.enter_continuous_time_mode();
+        let mut x = [0.0; NS];
+        i.get_continuous_states(&mut x);
+        x[3] = 0.7; // a steering angle where the torques reach the platform
+        assert_eq!(i.set_continuous_states(&x), Status::Ok);
+        let taus: Vec<u32> = (1..=N).map(|k| vr(&format!("tau[{k}]"))).collect();
+        assert_eq!(i.set_real(&taus, &vec![f64::MAX; N]), Status::Ok);
+        let mut dx = [7.0; NS];
+        assert_eq!(i.get_derivatives(&mut dx), Status::Error);
+        assert!(last_msg(&i).contains("fmi2GetDerivatives: the derivative of state"), "{}", last_msg(&i));
+        assert_eq!(dx, [7.0; NS], "nothing written under Error");
+        assert_eq!(i.set_real(&taus, &vec![0.5; N]), Status::Ok);
+        assert_eq!(i.get_derivatives(&mut dx), Status::Ok);
+        assert!(dx.iter().all(|v| v.is_finite()));
+        // parameters changed behind the instance's back (DerefMut) are still seen
+        let before = dx;
+        i.core.params.phys.d *= 2.0;
+        assert_eq!(i.get_derivatives(&mut dx), Status::Ok);
+        assert_eq!(dx, derivative(&i.core.params, &i.core.inputs, i.core.t, &i.core.y));
+        assert_ne!(dx, before);
+    }
+
+    #[test]
     fn co_simulation_refuses_model_exchange_calls_and_state_knowns() {
         let mut i = Instance::new(Logger::new(Sink::Memory(Vec::new()), "cs", false));
         i.setup_experiment(None, 0.0, None);

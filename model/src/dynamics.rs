@@ -149,3 +149,59 @@ pub fn unactuated_direction(mp: &ModelParams, y: &[f64; NS]) -> [f64; 3] {
     let n = eig.eigenvectors.column(k);
     [n[0], n[1], n[2]]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// States like the bench's: angles anywhere, speeds and integrator of order one.
+    fn states() -> Vec<[f64; NS]> {
+        let mut s = 0x5EED_u64;
+        let mut u = |lo: f64, hi: f64| {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((s >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        (0..32)
+            .map(|_| {
+                let mut y = [0.0; NS];
+                y[..N_Q].iter_mut().for_each(|v| *v = u(-4.0, 4.0));
+                y[I_PDOT..].iter_mut().for_each(|v| *v = u(-1.0, 1.0));
+                y
+            })
+            .collect()
+    }
+
+    fn bits(d: &[f64; NS]) -> Vec<u64> {
+        d.iter().map(|v| v.to_bits()).collect()
+    }
+
+    #[test]
+    fn finite_derivative_into_is_derivative_bit_for_bit() {
+        let inp = Inputs { tau: std::array::from_fn(|i| 0.3 - 0.2 * i as f64), v_ref: [0.1, 0.2, -0.3], a_ref: [0.0, 0.17, 0.0], t_set: [0.0; 3] };
+        for mode in [0, 1] {
+            let mut fp = FreshParams::new(ModelParams { mode, k_p: 4.0, k_i: 2.0, ..ModelParams::default() });
+            for stale in [false, true] {
+                if stale {
+                    fp.phys.d = 0.05; // marked stale, not refreshed: the checked path
+                    assert!(fp.fresh_prepared().is_none());
+                }
+                for y in states() {
+                    let mut dy = [f64::NAN; NS];
+                    assert!(finite_derivative_into(&fp, &inp, 0.25, &y, &mut dy), "mode {mode}");
+                    assert_eq!(bits(&dy), bits(&derivative(&fp, &inp, 0.25, &y)), "mode {mode}, stale {stale}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_non_finite_derivative_is_not_written() {
+        let fp = FreshParams::default();
+        let inp = Inputs { tau: [f64::MAX; N], ..Inputs::new(0.0) };
+        let y = states()[3];
+        assert!(derivative(&fp, &inp, 0.0, &y).iter().any(|v| !v.is_finite()));
+        let mut dy = [7.0; NS];
+        assert!(!finite_derivative_into(&fp, &inp, 0.0, &y, &mut dy));
+        assert_eq!(dy, [7.0; NS], "left as it was");
+    }
+}
