@@ -67,15 +67,16 @@ pub fn finite_derivative_into(fp: &FreshParams, inp: &Inputs, t: f64, y: &[f64; 
     let Some(p) = fp.fresh_prepared().filter(|_| fp.mode != 1) else {
         return finite_derivative_general(fp, inp, t, y, dy);
     };
+    // q and ṗ read in place
     let q: &[f64; N_Q] = y[..N_Q].try_into().expect("N_Q < NS");
-    let pdot = [y[I_PDOT], y[I_PDOT + 1], y[I_PDOT + 2]];
-    let r = gen::rhs(p, q, &pdot, &inp.tau);
+    let pdot: &[f64; 3] = y[I_PDOT..I_PDOT + 3].try_into().expect("I_PDOT + 3 <= NS");
+    let r = gen::rhs(p, q, pdot, &inp.tau);
     // `&`, not `&&`: one pass without early exits
-    if !(all_finite(&pdot) & all_finite(&r.pdd) & all_finite(&r.theta_s_dot) & all_finite(&r.theta_x_dot)) {
+    if !(all_finite(pdot) & all_finite(&r.pdd) & all_finite(&r.theta_s_dot) & all_finite(&r.theta_x_dot)) {
         return false;
     }
     // as derivative_of_eval with evaluate's mode 0 (AntiWindup::inactive: d(e_int)/dt = +0)
-    dy[..3].copy_from_slice(&pdot);
+    dy[..3].copy_from_slice(pdot);
     dy[3..3 + N].copy_from_slice(&r.theta_s_dot);
     dy[3 + N..3 + 2 * N].copy_from_slice(&r.theta_x_dot);
     dy[I_PDOT..I_PDOT + 3].copy_from_slice(&r.pdd);
@@ -177,7 +178,12 @@ mod tests {
 
     #[test]
     fn finite_derivative_into_is_derivative_bit_for_bit() {
-        let inp = Inputs { tau: std::array::from_fn(|i| 0.3 - 0.2 * i as f64), v_ref: [0.1, 0.2, -0.3], a_ref: [0.0, 0.17, 0.0], t_set: [0.0; 3] };
+        let inp = Inputs {
+            tau: std::array::from_fn(|i| 0.3 - 0.2 * i as f64),
+            v_ref: [0.1, 0.2, -0.3],
+            a_ref: [0.0, 0.17, 0.0],
+            t_set: [0.0; 3],
+        };
         for mode in [0, 1] {
             let mut fp = FreshParams::new(ModelParams { mode, k_p: 4.0, k_i: 2.0, ..ModelParams::default() });
             for stale in [false, true] {
