@@ -443,12 +443,12 @@ mod tests {
         x[3] = 0.7; // a steering angle where the torques reach the platform
         assert_eq!(i.set_continuous_states(&x), Status::Ok);
         let taus: Vec<u32> = (1..=N).map(|k| vr(&format!("tau[{k}]"))).collect();
-        assert_eq!(i.set_real(&taus, &vec![f64::MAX; N]), Status::Ok);
+        assert_eq!(i.set_real(&taus, &[f64::MAX; N]), Status::Ok);
         let mut dx = [7.0; NS];
         assert_eq!(i.get_derivatives(&mut dx), Status::Error);
         assert!(last_msg(&i).contains("fmi2GetDerivatives: the derivative of state"), "{}", last_msg(&i));
         assert_eq!(dx, [7.0; NS], "nothing written under Error");
-        assert_eq!(i.set_real(&taus, &vec![0.5; N]), Status::Ok);
+        assert_eq!(i.set_real(&taus, &[0.5; N]), Status::Ok);
         assert_eq!(i.get_derivatives(&mut dx), Status::Ok);
         assert!(dx.iter().all(|v| v.is_finite()));
         // parameters changed behind the instance's back (DerefMut) are still seen
