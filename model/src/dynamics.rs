@@ -5,9 +5,9 @@
 use crate::control::{desired_acceleration, dls_torque, sensed_velocity, AntiWindup};
 use crate::inputs::Inputs;
 use crate::linalg::{det, gram, mat_t_vec, mat_vec, Cholesky};
-use crate::params::ModelParams;
-use crate::state::{split, I_EINT, I_PDOT, NS};
-use c3p_generated::{self as gen, N_CASTERS as N};
+use crate::params::{FreshParams, ModelParams};
+use crate::state::{all_finite, split, I_EINT, I_PDOT, NS};
+use c3p_generated::{self as gen, N_CASTERS as N, N_Q};
 
 /// One evaluation of the model at (t, y) with the held inputs.
 #[derive(Clone, Copy, Debug)]
@@ -53,7 +53,49 @@ pub fn evaluate(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> Eval {
 
 /// dy/dt.
 pub fn derivative(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> [f64; NS] {
-    let ev = evaluate(mp, inp, t, y);
+    derivative_of_eval(&evaluate(mp, inp, t, y), y)
+}
+
+/// [`derivative`] written into `dy` if every element is finite (true); otherwise `dy` is left as
+/// it was (false). The same bits as [`derivative`]. The path of a Model Exchange right-hand
+/// side: the prepared parameters are used without a check ([`FreshParams`]), and in mode 0 the
+/// generated `rhs` reads `q` in place and its results are checked in place and written straight
+/// into `dy` (no intermediate [`Eval`] or state-sized copies); mode 1 and parameters marked
+/// stale take the general path out of line.
+#[inline(always)]
+pub fn finite_derivative_into(fp: &FreshParams, inp: &Inputs, t: f64, y: &[f64; NS], dy: &mut [f64; NS]) -> bool {
+    let Some(p) = fp.fresh_prepared().filter(|_| fp.mode != 1) else {
+        return finite_derivative_general(fp, inp, t, y, dy);
+    };
+    // q and ṗ read in place
+    let q: &[f64; N_Q] = y[..N_Q].try_into().expect("N_Q < NS");
+    let pdot: &[f64; 3] = y[I_PDOT..I_PDOT + 3].try_into().expect("I_PDOT + 3 <= NS");
+    let r = gen::rhs(p, q, pdot, &inp.tau);
+    // `&`, not `&&`: one pass without early exits
+    if !(all_finite(pdot) & all_finite(&r.pdd) & all_finite(&r.theta_s_dot) & all_finite(&r.theta_x_dot)) {
+        return false;
+    }
+    // as derivative_of_eval with evaluate's mode 0 (AntiWindup::inactive: d(e_int)/dt = +0)
+    dy[..3].copy_from_slice(pdot);
+    dy[3..3 + N].copy_from_slice(&r.theta_s_dot);
+    dy[3 + N..3 + 2 * N].copy_from_slice(&r.theta_x_dot);
+    dy[I_PDOT..I_PDOT + 3].copy_from_slice(&r.pdd);
+    dy[I_EINT..I_EINT + 3].copy_from_slice(&[0.0; 3]);
+    true
+}
+
+/// [`finite_derivative_into`] through [`derivative`] (mode 1, or parameters marked stale).
+#[inline(never)]
+fn finite_derivative_general(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS], dy: &mut [f64; NS]) -> bool {
+    let d = derivative(mp, inp, t, y);
+    if !all_finite(&d) {
+        return false;
+    }
+    *dy = d;
+    true
+}
+
+fn derivative_of_eval(ev: &Eval, y: &[f64; NS]) -> [f64; NS] {
     let mut dy = [0.0; NS];
     dy[0] = y[I_PDOT];
     dy[1] = y[I_PDOT + 1];
@@ -107,4 +149,65 @@ pub fn unactuated_direction(mp: &ModelParams, y: &[f64; NS]) -> [f64; 3] {
     let k = eig.eigenvalues.imin();
     let n = eig.eigenvectors.column(k);
     [n[0], n[1], n[2]]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// States like the bench's: angles anywhere, speeds and integrator of order one.
+    fn states() -> Vec<[f64; NS]> {
+        let mut s = 0x5EED_u64;
+        let mut u = |lo: f64, hi: f64| {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((s >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        (0..32)
+            .map(|_| {
+                let mut y = [0.0; NS];
+                y[..N_Q].iter_mut().for_each(|v| *v = u(-4.0, 4.0));
+                y[I_PDOT..].iter_mut().for_each(|v| *v = u(-1.0, 1.0));
+                y
+            })
+            .collect()
+    }
+
+    fn bits(d: &[f64; NS]) -> Vec<u64> {
+        d.iter().map(|v| v.to_bits()).collect()
+    }
+
+    #[test]
+    fn finite_derivative_into_is_derivative_bit_for_bit() {
+        let inp = Inputs {
+            tau: std::array::from_fn(|i| 0.3 - 0.2 * i as f64),
+            v_ref: [0.1, 0.2, -0.3],
+            a_ref: [0.0, 0.17, 0.0],
+            t_set: [0.0; 3],
+        };
+        for mode in [0, 1] {
+            let mut fp = FreshParams::new(ModelParams { mode, k_p: 4.0, k_i: 2.0, ..ModelParams::default() });
+            for stale in [false, true] {
+                if stale {
+                    fp.phys.d = 0.05; // marked stale, not refreshed: the checked path
+                    assert!(fp.fresh_prepared().is_none());
+                }
+                for y in states() {
+                    let mut dy = [f64::NAN; NS];
+                    assert!(finite_derivative_into(&fp, &inp, 0.25, &y, &mut dy), "mode {mode}");
+                    assert_eq!(bits(&dy), bits(&derivative(&fp, &inp, 0.25, &y)), "mode {mode}, stale {stale}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_non_finite_derivative_is_not_written() {
+        let fp = FreshParams::default();
+        let inp = Inputs { tau: [f64::MAX; N], ..Inputs::new(0.0) };
+        let y = states()[3];
+        assert!(derivative(&fp, &inp, 0.0, &y).iter().any(|v| !v.is_finite()));
+        let mut dy = [7.0; NS];
+        assert!(!finite_derivative_into(&fp, &inp, 0.0, &y, &mut dy));
+        assert_eq!(dy, [7.0; NS], "left as it was");
+    }
 }
