@@ -14,7 +14,7 @@
 use crate::casadi_so::Library;
 use crate::driver::{params_vec, random_inputs, Input};
 use crate::harness::{pin_to_current_core, rel_err, stats, time_interleaved, timer, unpin, Plan, Rng};
-use c3p_fmu::fmi2_types::*;
+use c3p_fmu::fmi2::types::*;
 use c3p_generated::{self as generated, Params, N_CASTERS as N, N_Q};
 use c3p_model::tangent::{Linearization, N_INPUTS};
 use c3p_model::{Inputs, ModelParams, I_EINT, I_PDOT, NS};
@@ -113,7 +113,7 @@ struct MeInstance(fmi2Component);
 
 impl MeInstance {
     fn new() -> Result<MeInstance, String> {
-        use c3p_fmu::ffi::*;
+        use c3p_fmu::fmi2::*;
         let cb = fmi2CallbackFunctions::NONE;
         let guid = std::ffi::CString::new(c3p_fmu::guid()).unwrap();
         // SAFETY: valid C strings and callbacks; the instance is freed in Drop.
@@ -137,8 +137,8 @@ impl MeInstance {
     fn rhs(&self, x: &[f64; NS], dx: &mut [f64; NS]) -> fmi2Status {
         // SAFETY: a live instance, buffers of NS doubles.
         unsafe {
-            c3p_fmu::ffi::fmi2SetContinuousStates(self.0, x.as_ptr(), NS);
-            c3p_fmu::ffi::fmi2GetDerivatives(self.0, dx.as_mut_ptr(), NS)
+            c3p_fmu::fmi2::fmi2SetContinuousStates(self.0, x.as_ptr(), NS);
+            c3p_fmu::fmi2::fmi2GetDerivatives(self.0, dx.as_mut_ptr(), NS)
         }
     }
 }
@@ -146,7 +146,7 @@ impl MeInstance {
 impl Drop for MeInstance {
     fn drop(&mut self) {
         // SAFETY: freed once.
-        unsafe { c3p_fmu::ffi::fmi2FreeInstance(self.0) }
+        unsafe { c3p_fmu::fmi2::fmi2FreeInstance(self.0) }
     }
 }
 

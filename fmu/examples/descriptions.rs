@@ -4,7 +4,7 @@
 //! stage of `cargo xtask test` runs it inside a variant of the workspace (`xtask/src/casters.rs`),
 //! whose xtask binary was built against the C3P's table.
 
-use c3p_fmu::func::Version;
+use c3p_fmu::fmi::func::Version;
 
 fn main() -> std::process::ExitCode {
     let Some(dir) = std::env::args().nth(1).map(std::path::PathBuf::from) else {
@@ -14,7 +14,7 @@ fn main() -> std::process::ExitCode {
     let files = [
         ("modelDescription.xml", c3p_fmu::model_description_xml()),
         ("index.html", c3p_fmu::documentation_html()),
-        ("modelDescription3.xml", c3p_fmu::description3::model_description_xml()),
+        ("modelDescription3.xml", c3p_fmu::description::fmi3::model_description_xml()),
         ("index3.html", c3p_fmu::documentation_html_for(Version::Fmi3)),
     ];
     for (name, text) in files {

@@ -11,7 +11,7 @@
 //! Divide the inclusive counts by the number of calls (default 10 000). Instruction counts are
 //! repeatable on a loaded machine, unlike the bench's ns.
 
-use c3p_fmu::fmi2_types::*;
+use c3p_fmu::fmi2::types::*;
 use c3p_generated::{self as generated, N_Q};
 use c3p_model::{ModelParams, I_PDOT, NS};
 use std::hint::black_box;
@@ -44,7 +44,7 @@ fn main() {
     unsafe {
         if fmi3 {
             use c3p_fmu::fmi3::*;
-            let token = std::ffi::CString::new(c3p_fmu::description3::instantiation_token()).unwrap();
+            let token = std::ffi::CString::new(c3p_fmu::description::fmi3::instantiation_token()).unwrap();
             let c = fmi3InstantiateModelExchange(
                 c"cg".as_ptr(),
                 token.as_ptr(),
@@ -65,7 +65,7 @@ fn main() {
             }
             fmi3FreeInstance(c);
         } else {
-            use c3p_fmu::ffi::*;
+            use c3p_fmu::fmi2::*;
             let cb = fmi2CallbackFunctions::NONE;
             let guid = std::ffi::CString::new(c3p_fmu::guid()).unwrap();
             let c = fmi2Instantiate(c"cg".as_ptr(), FMI2_MODEL_EXCHANGE, guid.as_ptr(), std::ptr::null(), &cb, 0, 0);

@@ -14,23 +14,10 @@
 #![allow(clippy::needless_range_loop)]
 
 #[macro_use]
-mod c_macros;
-pub mod c_layer;
+pub mod fmi;
 pub mod description;
-pub mod description3;
-pub mod ffi;
-pub mod ffi_me;
-pub mod fmi2_types;
+pub mod fmi2;
 pub mod fmi3;
-pub mod fmi3_types;
-pub mod func;
-pub mod instance;
-pub mod logger;
-pub mod model_exchange;
-pub mod registry;
-pub mod state_bytes;
-pub mod structure;
 pub mod variables;
-pub mod variables3;
 
-pub use description::{documentation_html, documentation_html_for, guid, model_description_xml};
+pub use description::fmi2::{documentation_html, documentation_html_for, guid, model_description_xml};

@@ -5,7 +5,7 @@
 // `cargo xtask test`, which load C3P.dll with LoadLibrary under wine).
 #![cfg(unix)]
 
-use c3p_fmu::fmi2_types::*;
+use c3p_fmu::fmi2::types::*;
 use c3p_fmu::variables::table;
 use c3p_loader::fmi2::Api;
 use std::ffi::{c_void, CStr, CString};

@@ -6,7 +6,7 @@
 //! exported symbols.
 #![allow(non_camel_case_types)]
 
-use c3p_fmu::fmi2_types::*;
+use c3p_fmu::fmi2::types::*;
 use std::os::raw::c_char;
 
 pub type fmi2GetTypesPlatformTYPE = unsafe extern "C" fn() -> *const c_char;
@@ -82,7 +82,7 @@ pub type fmi2GetStringStatusTYPE = unsafe extern "C" fn(fmi2Component, fmi2Statu
 
 crate::api_table! {
     /// The 34 functions. `Copy`: a table of plain function pointers.
-    Api from c3p_fmu::ffi;
+    Api from c3p_fmu::fmi2;
     get_types_platform: fmi2GetTypesPlatformTYPE = fmi2GetTypesPlatform,
     get_version: fmi2GetVersionTYPE = fmi2GetVersion,
     set_debug_logging: fmi2SetDebugLoggingTYPE = fmi2SetDebugLogging,
@@ -125,12 +125,12 @@ mod tests {
 
     #[test]
     fn the_table_is_the_co_simulation_part_of_the_fmus_function_table() {
-        use c3p_fmu::func::{Func, Version};
+        use c3p_fmu::fmi::func::{Func, Version};
         let fmu: Vec<&str> = Func::exported(Version::Fmi2).collect();
         assert!(FUNCTION_NAMES.iter().all(|n| fmu.contains(n)), "a name the FMU's table does not have");
         let model_exchange: Vec<&str> = Func::ALL
             .iter()
-            .filter(|f| f.interface() == Some(c3p_fmu::instance::Interface::ModelExchange))
+            .filter(|f| f.interface() == Some(c3p_fmu::fmi::instance::Interface::ModelExchange))
             .map(|f| f.c_names().0)
             .filter(|n| !n.is_empty())
             .collect();

@@ -1,9 +1,9 @@
 //! FMI 3.0: the function prototypes of `fmi3FunctionTypes.h` and [`Api3`], the 75 functions
 //! as a table of C function pointers (linked rlib or shared library, as [`crate::fmi2::Api`]).
-//! The names are checked against the FMU's function table (`c3p_fmu::func`) in a test.
+//! The names are checked against the FMU's function table (`c3p_fmu::fmi::func`) in a test.
 #![allow(non_camel_case_types)]
 
-use c3p_fmu::fmi3_types::*;
+use c3p_fmu::fmi3::types::*;
 use std::os::raw::c_char;
 
 type Inst = fmi3Instance;
@@ -200,7 +200,7 @@ crate::api_table! {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use c3p_fmu::func::{Func, Version};
+    use c3p_fmu::fmi::func::{Func, Version};
 
     #[test]
     fn the_table_is_the_fmus_function_table() {

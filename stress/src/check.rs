@@ -3,7 +3,7 @@
 //! `kinetic_energy`): the steering and rolling constraints, power, body-frame velocity.
 
 use crate::harness::{vr, Fmu};
-use c3p_fmu::fmi2_types::{fmi2Component, FMI2_OK};
+use c3p_fmu::fmi2::types::{fmi2Component, FMI2_OK};
 use c3p_fmu::variables::{table, Causality, Type};
 use c3p_generated::{self as gen, Params, N_CASTERS as N, N_Q};
 use c3p_loader::fmi2::Api;

@@ -1,7 +1,7 @@
 //! A minimal importer on top of [`Api`]: a logger callback that collects messages per
 //! instance, value references by name, and a small safe-ish wrapper around one instance.
 
-use c3p_fmu::fmi2_types::*;
+use c3p_fmu::fmi2::types::*;
 use c3p_fmu::variables::{table, Causality, Type};
 use c3p_loader::fmi2::Api;
 use std::ffi::{CStr, CString};

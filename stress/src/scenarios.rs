@@ -3,7 +3,7 @@
 
 use crate::check::{params_of, residuals, snapshot, Snapshot};
 use crate::harness::{deg, vr, vrs, Fmu};
-use c3p_fmu::fmi2_types::*;
+use c3p_fmu::fmi2::types::*;
 use c3p_loader::fmi2::Api;
 use std::ptr::null_mut;
 use std::time::Instant;

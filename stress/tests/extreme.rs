@@ -3,7 +3,7 @@
 //! fmi2Discard, never with NaN outputs under an OK status; time advances exactly.
 //! Outcomes are printed (`cargo test -p c3p-stress --test extreme -- --nocapture`).
 
-use c3p_fmu::fmi2_types::*;
+use c3p_fmu::fmi2::types::*;
 use c3p_loader::fmi2::Api;
 use c3p_stress::check::{params_of, residuals, snapshot};
 use c3p_stress::harness::{deg, status_name, vr, vrs, Fmu};

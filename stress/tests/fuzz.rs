@@ -2,7 +2,7 @@
 //! through the built cdylib (dlopen), each with a fixed seed; `STRESS_SEED` adds a run with
 //! another seed. Long runs: `cargo run --release -p c3p-stress --bin fuzz -- --calls 1000000`.
 
-use c3p_fmu::fmi2_types::*;
+use c3p_fmu::fmi2::types::*;
 use c3p_loader::built_cdylib;
 use c3p_loader::fmi2::{Api, FUNCTION_NAMES};
 use c3p_stress::fuzz::{fuzz, Report};
@@ -58,14 +58,14 @@ fn fuzz_runs_are_reproducible() {
 // forgets to log its refusals, is caught.
 
 unsafe extern "C" fn lenient_do_step(c: fmi2Component, t: f64, h: f64, b: fmi2Boolean) -> fmi2Status {
-    match c3p_fmu::ffi::fmi2DoStep(c, t, h, b) {
+    match c3p_fmu::fmi2::fmi2DoStep(c, t, h, b) {
         FMI2_ERROR => FMI2_OK,
         s => s,
     }
 }
 
 unsafe extern "C" fn nan_get_real(c: fmi2Component, vr: *const u32, n: usize, v: *mut f64) -> fmi2Status {
-    let s = c3p_fmu::ffi::fmi2GetReal(c, vr, n, v);
+    let s = c3p_fmu::fmi2::fmi2GetReal(c, vr, n, v);
     if s == FMI2_OK && n > 20 {
         *v.add(n - 1) = f64::NAN;
     }
@@ -128,7 +128,7 @@ fn fmi3_table_of_the_cdylib_agrees_with_fmi2_3000_operations() {
 /// one that accepts an FMI 3.0-only call it must refuse.
 #[test]
 fn fmi3_differential_catches_faulty_layers() {
-    use c3p_fmu::fmi3_types::*;
+    use c3p_fmu::fmi3::types::*;
     use c3p_loader::fmi3::Api3;
     unsafe extern "C" fn off_by_one_ulp(
         c: fmi3Instance,

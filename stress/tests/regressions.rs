@@ -1,6 +1,6 @@
 //! One regression test per finding of the stress drivers (issue 7).
 
-use c3p_fmu::fmi2_types::*;
+use c3p_fmu::fmi2::types::*;
 use c3p_loader::fmi2::Api;
 use c3p_stress::harness::{vr, vrs};
 use c3p_stress::scenarios::initialized;

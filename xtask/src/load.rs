@@ -2,8 +2,8 @@
 //! function table and accepts the GUID of C3P.fmu's and the instantiationToken of C3P3.fmu's
 //! modelDescription.xml (and refuses others).
 
-use c3p_fmu::fmi2_types::{fmi2CallbackFunctions, FMI2_CO_SIMULATION};
-use c3p_fmu::fmi3_types::{
+use c3p_fmu::fmi2::types::{fmi2CallbackFunctions, FMI2_CO_SIMULATION};
+use c3p_fmu::fmi3::types::{
     fmi3Instance, fmi3InstanceEnvironment, fmi3IntermediateUpdateCallback, fmi3LogMessageCallback, fmi3String,
 };
 use c3p_loader::fmi2::Api;
@@ -11,9 +11,9 @@ use libloading::{Library, Symbol};
 use std::ffi::CString;
 use std::path::Path;
 
-/// The functions the library must export: the FMI function table of `c3p_fmu::func`.
+/// The functions the library must export: the FMI function table of `c3p_fmu::fmi::func`.
 pub fn exported_functions() -> Vec<&'static str> {
-    use c3p_fmu::func::{Func, Version};
+    use c3p_fmu::fmi::func::{Func, Version};
     Func::exported(Version::Fmi2).chain(Func::exported(Version::Fmi3)).collect()
 }
 

@@ -121,17 +121,17 @@ fn task_fmu(all_platforms: bool) -> Result<(PathBuf, Vec<platforms::Binary>), St
 
     stage("writing modelDescription.xml (FMI 2.0 and 3.0) and documentation/index.html from the variable table");
     let xml = c3p_fmu::model_description_xml();
-    let xml3 = c3p_fmu::description3::model_description_xml();
+    let xml3 = c3p_fmu::description::fmi3::model_description_xml();
     let html = c3p_fmu::documentation_html();
-    let html3 = c3p_fmu::documentation_html_for(c3p_fmu::func::Version::Fmi3);
+    let html3 = c3p_fmu::documentation_html_for(c3p_fmu::fmi::func::Version::Fmi3);
     let guid = c3p_fmu::guid();
-    let token = c3p_fmu::description3::instantiation_token();
+    let token = c3p_fmu::description::fmi3::instantiation_token();
 
     stage("reading modelDescription.xml back with fmi-schema (typed FMI 2.0 and 3.0 parses)");
     let nvars = c3p_fmu::variables::table().len();
     let schema_summary = schema::read_back(&xml, nvars, guid)?;
     println!("    {schema_summary}");
-    let nvars3 = c3p_fmu::variables3::build().vars.len();
+    let nvars3 = c3p_fmu::variables::fmi3::build().vars.len();
     let schema3_summary = schema::read_back3(&xml3, nvars3, token)?;
     println!("    {schema3_summary}");
 

@@ -90,9 +90,9 @@ pub fn read_back3(xml: &str, n_vars: usize, token: &str) -> Result<String, Strin
 mod tests {
     #[test]
     fn the_fmi3_description_reads_back() {
-        let xml = c3p_fmu::description3::model_description_xml();
-        let n = c3p_fmu::variables3::build().vars.len();
-        let token = c3p_fmu::description3::instantiation_token();
+        let xml = c3p_fmu::description::fmi3::model_description_xml();
+        let n = c3p_fmu::variables::fmi3::build().vars.len();
+        let token = c3p_fmu::description::fmi3::instantiation_token();
         let s = super::read_back3(&xml, n, token).unwrap();
         assert!(s.contains("11 continuous-state derivatives"), "{s}");
         assert!(super::read_back3(&xml, n, "{other}").is_err());

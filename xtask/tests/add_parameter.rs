@@ -17,10 +17,10 @@ mod variant;
 
 /// The test that runs inside the copy, against the copied FMU crate.
 const INNER_TEST: &str = r#"
-use c3p_fmu::instance::{Instance, Interface};
-use c3p_fmu::func::Version;
-use c3p_fmu::logger::{Logger, Sink};
-use c3p_fmu::fmi2_types::Status;
+use c3p_fmu::fmi::instance::{Instance, Interface};
+use c3p_fmu::fmi::func::Version;
+use c3p_fmu::fmi::logger::{Logger, Sink};
+use c3p_fmu::fmi2::types::Status;
 
 #[test]
 fn the_new_parameter_is_everywhere() {
@@ -28,7 +28,7 @@ fn the_new_parameter_is_everywhere() {
     let v = t.iter().find(|v| v.name == "K_bump").expect("K_bump in the FMI 2.0 table");
     assert_eq!((v.start, v.min, v.max, v.unit), (Some(7.5), Some(0.0), Some(100.0), Some("N.m")));
     assert!(c3p_fmu::model_description_xml().contains("name=\"K_bump\""));
-    assert!(c3p_fmu::description3::model_description_xml().contains("name=\"K_bump\""));
+    assert!(c3p_fmu::description::fmi3::model_description_xml().contains("name=\"K_bump\""));
     assert!(c3p_fmu::documentation_html().contains("K_bump"));
     for version in [Version::Fmi2, Version::Fmi3] {
         let mut i = Instance::create(Logger::new(Sink::Memory(Vec::new()), "t", false), version, Interface::CoSimulation);
@@ -41,15 +41,15 @@ fn the_new_parameter_is_everywhere() {
         let mut x = [0.0];
         assert_eq!(i.get_real(&[vr], &mut x), Status::Ok);
         assert_eq!(x[0], 12.5);
-        let bytes = c3p_fmu::state_bytes::serialize(&i.get_state());
-        assert_eq!(c3p_fmu::state_bytes::deserialize(&bytes).unwrap().params.phys.k_bump, 12.5);
+        let bytes = c3p_fmu::fmi::state_bytes::serialize(&i.get_state());
+        assert_eq!(c3p_fmu::fmi::state_bytes::deserialize(&bytes).unwrap().params.phys.k_bump, 12.5);
     }
 }
 
 fn i_vr(version: Version, name: &str) -> u32 {
     match version {
         Version::Fmi2 => c3p_fmu::variables::table().iter().find(|v| v.name == name).unwrap().vr,
-        Version::Fmi3 => c3p_fmu::variables3::build().by_name(name).unwrap().vr,
+        Version::Fmi3 => c3p_fmu::variables::fmi3::build().by_name(name).unwrap().vr,
     }
 }
 "#;

@@ -1,8 +1,8 @@
 //! Writers of `modelDescription.xml` and `documentation/index.html`, both from the variable
 //! table, and the GUID (a hash of the table and of the generated equations).
 
-use crate::func::Version;
-use crate::structure;
+use crate::description::structure;
+use crate::fmi::func::Version;
 use crate::variables::{index_in, states, table, Causality, Field, Type, Variable, LOG_CATEGORIES, UNITS};
 use c3p_generated::{DESCRIPTION_HASH, MODEL_HASH, N_CASTERS};
 use sha2::{Digest, Sha256};
@@ -316,7 +316,7 @@ pub fn documentation_html_for(version: Version) -> String {
         }
         Version::Fmi3 => (
             "C3P3.fmu &mdash; FMI 3.0 Co-Simulation and Model Exchange",
-            format!("instantiationToken <code>{}</code>", crate::description3::instantiation_token()),
+            format!("instantiationToken <code>{}</code>", crate::description::fmi3::instantiation_token()),
         ),
     };
     let mut o = String::new();
@@ -380,9 +380,9 @@ generated equations <code>{}</code>, robot description <code>{}</code>.</p>",
 }
 
 /// The table FMI 2.0 name ↔ FMI 3.0 name (`C3P.fmu` ↔ `C3P3.fmu`), from the FMI 3.0 view of the
-/// table ([`crate::variables3`]).
+/// table ([`crate::variables::fmi3`]).
 fn fmi3_names_html() -> String {
-    let t = crate::variables3::build();
+    let t = crate::variables::fmi3::build();
     let mut o = String::from(
         "<h3 id=\"fmi3-names\">FMI 2.0 and FMI 3.0 names</h3>\n<p><code>C3P3.fmu</code> (FMI 3.0) has the same \
 variables as <code>C3P.fmu</code>, with other names: an FMI 3.0 array has one unit, so the per-caster groups are \

@@ -1,14 +1,14 @@
 //! The `modelDescription.xml` of `C3P3.fmu` (FMI 3.0) and its `instantiationToken`, written from
-//! the FMI 3.0 view of the one variable table ([`crate::variables3`]) and the same structure
-//! ([`crate::structure`]) as FMI 2.0. Units, log categories and the documentation are those of
-//! [`crate::description`].
+//! the FMI 3.0 view of the one variable table ([`crate::variables::fmi3`]) and the same structure
+//! ([`crate::description::structure`]) as FMI 2.0. Units, log categories and the documentation are those of
+//! [`crate::description::fmi2`].
 
-use crate::description::{
+use crate::description::fmi2::{
     description_attributes, esc, log_categories_and_experiment_xml, num, units_xml, MODEL_IDENTIFIER,
 };
-use crate::structure::{self, Kind};
+use crate::description::structure::{self, Kind};
+use crate::variables::fmi3::{self as variables3, Table3, Var3};
 use crate::variables::{states, Causality, Field, Type};
-use crate::variables3::{self, Table3, Var3};
 use c3p_generated::{MODEL_HASH, N_CASTERS};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
@@ -32,7 +32,7 @@ fn value_list(t: &Table3, v: &Var3, f: impl Fn(&crate::variables::Variable) -> O
 
 fn variable_xml(t: &Table3, v: &Var3, out: &mut String) {
     let e = v.first(t);
-    let tag = e.ty.name(crate::func::Version::Fmi3);
+    let tag = e.ty.name(crate::fmi::func::Version::Fmi3);
     let initial = match e.causality {
         Causality::Parameter => " initial=\"exact\"",
         Causality::Output => " initial=\"calculated\"",
@@ -246,7 +246,7 @@ providesIntermediateUpdate=\"false\"/>"
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::description::{in_schema_order, root_children};
+    use crate::description::fmi2::{in_schema_order, root_children};
 
     /// The children of `fmiModelDescription` in `fmi3ModelDescription.xsd` (FMI 3.0): one
     /// sequence; FMI 3.0 has no `VendorAnnotations`, its `Annotations` come last.

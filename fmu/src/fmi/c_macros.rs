@@ -1,6 +1,6 @@
 //! The C functions that both FMI versions export with the same shape, written once: each
 //! macro takes a version's names and pointer types and expands to its `extern "C"` functions
-//! over the shared code of [`crate::c_layer`]. `ffi/` (FMI 2.0) and `fmi3/` (FMI 3.0) invoke
+//! over the shared code of [`crate::fmi::c_layer`]. `ffi/` (FMI 2.0) and `fmi3/` (FMI 3.0) invoke
 //! them with their names (after the Reference-FMUs, which build both versions from one source).
 
 /// `name(instance) -> status`, calling one `Instance` method under the version's guard.
@@ -9,7 +9,7 @@ macro_rules! instance_fns {
         $(
             #[no_mangle]
             pub unsafe extern "C" fn $name(c: $inst) -> $status {
-                $guard(c, $crate::func::Func::$func, |i| i.$method())
+                $guard(c, $crate::fmi::func::Func::$func, |i| i.$method())
             }
         )*
     };
@@ -28,43 +28,45 @@ macro_rules! fmu_state_fns {
 
         #[no_mangle]
         pub unsafe extern "C" fn $get(c: $inst, state: *mut $state) -> $status {
-            $guard(c, $crate::func::Func::GetFMUState, |inst| {
+            $guard(c, $crate::fmi::func::Func::GetFMUState, |inst| {
                 if state.is_null() {
-                    return $crate::c_layer::null_arg(inst, stringify!($get), "FMUstate");
+                    return $crate::fmi::c_layer::null_arg(inst, stringify!($get), "FMUstate");
                 }
-                $crate::c_layer::get_state(inst, state_slot(state))
+                $crate::fmi::c_layer::get_state(inst, state_slot(state))
             })
         }
 
         #[no_mangle]
         pub unsafe extern "C" fn $set(c: $inst, state: $state) -> $status {
-            $guard(c, $crate::func::Func::SetFMUState, |inst| $crate::c_layer::set_state(inst, state as usize))
+            $guard(c, $crate::fmi::func::Func::SetFMUState, |inst| {
+                $crate::fmi::c_layer::set_state(inst, state as usize)
+            })
         }
 
         #[no_mangle]
         pub unsafe extern "C" fn $free(c: $inst, state: *mut $state) -> $status {
-            $guard(c, $crate::func::Func::FreeFMUState, |inst| {
+            $guard(c, $crate::fmi::func::Func::FreeFMUState, |inst| {
                 if state.is_null() {
-                    return $crate::c_layer::null_arg(inst, stringify!($free), "FMUstate");
+                    return $crate::fmi::c_layer::null_arg(inst, stringify!($free), "FMUstate");
                 }
-                $crate::c_layer::free_state(inst, state_slot(state))
+                $crate::fmi::c_layer::free_state(inst, state_slot(state))
             })
         }
 
         #[no_mangle]
         pub unsafe extern "C" fn $size(c: $inst, state: $state, size: *mut usize) -> $status {
-            $guard(c, $crate::func::Func::SerializedFMUStateSize, |inst| {
+            $guard(c, $crate::fmi::func::Func::SerializedFMUStateSize, |inst| {
                 if size.is_null() {
-                    return $crate::c_layer::null_arg(inst, stringify!($size), "size");
+                    return $crate::fmi::c_layer::null_arg(inst, stringify!($size), "size");
                 }
-                $crate::c_layer::serialized_size(inst, state as usize, &mut *size)
+                $crate::fmi::c_layer::serialized_size(inst, state as usize, &mut *size)
             })
         }
 
         #[no_mangle]
         pub unsafe extern "C" fn $serialize(c: $inst, state: $state, bytes: *mut $byte, size: usize) -> $status {
-            $guard(c, $crate::func::Func::SerializeFMUState, |inst| {
-                $crate::c_layer::serialize(inst, state as usize, bytes as *mut u8, size)
+            $guard(c, $crate::fmi::func::Func::SerializeFMUState, |inst| {
+                $crate::fmi::c_layer::serialize(inst, state as usize, bytes as *mut u8, size)
             })
         }
 
@@ -75,14 +77,14 @@ macro_rules! fmu_state_fns {
             size: usize,
             state: *mut $state,
         ) -> $status {
-            $guard(c, $crate::func::Func::DeserializeFMUState, |inst| {
+            $guard(c, $crate::fmi::func::Func::DeserializeFMUState, |inst| {
                 if state.is_null() {
-                    return $crate::c_layer::null_arg(inst, stringify!($deserialize), "FMUstate");
+                    return $crate::fmi::c_layer::null_arg(inst, stringify!($deserialize), "FMUstate");
                 }
-                let Some(bytes) = $crate::c_layer::slice(bytes as *const u8, size) else {
-                    return $crate::c_layer::null_arg(inst, stringify!($deserialize), "serializedState");
+                let Some(bytes) = $crate::fmi::c_layer::slice(bytes as *const u8, size) else {
+                    return $crate::fmi::c_layer::null_arg(inst, stringify!($deserialize), "serializedState");
                 };
-                $crate::c_layer::deserialize(inst, bytes, state_slot(state))
+                $crate::fmi::c_layer::deserialize(inst, bytes, state_slot(state))
             })
         }
     };
@@ -100,18 +102,18 @@ macro_rules! completed_integrator_step_fn {
             terminateSimulation: *mut $boolean,
         ) -> $status {
             let f = stringify!($name);
-            $guard(c, $crate::func::Func::CompletedIntegratorStep, |i| {
+            $guard(c, $crate::fmi::func::Func::CompletedIntegratorStep, |i| {
                 if enterEventMode.is_null() {
-                    return $crate::c_layer::null_arg(i, f, "enterEventMode");
+                    return $crate::fmi::c_layer::null_arg(i, f, "enterEventMode");
                 }
                 if terminateSimulation.is_null() {
-                    return $crate::c_layer::null_arg(i, f, "terminateSimulation");
+                    return $crate::fmi::c_layer::null_arg(i, f, "terminateSimulation");
                 }
                 match i.completed_integrator_step() {
                     Ok((event, terminate)) => {
                         *enterEventMode = $to_c(event);
                         *terminateSimulation = $to_c(terminate);
-                        $crate::fmi2_types::Status::Ok
+                        $crate::fmi2::types::Status::Ok
                     }
                     Err(s) => s,
                 }

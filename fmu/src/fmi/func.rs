@@ -4,7 +4,7 @@
 //! function by the caller's version, and the loaders and tests read the exported names
 //! ([`Func::exported`]) from here (after the Modelica Reference-FMUs' `MASK_fmi2SetReal`).
 
-use crate::instance::{Interface, Phase};
+use crate::fmi::instance::{Interface, Phase};
 
 /// Which FMI version a C layer (and the instance it created) speaks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -27,8 +27,8 @@
 //! A call that takes the flag after that sees the cleared id (its CAS and its load of the id are
 //! SeqCst, ordered after the free's store) and lets go without touching the slot.
 
-use crate::instance::{Core, Instance};
-use crate::logger::Echo;
+use crate::fmi::instance::{Core, Instance};
+use crate::fmi::logger::Echo;
 use std::cell::UnsafeCell;
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU64, AtomicUsize, Ordering};
@@ -183,7 +183,7 @@ pub fn add_instance(mut inst: Instance) -> usize {
     let Some(i) = free else {
         drop(graves);
         inst.logger.status(
-            crate::fmi2_types::Status::Error,
+            crate::fmi2::types::Status::Error,
             &format!("{CAPACITY} instances of this FMU are alive in this process: no more can be instantiated"),
         );
         return 0;

@@ -4,8 +4,8 @@
 //! state length NS (u32), GUID (u32 length + bytes), then the fields of [`Core`] in a fixed
 //! order (f64 as IEEE bits, so restoring is bit-exact), then a CRC-32 of all preceding bytes.
 
-use crate::description::guid;
-use crate::instance::{Core, Phase};
+use crate::description::fmi2::guid;
+use crate::fmi::instance::{Core, Phase};
 use c3p_generated::{Params, N_CASTERS as N};
 use c3p_model::{Inputs, ModelParams, Prepared, NS};
 use crc32fast::hash as crc32;

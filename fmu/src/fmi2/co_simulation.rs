@@ -2,9 +2,9 @@
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
 use super::{guard, null_arg};
-use crate::fmi2_types::*;
-use crate::func::Func;
-use crate::instance::StatusKind;
+use crate::fmi::func::Func;
+use crate::fmi::instance::StatusKind;
+use crate::fmi2::types::*;
 
 fn status_kind(k: fmi2StatusKind) -> StatusKind {
     match k {

@@ -2,28 +2,30 @@
 //! Co-Simulation (Model Exchange: `ffi_me.rs`). Each converts its pointers to slices and calls
 //! the safe [`Instance`] under [`guard`] (the handle looked up in the registry, never
 //! dereferenced; a panic becomes fmi2Fatal plus a line in the FMU's log only, see
-//! [`crate::c_layer`], which the FMI 3.0 layer shares).
+//! [`crate::fmi::c_layer`], which the FMI 3.0 layer shares).
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::not_unsafe_ptr_arg_deref)]
 
-pub use crate::c_layer::catch_quietly;
-use crate::c_layer::guard_in;
-pub(crate) use crate::c_layer::{c_str, null_arg, slice, slice_mut};
-use crate::description::guid;
-use crate::fmi2_types::*;
-use crate::func::{Func, Version};
-use crate::instance::{Instance, Interface};
-use crate::logger::{Logger, Sink};
-use crate::registry;
+use crate::description::fmi2::guid;
+pub use crate::fmi::c_layer::catch_quietly;
+use crate::fmi::c_layer::guard_in;
+pub(crate) use crate::fmi::c_layer::{c_str, null_arg, slice, slice_mut};
+use crate::fmi::func::{Func, Version};
+use crate::fmi::instance::{Instance, Interface};
+use crate::fmi::logger::{Logger, Sink};
+use crate::fmi::registry;
+use crate::fmi2::types::*;
 use std::os::raw::c_char;
 
 mod co_simulation;
+mod model_exchange;
 mod state;
+pub mod types;
 mod values;
 
-// The Model Exchange functions and fmi2GetDirectionalDerivative live in `ffi_me.rs`; one path
+// The Model Exchange functions and fmi2GetDirectionalDerivative live in `model_exchange.rs`; one path
 // for every importer of the C layer.
-pub use crate::ffi_me::*;
 pub use co_simulation::*;
+pub use model_exchange::*;
 pub use state::*;
 pub use values::*;
 
@@ -177,10 +179,10 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::state_bytes;
+    use crate::fmi::state_bytes;
 
-    fn saved(s: fmi2FMUstate) -> Option<crate::instance::Core> {
-        crate::c_layer::saved(s as usize)
+    fn saved(s: fmi2FMUstate) -> Option<crate::fmi::instance::Core> {
+        crate::fmi::c_layer::saved(s as usize)
     }
 
     fn component_with_memory_logger() -> fmi2Component {

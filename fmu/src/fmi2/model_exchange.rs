@@ -1,12 +1,12 @@
 //! The C layer of FMI 2.0 Model Exchange (the ten ME functions) and of
 //! `fmi2GetDirectionalDerivative`: pointers checked and turned into slices, then the safe
-//! [`Instance`](crate::instance::Instance) methods of `model_exchange.rs`, under the same
+//! [`Instance`](crate::fmi::instance::Instance) methods of `model_exchange.rs`, under the same
 //! [`guard`] as the Co-Simulation layer.
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
-use crate::ffi::{guard, null_arg, slice, slice_mut};
-use crate::fmi2_types::*;
-use crate::func::Func;
+use crate::fmi::func::Func;
+use crate::fmi2::types::*;
+use crate::fmi2::{guard, null_arg, slice, slice_mut};
 
 /// fmi2EventInfo (FMI 2.0 §3.2.2).
 #[repr(C)]

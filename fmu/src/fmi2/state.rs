@@ -2,7 +2,7 @@
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
 use super::guard;
-use crate::fmi2_types::*;
+use crate::fmi2::types::*;
 
 fmu_state_fns! {
     guard, fmi2Component, fmi2Status, fmi2FMUstate, fmi2Byte;

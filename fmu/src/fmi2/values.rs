@@ -3,9 +3,9 @@
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
 use super::{guard, null_arg, slice, slice_mut};
-use crate::fmi2_types::*;
-use crate::func::Func;
-use crate::instance::Instance;
+use crate::fmi::func::Func;
+use crate::fmi::instance::Instance;
+use crate::fmi2::types::*;
 
 /// A getter (`*mut`, [`slice_mut`]) or setter (`*const`, [`slice`]) of `nvr` values.
 macro_rules! value_fn {

@@ -3,9 +3,9 @@
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::not_unsafe_ptr_arg_deref)]
 
 use super::guard;
-use crate::c_layer::null_arg;
-use crate::fmi3_types::*;
-use crate::func::Func;
+use crate::fmi::c_layer::null_arg;
+use crate::fmi::func::Func;
+use crate::fmi3::types::*;
 
 // Co-Simulation
 

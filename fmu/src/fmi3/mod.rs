@@ -1,26 +1,27 @@
 //! The thin C layer of FMI 3.0 (`C3P3.fmu`): the 75 `fmi3*` functions of Co-Simulation, Model
 //! Exchange and Scheduled Execution, on the same [`Instance`] and runtime as FMI 2.0. Each
 //! translates names, types and status codes and calls the safe method under
-//! [`crate::c_layer::guard_in`]; arrays are flattened by the instance's FMI 3.0 table
-//! ([`crate::variables3`]), so `nValues` must be the number of elements the value references
+//! [`crate::fmi::c_layer::guard_in`]; arrays are flattened by the instance's FMI 3.0 table
+//! ([`crate::variables::fmi3`]), so `nValues` must be the number of elements the value references
 //! address. Types the FMU has no variables of, clocks, intervals, configuration mode and
 //! Scheduled Execution answer `fmi3Error` with a log line naming the function.
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::not_unsafe_ptr_arg_deref, clippy::too_many_arguments)]
 
-use crate::c_layer::{c_str, catch_quietly, guard_in, null_arg, slice};
-use crate::description3::instantiation_token;
-use crate::fmi2_types::Status;
-use crate::fmi3_types::*;
-use crate::func::{Func, Version};
-use crate::instance::{Instance, Interface};
-use crate::logger::{Logger, Sink};
-use crate::registry;
+use crate::description::fmi3::instantiation_token;
+use crate::fmi::c_layer::{c_str, catch_quietly, guard_in, null_arg, slice};
+use crate::fmi::func::{Func, Version};
+use crate::fmi::instance::{Instance, Interface};
+use crate::fmi::logger::{Logger, Sink};
+use crate::fmi::registry;
+use crate::fmi2::types::Status;
+use crate::fmi3::types::*;
 use std::os::raw::c_char;
 
 mod co_simulation;
 mod derivatives;
 mod model_exchange;
 mod state;
+pub mod types;
 mod values;
 
 pub use co_simulation::*;

@@ -3,11 +3,11 @@
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::not_unsafe_ptr_arg_deref)]
 
 use super::guard;
-use crate::c_layer::{null_arg, slice, slice_mut};
-use crate::fmi2_types::Status;
-use crate::fmi3_types::*;
-use crate::func::Func;
-use crate::instance::{Instance, Interface};
+use crate::fmi::c_layer::{null_arg, slice, slice_mut};
+use crate::fmi::func::Func;
+use crate::fmi::instance::{Instance, Interface};
+use crate::fmi2::types::Status;
+use crate::fmi3::types::*;
 
 // Event mode: Model Exchange only (in Co-Simulation hasEventMode="false")
 

@@ -2,7 +2,7 @@
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
 use super::guard;
-use crate::fmi3_types::*;
+use crate::fmi3::types::*;
 
 fmu_state_fns! {
     guard, fmi3Instance, fmi3Status, fmi3FMUState, fmi3Byte;

@@ -4,9 +4,9 @@
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::not_unsafe_ptr_arg_deref)]
 
 use super::{check_n_values, guard};
-use crate::c_layer::{null_arg, slice, slice_mut};
-use crate::fmi3_types::*;
-use crate::func::Func;
+use crate::fmi::c_layer::{null_arg, slice, slice_mut};
+use crate::fmi::func::Func;
+use crate::fmi3::types::*;
 
 // Getting and setting values: Float64 and Int32 through the instance, every other type refused.
 

@@ -12,6 +12,7 @@ use c3p_generated::{ALPHA, N_CASTERS as N};
 use c3p_model::{ModelParams, Outputs, Param};
 use std::sync::OnceLock;
 
+pub mod fmi3;
 mod rows;
 mod units;
 
@@ -150,8 +151,8 @@ pub enum Type {
 
 impl Type {
     /// The type's name in the standard of `version` (the element name of the XML).
-    pub fn name(self, version: crate::func::Version) -> &'static str {
-        use crate::func::Version::*;
+    pub fn name(self, version: crate::fmi::func::Version) -> &'static str {
+        use crate::fmi::func::Version::*;
         match (self, version) {
             (Type::Real, Fmi2) => "Real",
             (Type::Integer, Fmi2) => "Integer",

@@ -7,7 +7,7 @@
 //! without valgrind too (`--guid G` for another build of the library). `--leak-probe` leaks 4096 bytes in this driver on purpose (to show that
 //! the leak checker and the test that reads it can fail).
 
-use c3p_fmu::fmi2_types::*;
+use c3p_fmu::fmi2::types::*;
 use c3p_loader::fmi2::Api;
 use c3p_stress::harness::{callbacks, guid, vr, LogSink};
 use std::ffi::CString;

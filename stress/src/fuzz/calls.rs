@@ -5,7 +5,7 @@
 use super::shadow::{default_core, err_if, params_valid, Expect, Ph, CATEGORIES, MAX_INSTANCES};
 use super::Fuzzer;
 use crate::harness::{callbacks, status_name, LogSink};
-use c3p_fmu::fmi2_types::*;
+use c3p_fmu::fmi2::types::*;
 use c3p_loader::fmi2::Api;
 use std::ffi::{CStr, CString};
 use std::os::raw::c_char;

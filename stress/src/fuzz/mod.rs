@@ -38,7 +38,7 @@ pub use report::{Finding, Report};
 pub use shadow::MAX_INSTANCES;
 
 use crate::harness::{callbacks, guid, status_name, LogSink, Message};
-use c3p_fmu::fmi2_types::*;
+use c3p_fmu::fmi2::types::*;
 use c3p_fmu::variables::{table, Causality, Type};
 use c3p_loader::fmi2::Api;
 use c3p_testkit::Rng;

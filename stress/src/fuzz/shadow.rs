@@ -2,7 +2,7 @@
 //! the calls so far (phase, time, the values set), written out independently of the FMU, and
 //! what a call may return.
 
-use c3p_fmu::fmi2_types::*;
+use c3p_fmu::fmi2::types::*;
 use c3p_fmu::variables::{table, Causality, Type};
 use c3p_generated::Params;
 

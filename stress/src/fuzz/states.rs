@@ -3,7 +3,7 @@
 
 use super::shadow::{default_core, err_if, Core, Expect, MAX_BYTES};
 use super::Fuzzer;
-use c3p_fmu::fmi2_types::*;
+use c3p_fmu::fmi2::types::*;
 use crc32fast::hash as crc32;
 use std::ptr::{null, null_mut};
 

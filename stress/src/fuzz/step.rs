@@ -5,7 +5,7 @@ use super::shadow::{mode_of, phys, Core, Expect, Ph};
 use super::Fuzzer;
 use crate::check::{residuals, snapshot_of};
 use crate::harness::status_name;
-use c3p_fmu::fmi2_types::*;
+use c3p_fmu::fmi2::types::*;
 use c3p_fmu::variables::{table, Causality, Type};
 
 impl Fuzzer {

@@ -3,7 +3,7 @@
 
 use super::shadow::{err_if, name_of, Core, Expect, Ph};
 use super::Fuzzer;
-use c3p_fmu::fmi2_types::*;
+use c3p_fmu::fmi2::types::*;
 use c3p_fmu::variables::{table, Causality, Type};
 use std::f64::consts::PI;
 use std::ptr::{null, null_mut};

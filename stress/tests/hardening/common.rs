@@ -1,7 +1,7 @@
 //! Helpers of the hardening tests: the child-process runner, the output value references and
 //! the "OK means finite" check of the contract.
 
-use c3p_fmu::fmi2_types::*;
+use c3p_fmu::fmi2::types::*;
 use c3p_loader::fmi2::Api;
 use c3p_stress::harness::Fmu;
 use std::process::Command;

@@ -2,7 +2,7 @@
 //! states and instances, pointers that were never ours).
 
 use super::common::{in_child, initialized, text};
-use c3p_fmu::fmi2_types::*;
+use c3p_fmu::fmi2::types::*;
 use c3p_loader::fmi2::Api;
 use c3p_stress::harness::Fmu;
 use std::os::raw::{c_char, c_void};

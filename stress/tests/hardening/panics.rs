@@ -1,7 +1,7 @@
 //! Item 8, a caught panic stays in the FMU's log, not on the host's stderr.
 
 use super::common::{in_child, initialized, text};
-use c3p_fmu::fmi2_types::*;
+use c3p_fmu::fmi2::types::*;
 
 #[test]
 fn a_caught_panic_goes_to_the_fmu_log_not_to_stderr() {
@@ -15,7 +15,7 @@ fn a_caught_panic_goes_to_the_fmu_log_not_to_stderr() {
         return;
     }
     let mut f = initialized(0, &[]);
-    let st = c3p_fmu::ffi::guard(f.c, c3p_fmu::func::Func::GetVersion, |_| panic!("boom-in-the-fmu"));
+    let st = c3p_fmu::fmi2::guard(f.c, c3p_fmu::fmi::func::Func::GetVersion, |_| panic!("boom-in-the-fmu"));
     assert_eq!(st, FMI2_FATAL);
     for m in f.log.take() {
         println!("FMU log: {}", m.text);

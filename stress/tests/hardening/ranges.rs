@@ -2,7 +2,7 @@
 //! under OK; item 3, a step whose end overflows, and compact floats in the log.
 
 use super::common::{assert_ok_means_finite, initialized, output_vrs};
-use c3p_fmu::fmi2_types::*;
+use c3p_fmu::fmi2::types::*;
 use c3p_loader::fmi2::Api;
 use c3p_stress::harness::{vr, Fmu};
 

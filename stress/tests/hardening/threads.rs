@@ -2,7 +2,7 @@
 //! freeing an instance during a call on it is safe.
 
 use super::common::initialized;
-use c3p_fmu::fmi2_types::*;
+use c3p_fmu::fmi2::types::*;
 use c3p_loader::fmi2::Api;
 use c3p_stress::harness::{callbacks, guid, LogSink};
 use std::os::raw::{c_char, c_void};
@@ -152,7 +152,7 @@ fn freeing_an_instance_during_a_call_on_it_is_safe() {
     let sink = LogSink::new();
     let Some(HeldStep { api, c, gate, first, release }) = held_step(&sink) else { return };
     unsafe { (api.free_instance)(c) };
-    assert!(c3p_fmu::registry::awaiting_release() >= 1, "kept alive for the running call");
+    assert!(c3p_fmu::fmi::registry::awaiting_release() >= 1, "kept alive for the running call");
     release.send(()).unwrap();
     assert_eq!(first.join().unwrap(), FMI2_OK, "the running call finishes normally");
     unsafe {
@@ -163,6 +163,6 @@ fn freeing_an_instance_during_a_call_on_it_is_safe() {
         let d = (api.instantiate)(c"next".as_ptr(), FMI2_CO_SIMULATION, g.as_ptr(), std::ptr::null(), &cb, 0, 0);
         (api.free_instance)(d);
     }
-    assert_eq!(c3p_fmu::registry::awaiting_release(), 0);
+    assert_eq!(c3p_fmu::fmi::registry::awaiting_release(), 0);
     drop(gate);
 }

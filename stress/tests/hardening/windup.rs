@@ -2,7 +2,7 @@
 //! integrator; the paper's followable near-singular start does not warn.
 
 use super::common::initialized;
-use c3p_fmu::fmi2_types::*;
+use c3p_fmu::fmi2::types::*;
 use c3p_stress::harness::{vrs, Fmu};
 
 fn run_mode1(params: &[(&str, f64)], v_ref: [f64; 3], steps: usize, dt: f64) -> (Fmu, Vec<String>) {

@@ -83,7 +83,7 @@ pub fn pe_imports_exports(dll: &Path) -> Result<(Vec<String>, Vec<String>), Stri
 }
 
 /// The package contract of each binary: it exports exactly the functions of the FMI function
-/// table (`c3p_fmu::func`: the 44 of FMI 2.0 and the 75 of FMI 3.0) and nothing else; linux
+/// table (`c3p_fmu::fmi::func`: the 44 of FMI 2.0 and the 75 of FMI 3.0) and nothing else; linux
 /// binaries within the glibc baseline when zig-linked (reported either way).
 pub(super) fn check_binary_file(b: &Binary) -> Result<(), String> {
     let exports = if b.platform == Platform::Win64 { pe_imports_exports(&b.path)?.1 } else { elf_exports(&b.path)? };

@@ -6,8 +6,8 @@
 use super::inspect::capture;
 use super::runners::{self, wine_env, wine_path};
 use super::Platform;
+use c3p_fmu::variables::fmi3::Table3;
 use c3p_fmu::variables::{Causality, Type, Variable};
-use c3p_fmu::variables3::Table3;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 use std::process::Command;
@@ -76,10 +76,10 @@ fn fmi3_element(t: &Table3, row: &Variable) -> Option<(u32, usize)> {
 }
 
 /// The plans of `s`: FMI 2.0 by the value references of `c3p_fmu::variables`, FMI 3.0 by those
-/// of `c3p_fmu::variables3` (arrays set and read whole, the settings grouped per variable).
+/// of `c3p_fmu::variables::fmi3` (arrays set and read whole, the settings grouped per variable).
 pub(super) fn plans(s: &Scenario) -> Result<Plans, String> {
     let table = c3p_fmu::variables::table();
-    let t3 = c3p_fmu::variables3::build();
+    let t3 = c3p_fmu::variables::fmi3::build();
     let row = |name: &str| table.iter().find(|v| v.name == name).ok_or_else(|| format!("no variable {name}"));
     let element = |name: &str| -> Result<(u32, usize), String> {
         fmi3_element(&t3, row(name)?).ok_or_else(|| format!("{name} has no FMI 3.0 variable"))
@@ -190,7 +190,7 @@ mod tests {
     fn the_fmi3_plan_sets_arrays_whole_and_maps_every_output_but_v_body_3() {
         let s = scenarios().into_iter().find(|s| s.name == "torque").unwrap();
         let p = plans(&s).unwrap();
-        let t3 = c3p_fmu::variables3::build();
+        let t3 = c3p_fmu::variables::fmi3::build();
         let vr = |n: &str| t3.by_name(n).unwrap().vr;
         let bits = |d: f64| format!("{:016x}", d.to_radians().to_bits());
         let want = format!("real {} {} {} {}\n", vr("theta_s_0"), bits(30.0), bits(-60.0), bits(100.0));

@@ -76,7 +76,7 @@ pub fn test_stage(root: &Path, binaries: &[Binary]) -> Result<(), String> {
     }
     // The win64 master loads C3P.dll, which imports bcryptprimitives.dll: the stub sits beside it.
     std::fs::copy(&stub, root.join("target/platforms/master/win64/bcryptprimitives.dll")).map_err(|e| e.to_string())?;
-    let (guid, token) = (c3p_fmu::guid(), c3p_fmu::description3::instantiation_token());
+    let (guid, token) = (c3p_fmu::guid(), c3p_fmu::description::fmi3::instantiation_token());
     let mut tally = Tally::default();
     for s in scenarios() {
         let plans = plans(&s)?;

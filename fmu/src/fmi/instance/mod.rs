@@ -1,5 +1,5 @@
 //! One FMU instance, for either FMI version: the state machines of Co-Simulation and Model
-//! Exchange (phases read from the function table [`crate::func`]), value access by element of
+//! Exchange (phases read from the function table [`crate::fmi::func`]), value access by element of
 //! the instance's variable table (`values.rs`), stepping (`step.rs`), and FMU states, all in safe
 //! Rust. The C layers (`ffi*.rs` for FMI 2.0, `fmi3/` for FMI 3.0) only convert pointers and
 //! value references.
@@ -8,14 +8,15 @@
 //! [`Status::Error`] with a log line naming the function and the value, and change nothing: the
 //! instance stays usable.
 
-use crate::fmi2_types::Status;
-use crate::func::{Func, Version};
-use crate::logger::{Category, Logger};
+use crate::fmi::func::{Func, Version};
+use crate::fmi::logger::{Category, Logger};
+use crate::fmi2::types::Status;
 use crate::variables::{self, Variable};
 use c3p_model::solver::Stats;
 use c3p_model::{outputs, Inputs, ModelParams, Outputs, NS};
 use std::sync::Arc;
 
+pub mod model_exchange;
 mod step;
 #[cfg(test)]
 mod tests;
@@ -147,7 +148,7 @@ pub struct Instance {
     /// The variable table of the instance's FMI version, one row per scalar element, owned by
     /// the instance (a process-wide copy would outlive a dlclose of the library; issue 12 item
     /// 1). FMI 2.0: row = value reference. FMI 3.0: the rows of value reference `vr` are
-    /// `ranges[vr]` (an array has several, see [`crate::variables3`]).
+    /// `ranges[vr]` (an array has several, see [`crate::variables::fmi3`]).
     pub(crate) vars: Arc<[Variable]>,
     pub(crate) ranges: Arc<[std::ops::Range<u32>]>,
     /// Mode 1: the episode of "cannot follow the reference at a singular configuration" going
@@ -196,7 +197,7 @@ impl Instance {
         let (vars, ranges): (Arc<[Variable]>, Arc<[std::ops::Range<u32>]>) = match version {
             Version::Fmi2 => (variables::build().into(), Arc::new([])),
             Version::Fmi3 => {
-                let t = crate::variables3::build();
+                let t = crate::variables::fmi3::build();
                 (t.elements.into(), t.ranges.into())
             }
         };

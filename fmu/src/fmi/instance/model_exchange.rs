@@ -7,9 +7,9 @@
 //! extrapolated; this is `t_set = t` kept at every `fmi2SetTime` (the contract's
 //! `v_ref + a_ref·(t − t_set)` is then `v_ref`), and `a_ref` is the PI feed-forward.
 
-use crate::fmi2_types::Status;
-use crate::func::Func;
-use crate::instance::{Instance, Interface, Phase, Row};
+use crate::fmi::func::Func;
+use crate::fmi::instance::{Instance, Interface, Phase, Row};
+use crate::fmi2::types::Status;
 use crate::variables::{self, output_value, Causality, Field, Type};
 use c3p_generated::N_CASTERS as N;
 use c3p_model::tangent::{tangent, Direction};
@@ -272,8 +272,8 @@ impl Instance {
     fn check_derivative_call(
         &mut self,
         func: Func,
-        knowns: crate::instance::Rows<'_>,
-        unknowns: crate::instance::Rows<'_>,
+        knowns: crate::fmi::instance::Rows<'_>,
+        unknowns: crate::fmi::instance::Rows<'_>,
         seed: &[f64],
     ) -> Result<(), Status> {
         self.require(func)?;
@@ -358,7 +358,7 @@ const _: () = assert!(I_PDOT == 3 + 2 * N && I_EINT == I_PDOT + 3 && NS == I_EIN
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::logger::{Logger, Sink};
+    use crate::fmi::logger::{Logger, Sink};
     use crate::variables::table;
 
     fn vr(name: &str) -> u32 {

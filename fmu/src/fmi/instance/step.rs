@@ -3,9 +3,9 @@
 //! where it started).
 
 use super::{c_t_of, past_stop_time, Instance};
-use crate::fmi2_types::Status;
-use crate::func::Func;
-use crate::logger::Category;
+use crate::fmi::func::Func;
+use crate::fmi::logger::Category;
+use crate::fmi2::types::Status;
 use c3p_model::step::{advance, Integration};
 
 impl Instance {

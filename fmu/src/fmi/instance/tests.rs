@@ -1,7 +1,7 @@
 //! The state machine and value access of one instance, through its safe methods.
 
 use super::*;
-use crate::logger::Sink;
+use crate::fmi::logger::Sink;
 use crate::variables::table;
 
 fn vr(name: &str) -> u32 {

@@ -10,10 +10,10 @@
 
 use super::report::Report;
 use crate::harness::{callbacks, guid, status_name, LogSink};
-use c3p_fmu::fmi2_types::*;
-use c3p_fmu::fmi3_types::*;
+use c3p_fmu::fmi2::types::*;
+use c3p_fmu::fmi3::types::*;
+use c3p_fmu::variables::fmi3::{build as build3, Table3};
 use c3p_fmu::variables::{table, Causality, Type};
-use c3p_fmu::variables3::{build as build3, Table3};
 use c3p_loader::fmi2::Api;
 use c3p_loader::fmi3::Api3;
 use c3p_testkit::Rng;
@@ -60,7 +60,7 @@ impl Differential {
             states: Vec::new(),
             report: Report { seed, origin: format!("{} (fmi2 and fmi3)", api3.origin), ..Report::default() },
             guid: guid(),
-            token: CString::new(c3p_fmu::description3::instantiation_token()).unwrap(),
+            token: CString::new(c3p_fmu::description::fmi3::instantiation_token()).unwrap(),
         }
     }
 
@@ -341,7 +341,7 @@ impl Differential {
 
     /// fmi2GetDerivatives is not in the 34 of the Co-Simulation table: through the linked rlib.
     unsafe fn api2_derivatives(&self, c2: fmi2Component, d: &mut [f64; 15]) -> fmi2Status {
-        c3p_fmu::ffi::fmi2GetDerivatives(c2, d.as_mut_ptr(), d.len())
+        c3p_fmu::fmi2::fmi2GetDerivatives(c2, d.as_mut_ptr(), d.len())
     }
 
     /// Every Float64 value read through both interfaces: same status, same bits.

@@ -1,7 +1,7 @@
 //! The FMI 3.0 side's fixtures: the log callback that collects an instance's messages, and the
 //! table of FMI 3.0-only calls that must be refused whatever the state.
 
-use c3p_fmu::fmi3_types::*;
+use c3p_fmu::fmi3::types::*;
 use c3p_loader::fmi3::Api3;
 use std::sync::Mutex;
 
