@@ -1,10 +1,10 @@
 //! Runtime tests through the safe Rust API: spec §8 reference values, mode-1 tracking, the §7
 //! fig6a scenario, energy balance, FMU state round trips, many instances on several threads.
 
+use c3p_fmu::fmi::func::Status;
 use c3p_fmu::fmi::instance::{Instance, StatusKind};
 use c3p_fmu::fmi::logger::{Logger, Sink};
 use c3p_fmu::fmi::state_bytes;
-use c3p_fmu::fmi2::types::Status;
 use c3p_fmu::variables::table;
 use c3p_generated::{self as gen, N_Q};
 use c3p_model::control::dls_torque;

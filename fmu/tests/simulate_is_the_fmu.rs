@@ -3,9 +3,9 @@
 //! what the FMU's Co-Simulation instance reports, bit for bit, with and without the anti-windup
 //! acting, in both modes.
 
+use c3p_fmu::fmi::func::Status;
 use c3p_fmu::fmi::instance::Instance;
 use c3p_fmu::fmi::logger::{Logger, Sink};
-use c3p_fmu::fmi2::types::Status;
 use c3p_fmu::variables::table;
 use c3p_model::{simulate, Grid, InputSet, ModelParams, Outputs, Param};
 

@@ -130,7 +130,7 @@ mod tests {
         assert!(FUNCTION_NAMES.iter().all(|n| fmu.contains(n)), "a name the FMU's table does not have");
         let model_exchange: Vec<&str> = Func::ALL
             .iter()
-            .filter(|f| f.interface() == Some(c3p_fmu::fmi::instance::Interface::ModelExchange))
+            .filter(|f| f.interface() == Some(c3p_fmu::fmi::func::Interface::ModelExchange))
             .map(|f| f.c_names().0)
             .filter(|n| !n.is_empty())
             .collect();

@@ -17,10 +17,9 @@ mod variant;
 
 /// The test that runs inside the copy, against the copied FMU crate.
 const INNER_TEST: &str = r#"
-use c3p_fmu::fmi::instance::{Instance, Interface};
-use c3p_fmu::fmi::func::Version;
+use c3p_fmu::fmi::instance::Instance;
+use c3p_fmu::fmi::func::{Interface, Status, Version};
 use c3p_fmu::fmi::logger::{Logger, Sink};
-use c3p_fmu::fmi2::types::Status;
 
 #[test]
 fn the_new_parameter_is_everywhere() {

@@ -4,11 +4,10 @@
 //! functions on handles. `ffi.rs` (FMI 2.0) and `fmi3.rs` (FMI 3.0) only translate names,
 //! types and status codes to these.
 
-use crate::fmi::func::{Func, Version};
+use crate::fmi::func::{Func, Status, Version};
 use crate::fmi::instance::{Core, Instance};
 use crate::fmi::registry;
 use crate::fmi::state_bytes;
-use crate::fmi2::types::Status;
 use std::any::Any;
 use std::ffi::CStr;
 use std::panic::{catch_unwind, AssertUnwindSafe};

@@ -113,7 +113,7 @@ macro_rules! completed_integrator_step_fn {
                     Ok((event, terminate)) => {
                         *enterEventMode = $to_c(event);
                         *terminateSimulation = $to_c(terminate);
-                        $crate::fmi2::types::Status::Ok
+                        $crate::fmi::func::Status::Ok
                     }
                     Err(s) => s,
                 }

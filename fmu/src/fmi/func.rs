@@ -4,13 +4,100 @@
 //! function by the caller's version, and the loaders and tests read the exported names
 //! ([`Func::exported`]) from here (after the Modelica Reference-FMUs' `MASK_fmi2SetReal`).
 
-use crate::fmi::instance::{Interface, Phase};
+use std::os::raw::c_int;
 
 /// Which FMI version a C layer (and the instance it created) speaks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Version {
     Fmi2,
     Fmi3,
+}
+
+/// Where the instance is in the FMI 2.0 state machines (Co-Simulation: Instantiated →
+/// InitializationMode → StepComplete → Terminated; Model Exchange: Instantiated →
+/// InitializationMode → EventMode ⇄ ContinuousTimeMode → Terminated). A refused call leaves it
+/// where it was; fmi2Discard leaves it in `StepComplete` at the last successful time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    Instantiated = 0,
+    InitializationMode = 1,
+    StepComplete = 2,
+    Terminated = 3,
+    EventMode = 4,
+    ContinuousTimeMode = 5,
+}
+
+impl Phase {
+    pub fn from_u8(v: u8) -> Option<Phase> {
+        Some(match v {
+            0 => Phase::Instantiated,
+            1 => Phase::InitializationMode,
+            2 => Phase::StepComplete,
+            3 => Phase::Terminated,
+            4 => Phase::EventMode,
+            5 => Phase::ContinuousTimeMode,
+            _ => return None,
+        })
+    }
+
+    /// The name of the phase in the standard of `version` (FMI 3.0 calls StepComplete "Step Mode").
+    pub(crate) fn name(self, version: Version) -> &'static str {
+        match self {
+            Phase::Instantiated => "Instantiated",
+            Phase::InitializationMode => "InitializationMode",
+            Phase::StepComplete if version == Version::Fmi3 => "StepMode",
+            Phase::StepComplete => "StepComplete",
+            Phase::Terminated => "Terminated",
+            Phase::EventMode => "EventMode",
+            Phase::ContinuousTimeMode => "ContinuousTimeMode",
+        }
+    }
+
+    /// Is the instance initialized (past fmi2ExitInitializationMode)?
+    pub fn initialized(self) -> bool {
+        matches!(self, Phase::StepComplete | Phase::Terminated | Phase::EventMode | Phase::ContinuousTimeMode)
+    }
+
+    /// Can an instance of `interface` be in this phase?
+    pub fn belongs_to(self, interface: Interface) -> bool {
+        match self {
+            Phase::Instantiated | Phase::InitializationMode | Phase::Terminated => true,
+            Phase::StepComplete => interface == Interface::CoSimulation,
+            Phase::EventMode | Phase::ContinuousTimeMode => interface == Interface::ModelExchange,
+        }
+    }
+}
+
+/// Which interface an instance was created for (`fmuType` of fmi2Instantiate; which
+/// fmi3Instantiate* function).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interface {
+    CoSimulation,
+    ModelExchange,
+}
+
+/// The status of a safe-Rust operation, mapped 1:1 to fmi2Status and fmi3Status (the same
+/// numbers in both versions; FMI 2.0's fmi2Pending is never returned).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Status {
+    Ok,
+    Warning,
+    Discard,
+    Error,
+    Fatal,
+}
+
+impl Status {
+    /// The C value (`fmi2OK` = `fmi3OK` = 0, ..., `fmi2Fatal` = `fmi3Fatal` = 4).
+    pub fn to_c(self) -> c_int {
+        match self {
+            Status::Ok => 0,
+            Status::Warning => 1,
+            Status::Discard => 2,
+            Status::Error => 3,
+            Status::Fatal => 4,
+        }
+    }
 }
 
 use Phase::*;

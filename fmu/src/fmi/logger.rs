@@ -7,7 +7,8 @@
 //! category was switched off explicitly with fmi2SetDebugLogging; debug messages (status OK)
 //! only when debug logging is on and their category (or `logAll`) is enabled.
 
-use crate::fmi2::types::{fmi2CallbackLogger, fmi2ComponentEnvironment, Status};
+use crate::fmi::func::Status;
+use crate::fmi2::types::{fmi2CallbackLogger, fmi2ComponentEnvironment};
 use crate::fmi3::types::{fmi3InstanceEnvironment, fmi3LogMessageCallback};
 use crate::variables::LOG_CATEGORIES;
 use std::ffi::CString;

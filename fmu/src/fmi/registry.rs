@@ -183,7 +183,7 @@ pub fn add_instance(mut inst: Instance) -> usize {
     let Some(i) = free else {
         drop(graves);
         inst.logger.status(
-            crate::fmi2::types::Status::Error,
+            crate::fmi::func::Status::Error,
             &format!("{CAPACITY} instances of this FMU are alive in this process: no more can be instantiated"),
         );
         return 0;

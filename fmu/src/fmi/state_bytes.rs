@@ -5,7 +5,8 @@
 //! order (f64 as IEEE bits, so restoring is bit-exact), then a CRC-32 of all preceding bytes.
 
 use crate::description::fmi2::guid;
-use crate::fmi::instance::{Core, Phase};
+use crate::fmi::func::Phase;
+use crate::fmi::instance::Core;
 use c3p_generated::{Params, N_CASTERS as N};
 use c3p_model::{Inputs, ModelParams, Prepared, NS};
 use crc32fast::hash as crc32;

@@ -2,7 +2,7 @@
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
 use super::{guard, null_arg};
-use crate::fmi::func::Func;
+use crate::fmi::func::{Func, Status};
 use crate::fmi::instance::StatusKind;
 use crate::fmi2::types::*;
 

@@ -4,7 +4,7 @@
 //! [`guard`] as the Co-Simulation layer.
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
-use crate::fmi::func::Func;
+use crate::fmi::func::{Func, Status};
 use crate::fmi2::types::*;
 use crate::fmi2::{guard, null_arg, slice, slice_mut};
 

@@ -70,24 +70,22 @@ impl fmi2CallbackFunctions {
     };
 }
 
-/// The status of a safe-Rust operation, mapped 1:1 to fmi2Status.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Status {
-    Ok,
-    Warning,
-    Discard,
-    Error,
-    Fatal,
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmi::func::Status;
 
-impl Status {
-    pub fn to_c(self) -> fmi2Status {
-        match self {
-            Status::Ok => FMI2_OK,
-            Status::Warning => FMI2_WARNING,
-            Status::Discard => FMI2_DISCARD,
-            Status::Error => FMI2_ERROR,
-            Status::Fatal => FMI2_FATAL,
+    #[test]
+    fn the_safe_status_is_the_fmi2_status_of_the_same_name() {
+        let pairs = [
+            (Status::Ok, FMI2_OK),
+            (Status::Warning, FMI2_WARNING),
+            (Status::Discard, FMI2_DISCARD),
+            (Status::Error, FMI2_ERROR),
+            (Status::Fatal, FMI2_FATAL),
+        ];
+        for (s, c) in pairs {
+            assert_eq!(s.to_c(), c, "{s:?}");
         }
     }
 }

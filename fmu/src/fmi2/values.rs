@@ -3,7 +3,7 @@
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
 use super::{guard, null_arg, slice, slice_mut};
-use crate::fmi::func::Func;
+use crate::fmi::func::{Func, Status};
 use crate::fmi::instance::Instance;
 use crate::fmi2::types::*;
 

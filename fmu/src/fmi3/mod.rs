@@ -9,11 +9,10 @@
 
 use crate::description::fmi3::instantiation_token;
 use crate::fmi::c_layer::{c_str, catch_quietly, guard_in, null_arg, slice};
-use crate::fmi::func::{Func, Version};
-use crate::fmi::instance::{Instance, Interface};
+use crate::fmi::func::{Func, Interface, Status, Version};
+use crate::fmi::instance::Instance;
 use crate::fmi::logger::{Logger, Sink};
 use crate::fmi::registry;
-use crate::fmi2::types::Status;
 use crate::fmi3::types::*;
 use std::os::raw::c_char;
 

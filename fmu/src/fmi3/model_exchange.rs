@@ -4,9 +4,8 @@
 
 use super::guard;
 use crate::fmi::c_layer::{null_arg, slice, slice_mut};
-use crate::fmi::func::Func;
-use crate::fmi::instance::{Instance, Interface};
-use crate::fmi2::types::Status;
+use crate::fmi::func::{Func, Interface, Status};
+use crate::fmi::instance::Instance;
 use crate::fmi3::types::*;
 
 // Event mode: Model Exchange only (in Co-Simulation hasEventMode="false")

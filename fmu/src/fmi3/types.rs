@@ -1,6 +1,6 @@
 //! FMI 3.0 platform types (fmi3PlatformTypes.h, fmi3FunctionTypes.h), written out by hand like
 //! the FMI 2.0 ones: the ABI is small and stable. The status codes are those of FMI 2.0
-//! ([`crate::fmi2::types::Status::to_c`]), without fmi2Pending.
+//! ([`crate::fmi::func::Status::to_c`]), without fmi2Pending.
 #![allow(non_camel_case_types)]
 
 use std::os::raw::{c_char, c_void};

@@ -8,9 +8,8 @@
 //! [`Status::Error`] with a log line naming the function and the value, and change nothing: the
 //! instance stays usable.
 
-use crate::fmi::func::{Func, Version};
+use crate::fmi::func::{Func, Interface, Phase, Status, Version};
 use crate::fmi::logger::{Category, Logger};
-use crate::fmi2::types::Status;
 use crate::variables::{self, Variable};
 use c3p_model::solver::Stats;
 use c3p_model::{outputs, Inputs, ModelParams, Outputs, NS};
@@ -28,69 +27,6 @@ pub use values::{Row, Rows};
 /// At most this many problems of one call are logged (and checked): a caller's count `nvr`
 /// never makes the FMU allocate or log in proportion to it.
 pub const MAX_PROBLEMS_LOGGED: usize = 8;
-
-/// Where the instance is in the FMI 2.0 state machines (Co-Simulation: Instantiated →
-/// InitializationMode → StepComplete → Terminated; Model Exchange: Instantiated →
-/// InitializationMode → EventMode ⇄ ContinuousTimeMode → Terminated). A refused call leaves it
-/// where it was; fmi2Discard leaves it in `StepComplete` at the last successful time.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Phase {
-    Instantiated = 0,
-    InitializationMode = 1,
-    StepComplete = 2,
-    Terminated = 3,
-    EventMode = 4,
-    ContinuousTimeMode = 5,
-}
-
-impl Phase {
-    pub fn from_u8(v: u8) -> Option<Phase> {
-        Some(match v {
-            0 => Phase::Instantiated,
-            1 => Phase::InitializationMode,
-            2 => Phase::StepComplete,
-            3 => Phase::Terminated,
-            4 => Phase::EventMode,
-            5 => Phase::ContinuousTimeMode,
-            _ => return None,
-        })
-    }
-
-    /// The name of the phase in the standard of `version` (FMI 3.0 calls StepComplete "Step Mode").
-    pub(crate) fn name(self, version: Version) -> &'static str {
-        match self {
-            Phase::Instantiated => "Instantiated",
-            Phase::InitializationMode => "InitializationMode",
-            Phase::StepComplete if version == Version::Fmi3 => "StepMode",
-            Phase::StepComplete => "StepComplete",
-            Phase::Terminated => "Terminated",
-            Phase::EventMode => "EventMode",
-            Phase::ContinuousTimeMode => "ContinuousTimeMode",
-        }
-    }
-
-    /// Is the instance initialized (past fmi2ExitInitializationMode)?
-    pub fn initialized(self) -> bool {
-        matches!(self, Phase::StepComplete | Phase::Terminated | Phase::EventMode | Phase::ContinuousTimeMode)
-    }
-
-    /// Can an instance of `interface` be in this phase?
-    pub fn belongs_to(self, interface: Interface) -> bool {
-        match self {
-            Phase::Instantiated | Phase::InitializationMode | Phase::Terminated => true,
-            Phase::StepComplete => interface == Interface::CoSimulation,
-            Phase::EventMode | Phase::ContinuousTimeMode => interface == Interface::ModelExchange,
-        }
-    }
-}
-
-/// Which interface an instance was created for (`fmuType` of fmi2Instantiate; which
-/// fmi3Instantiate* function).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Interface {
-    CoSimulation,
-    ModelExchange,
-}
 
 /// Everything that decides the future of an instance: the FMU state.
 #[derive(Clone, Copy, Debug, PartialEq)]

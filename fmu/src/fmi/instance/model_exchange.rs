@@ -7,9 +7,8 @@
 //! extrapolated; this is `t_set = t` kept at every `fmi2SetTime` (the contract's
 //! `v_ref + a_ref·(t − t_set)` is then `v_ref`), and `a_ref` is the PI feed-forward.
 
-use crate::fmi::func::Func;
-use crate::fmi::instance::{Instance, Interface, Phase, Row};
-use crate::fmi2::types::Status;
+use crate::fmi::func::{Func, Interface, Phase, Status};
+use crate::fmi::instance::{Instance, Row};
 use crate::variables::{self, output_value, Causality, Field, Type};
 use c3p_generated::N_CASTERS as N;
 use c3p_model::tangent::{tangent, Direction};

@@ -3,9 +3,8 @@
 //! where it started).
 
 use super::{c_t_of, past_stop_time, Instance};
-use crate::fmi::func::Func;
+use crate::fmi::func::{Func, Status};
 use crate::fmi::logger::Category;
-use crate::fmi2::types::Status;
 use c3p_model::step::{advance, Integration};
 
 impl Instance {

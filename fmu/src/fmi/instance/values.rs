@@ -4,8 +4,7 @@
 //! the FMU allocate in proportion to it.
 
 use super::{fmt_vr, Instance, Phase, MAX_PROBLEMS_LOGGED};
-use crate::fmi::func::{Func, Version};
-use crate::fmi2::types::Status;
+use crate::fmi::func::{Func, Status, Version};
 use crate::variables::{self, Causality, Field, Type, Variable};
 use std::ops::Range;
 use std::sync::Arc;

@@ -14,8 +14,7 @@
 //! The episode ends at the first check that is not stuck.
 
 use super::Instance;
-use crate::fmi::func::{Func, Version};
-use crate::fmi2::types::Status;
+use crate::fmi::func::{Func, Status, Version};
 use c3p_model::dynamics::unactuated_direction;
 
 /// Below this normalised |det J_inx| ([`c3p_model::conditioning`]) a configuration counts as
