@@ -20,4 +20,5 @@ pub mod fmi2;
 pub mod fmi3;
 pub mod variables;
 
-pub use description::fmi2::{documentation_html, documentation_html_for, guid, model_description_xml};
+pub use description::documentation::{documentation_html, documentation_html_for};
+pub use description::fmi2::{guid, model_description_xml};

@@ -3,10 +3,10 @@
 //! ([`crate::description::structure`]) as FMI 2.0. Units, log categories and the documentation are those of
 //! [`crate::description::fmi2`].
 
-use crate::description::fmi2::{
+use crate::description::structure::{self, Kind};
+use crate::description::xml::{
     description_attributes, esc, log_categories_and_experiment_xml, num, units_xml, MODEL_IDENTIFIER,
 };
-use crate::description::structure::{self, Kind};
 use crate::variables::fmi3::{self as variables3, Table3, Var3};
 use crate::variables::{states, Causality, Field, Type};
 use c3p_generated::{MODEL_HASH, N_CASTERS};
@@ -246,7 +246,7 @@ providesIntermediateUpdate=\"false\"/>"
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::description::fmi2::{in_schema_order, root_children};
+    use crate::description::xml::{in_schema_order, root_children};
 
     /// The children of `fmiModelDescription` in `fmi3ModelDescription.xsd` (FMI 3.0): one
     /// sequence; FMI 3.0 has no `VendorAnnotations`, its `Annotations` come last.
