@@ -4,7 +4,8 @@
 use crate::description::fmi2::guid;
 use crate::description::xml::{esc, num, MODEL_IDENTIFIER, VERSION};
 use crate::fmi::func::Version;
-use crate::variables::{table, Type, LOG_CATEGORIES};
+use crate::fmi::logger::LOG_CATEGORIES;
+use crate::variables::{table, Type};
 use c3p_generated::{DESCRIPTION_HASH, MODEL_HASH, N_CASTERS};
 use std::fmt::Write;
 

@@ -2,7 +2,8 @@
 //! root element's description attributes, `<UnitDefinitions>`, `<LogCategories>` and
 //! `<DefaultExperiment>`; and, for the tests of both, a scanner of the root's children.
 
-use crate::variables::{LOG_CATEGORIES, UNITS};
+use crate::fmi::logger::LOG_CATEGORIES;
+use crate::variables::UNITS;
 use c3p_generated::{MODEL_HASH, N_CASTERS};
 use std::fmt::Write;
 

@@ -1,4 +1,5 @@
-//! Logging through the importer's callback, with the categories of the variable table.
+//! Logging through the importer's callback, and the log categories (`<LogCategories>` of both
+//! descriptions).
 //!
 //! Messages are always passed as data: the callback's format argument is the constant `"%s"`
 //! and the text is its one variadic argument, so a `%` in a message can never be interpreted.
@@ -10,7 +11,6 @@
 use crate::fmi::func::Status;
 use crate::fmi2::types::{fmi2CallbackLogger, fmi2ComponentEnvironment};
 use crate::fmi3::types::{fmi3InstanceEnvironment, fmi3LogMessageCallback};
-use crate::variables::LOG_CATEGORIES;
 use std::ffi::CString;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -26,6 +26,20 @@ pub enum Category {
 }
 
 const NCAT: usize = 8;
+
+/// Log categories (name, description): one row per [`Category`], in its order; the first four
+/// carry messages of that status.
+pub const LOG_CATEGORIES: &[(&str, &str)] = &[
+    ("logStatusWarning", "Messages with status fmi2Warning"),
+    ("logStatusDiscard", "Messages with status fmi2Discard (solver could not complete a step)"),
+    ("logStatusError", "Messages with status fmi2Error (refused calls, bad input)"),
+    ("logStatusFatal", "Messages with status fmi2Fatal (broken instance, caught panic)"),
+    ("logEvents", "Mode changes of the instance (initialization, termination, reset, FMU state)"),
+    ("logCalls", "Every call of an fmi2 function with its arguments"),
+    ("logSolver", "Internal solver statistics per communication step"),
+    ("logAll", "All debug messages"),
+];
+const _: () = assert!(LOG_CATEGORIES.len() == NCAT);
 
 impl Category {
     pub fn name(self) -> &'static str {

@@ -63,7 +63,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
         let mut names: Vec<String> = Vec::new();
         for &p in cats {
             match c_str(p) {
-                Some(s) if !crate::variables::LOG_CATEGORIES.iter().any(|(n, _)| *n == s) => {
+                Some(s) if !crate::fmi::logger::LOG_CATEGORIES.iter().any(|(n, _)| *n == s) => {
                     return inst.set_debug_logging(loggingOn != FMI2_FALSE, &[s]);
                 }
                 Some(s) => {

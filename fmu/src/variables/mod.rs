@@ -17,7 +17,7 @@ mod rows;
 mod units;
 
 pub use rows::build;
-pub use units::{UnitDef, LOG_CATEGORIES, UNITS};
+pub use units::{UnitDef, UNITS};
 
 pub use c3p_model::E_INT_NO_LIMIT;
 

@@ -34,18 +34,6 @@ pub const UNITS: &[UnitDef] = &[
     UnitDef { name: "1/(kg.m2)", kg: -1, m: -2, s: 0, rad: 0, display: &[] },
 ];
 
-/// Log categories (name, description). The first four carry messages of that status.
-pub const LOG_CATEGORIES: &[(&str, &str)] = &[
-    ("logStatusWarning", "Messages with status fmi2Warning"),
-    ("logStatusDiscard", "Messages with status fmi2Discard (solver could not complete a step)"),
-    ("logStatusError", "Messages with status fmi2Error (refused calls, bad input)"),
-    ("logStatusFatal", "Messages with status fmi2Fatal (broken instance, caught panic)"),
-    ("logEvents", "Mode changes of the instance (initialization, termination, reset, FMU state)"),
-    ("logCalls", "Every call of an fmi2 function with its arguments"),
-    ("logSolver", "Internal solver statistics per communication step"),
-    ("logAll", "All debug messages"),
-];
-
 /// The display unit of a unit (angles in degrees).
 pub(crate) fn display_of(unit: &str) -> Option<&'static str> {
     match unit {
