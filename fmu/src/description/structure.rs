@@ -134,6 +134,35 @@ fn acceleration(dj: &[[bool; N_Q]; 3], row: usize) -> Deps {
     pdd_all().union(&own)
 }
 
+/// The fields that are no unknown of ModelStructure (time, parameters, constants, inputs): a
+/// pattern, so that each match below names every field and a new one fails to compile until it
+/// is placed.
+macro_rules! not_unknowns {
+    () => {
+        Field::Time
+            | Field::Mode
+            | Field::MaxInternalSteps
+            | Field::Phys(_)
+            | Field::Kp
+            | Field::Ki
+            | Field::Lambda2
+            | Field::X0
+            | Field::Y0
+            | Field::Phi0
+            | Field::ThetaS0(_)
+            | Field::ThetaX0(_)
+            | Field::V0(_)
+            | Field::RelTol
+            | Field::AbsTol
+            | Field::MaxStep
+            | Field::EIntMax(_)
+            | Field::Alpha(_)
+            | Field::Tau(_)
+            | Field::VRef(_)
+            | Field::ARef(_)
+    };
+}
+
 /// Runtime dependencies of an output or state derivative on states and inputs, with kinds;
 /// `None` for a field that is neither.
 pub fn runtime(f: Field) -> Option<Vec<(Field, Kind)>> {
@@ -176,7 +205,7 @@ pub fn runtime(f: Field) -> Option<Vec<(Field, Kind)>> {
             d.add(Field::VRef(k), Kind::Fixed);
             d
         }
-        _ => return None,
+        Field::VRefEff(_) | not_unknowns!() => return None,
     };
     Some(d.0)
 }
@@ -190,7 +219,20 @@ fn start_parameter(state: Field) -> Option<Field> {
         Field::ThetaS(i) => Field::ThetaS0(i),
         Field::ThetaX(i) => Field::ThetaX0(i),
         Field::V(k) => Field::V0(k),
-        _ => return None,
+        Field::EInt(_) => return None,
+        Field::VBody(_)
+        | Field::A(_)
+        | Field::ThetaSDot(_)
+        | Field::ThetaSDdot(_)
+        | Field::ThetaXDot(_)
+        | Field::ThetaXDdot(_)
+        | Field::TauApplied(_)
+        | Field::DetJInx
+        | Field::KineticEnergy
+        | Field::Power
+        | Field::VRefEff(_)
+        | Field::DerEInt(_)
+        | not_unknowns!() => return None,
     })
 }
 
@@ -218,7 +260,18 @@ fn physical_deps(f: Field) -> Vec<Field> {
         Field::Power => physical(&or(&dynamics)),
         Field::ThetaSDdot(_) => physical(&or(&[&p.j_inx, &p.m_r, &p.h_r, &p.j_ins, &p.g_cs])),
         Field::ThetaXDdot(_) => physical(&or(&[&p.j_inx, &p.m_r, &p.h_r, &p.g_cs])),
-        _ => Vec::new(),
+        // the states and what follows from them without a model term
+        Field::X
+        | Field::Y
+        | Field::Phi
+        | Field::ThetaS(_)
+        | Field::ThetaX(_)
+        | Field::V(_)
+        | Field::VBody(_)
+        | Field::EInt(_)
+        | Field::DerEInt(_)
+        | Field::VRefEff(_)
+        | not_unknowns!() => Vec::new(),
     }
 }
 

@@ -8,7 +8,7 @@ use crate::description::fmi2::guid;
 use crate::fmi::func::Phase;
 use crate::fmi::instance::Core;
 use c3p_generated::{Params, N_CASTERS as N};
-use c3p_model::{Inputs, ModelParams, Prepared, NS};
+use c3p_model::{Inputs, ModelParams, Param, Prepared, NS};
 use crc32fast::hash as crc32;
 
 const MAGIC: &[u8; 8] = b"C3PFMUST";
@@ -243,35 +243,12 @@ pub fn check_contents(c: &Core) -> Result<(), String> {
     if p.max_internal_steps < 1 {
         return Err(format!("parameter max_internal_steps = {} must be >= 1", p.max_internal_steps));
     }
-    let ph = &p.phys;
-    for (name, v) in [
-        ("h", ph.h),
-        ("d", ph.d),
-        ("r", ph.r),
-        ("M_p", ph.m_p),
-        ("I_p", ph.i_p),
-        ("m_w", ph.m_w),
-        ("I_wx", ph.i_wx),
-        ("I_wz", ph.i_wz),
-        ("m_l", ph.m_l),
-        ("I_l", ph.i_l),
-        ("e_l", ph.e_l),
-        ("K_p", p.k_p),
-        ("K_i", p.k_i),
-        ("lambda2", p.lambda2),
-        ("X_0", p.x_0),
-        ("Y_0", p.y_0),
-        ("phi_0", p.phi_0),
-        ("rel_tol", p.rel_tol),
-        ("abs_tol", p.abs_tol),
-        ("max_step", p.max_step),
-    ] {
-        finite(&format!("parameter {name}"), &[v])?;
+    // Every Real parameter, from the one list: the single values first, then the elements of the
+    // per-caster and per-axis groups (so the first non-finite one named is the same as before).
+    let (single, elements): (Vec<Param>, Vec<Param>) = Param::all().partition(|q| !q.name().ends_with(']'));
+    for q in single.into_iter().chain(elements) {
+        finite(&format!("parameter {}", q.name()), &[q.get(p)])?;
     }
-    finite("parameter theta_s_0", &p.theta_s_0)?;
-    finite("parameter theta_x_0", &p.theta_x_0)?;
-    finite("parameter v_0", &p.v_0)?;
-    finite("parameter e_int_max", &p.e_int_max)?;
     if c.phase.initialized() {
         p.validate().map_err(|e| format!("{e} (state of an initialized instance)"))?;
     }
