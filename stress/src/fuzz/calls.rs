@@ -2,9 +2,10 @@
 //! how it is called), and the calls with random arguments on an instance ([`Fuzzer::call_on`],
 //! by name), each checked against the shadow.
 
-use super::shadow::{default_core, err_if, params_valid, Expect, Ph, CATEGORIES, MAX_INSTANCES};
+use super::shadow::{allowed, default_core, err_if, params_valid, Expect, Ph, CATEGORIES, MAX_INSTANCES};
 use super::Fuzzer;
 use crate::harness::{callbacks, status_name, LogSink};
+use c3p_fmu::fmi::func::Func;
 use c3p_fmu::fmi2::types::*;
 use c3p_loader::fmi2::Api;
 use std::ffi::{CStr, CString};
@@ -171,8 +172,9 @@ impl Fuzzer {
                 let tol_def = self.rng.chance(0.3);
                 let tol = *self.rng.pick(&[1e-6, -1.0, f64::NAN]);
                 let s = unsafe { (api.setup_experiment)(c, tol_def as i32, tol, start, stop_def as i32, stop) };
-                let bad =
-                    ph != Ph::Instantiated || !start.is_finite() || (stop_def && !(stop.is_finite() && stop >= start));
+                let bad = !allowed(Func::SetupExperiment, ph)
+                    || !start.is_finite()
+                    || (stop_def && !(stop.is_finite() && stop >= start));
                 if s == FMI2_OK && !bad {
                     let sc = &mut self.slots[i].core;
                     sc.start = start;
@@ -183,17 +185,17 @@ impl Fuzzer {
             }
             "fmi2EnterInitializationMode" => {
                 let s = unsafe { (api.enter_initialization_mode)(c) };
-                let bad = ph != Ph::Instantiated;
+                let bad = !allowed(Func::EnterInitializationMode, ph);
                 if s == FMI2_OK && !bad {
                     let sc = &mut self.slots[i].core;
-                    sc.phase = Ph::Init;
+                    sc.phase = Ph::InitializationMode;
                     sc.t = sc.start;
                 }
                 (s, err_if(bad), format!("phase {ph:?}"))
             }
             "fmi2ExitInitializationMode" => {
                 let s = unsafe { (api.exit_initialization_mode)(c) };
-                let bad = ph != Ph::Init || !params_valid(&core);
+                let bad = !allowed(Func::ExitInitializationMode, ph) || !params_valid(&core);
                 if s == FMI2_OK && !bad {
                     let sc = &mut self.slots[i].core;
                     sc.phase = Ph::StepComplete;
@@ -203,7 +205,7 @@ impl Fuzzer {
             }
             "fmi2Terminate" => {
                 let s = unsafe { (api.terminate)(c) };
-                let bad = ph != Ph::StepComplete;
+                let bad = !allowed(Func::Terminate, ph);
                 if s == FMI2_OK && !bad {
                     self.slots[i].core.phase = Ph::Terminated;
                 }
@@ -243,7 +245,7 @@ impl Fuzzer {
                 let want = if n > 0 {
                     Expect::Is(FMI2_ERROR)
                 } else if setter {
-                    err_if(ph == Ph::Terminated)
+                    err_if(!allowed(Func::SetBoolean, ph) || !allowed(Func::SetString, ph))
                 } else if ph == Ph::Instantiated {
                     Expect::Either(FMI2_OK, FMI2_ERROR)
                 } else {

@@ -2,6 +2,7 @@
 //! the calls so far (phase, time, the values set), written out independently of the FMU, and
 //! what a call may return.
 
+use c3p_fmu::fmi::func::{Func, Interface};
 use c3p_fmu::fmi2::types::*;
 use c3p_fmu::variables::{table, Causality, Type};
 use c3p_generated::Params;
@@ -12,12 +13,15 @@ pub const MAX_INSTANCES: usize = 3;
 pub(super) const MAX_STATES: usize = 6;
 pub(super) const MAX_BYTES: usize = 3;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(super) enum Ph {
-    Instantiated,
-    Init,
-    StepComplete,
-    Terminated,
+/// The phases of the instance are the FMU's own (`c3p_fmu::fmi::func::Phase`), and where each
+/// function may be called is read from the FMU's function table ([`allowed`]); the effects of
+/// the calls are written out here.
+pub(super) use c3p_fmu::fmi::func::Phase as Ph;
+
+/// Whether the function table (`fmu/src/fmi/func.rs`) allows `f` on a Co-Simulation instance in
+/// phase `ph`: a call anywhere else must be fmi2Error.
+pub(super) fn allowed(f: Func, ph: Ph) -> bool {
+    f.allowed_in(Interface::CoSimulation).contains(&ph)
 }
 
 /// The part of the shadow that is FMU state (saved and restored with it).

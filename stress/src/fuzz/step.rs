@@ -1,10 +1,11 @@
 //! fmi2DoStep with good and bad communication points and step sizes, and the checks after a
 //! step (time, finite and consistent outputs); fmi2GetDirectionalDerivative.
 
-use super::shadow::{mode_of, phys, Core, Expect, Ph};
+use super::shadow::{allowed, mode_of, phys, Core, Expect};
 use super::Fuzzer;
 use crate::check::{residuals, snapshot_of};
 use crate::harness::status_name;
+use c3p_fmu::fmi::func::Func;
 use c3p_fmu::fmi2::types::*;
 use c3p_fmu::variables::{table, Causality, Type};
 
@@ -37,7 +38,7 @@ impl Fuzzer {
             *self.rng.pick(&[1e-9, 1e-300, 1e-20, 0.0, -0.0, -0.01, f64::NAN, f64::INFINITY, -f64::INFINITY, 5e-324])
         };
         let s = unsafe { (self.api.do_step)(c, tc, h, self.rng.chance(0.5) as i32) };
-        let bad = core.phase != Ph::StepComplete || !(h > 0.0 && h.is_finite()) || !tc_ok || t + h == t;
+        let bad = !allowed(Func::DoStep, core.phase) || !(h > 0.0 && h.is_finite()) || !tc_ok || t + h == t;
         // FMI 2.0: past a defined stopTime (beyond the FMU's rounding tolerance) it is fmi2Error
         let past_stop = core.stop.is_some_and(|stop| t + h > stop + 1e-9 * stop.abs().max(1.0));
         let want = if bad {
@@ -140,7 +141,7 @@ impl Fuzzer {
             && !null_out;
         let want = match core.phase {
             _ if !valid => Expect::Is(FMI2_ERROR),
-            Ph::Instantiated => Expect::Is(FMI2_ERROR),
+            ph if !allowed(Func::GetDirectionalDerivative, ph) => Expect::Is(FMI2_ERROR),
             // Singular states with lambda2 = 0 may have no finite derivative: then Error.
             _ if !core.tainted => Expect::Either(FMI2_OK, FMI2_ERROR),
             _ => Expect::NotFatal,

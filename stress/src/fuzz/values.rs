@@ -1,8 +1,9 @@
 //! Values and value references: what the driver sets and reads back (fmi2Get/SetReal,
 //! fmi2Get/SetInteger), mostly sensible, sometimes hostile.
 
-use super::shadow::{err_if, name_of, Core, Expect, Ph};
+use super::shadow::{allowed, err_if, name_of, Core, Expect, Ph};
 use super::Fuzzer;
+use c3p_fmu::fmi::func::Func;
 use c3p_fmu::fmi2::types::*;
 use c3p_fmu::variables::{table, Causality, Type};
 use std::f64::consts::PI;
@@ -157,7 +158,7 @@ impl Fuzzer {
             )
         };
         let ph = core.phase;
-        let mut bad = null_vr || null_val || ph == Ph::Terminated;
+        let mut bad = null_vr || null_val || !allowed(Func::SetReal, ph);
         let mut params = false;
         for (&v, &x) in vrs.iter().zip(&vals) {
             if v >= self.n_vars {
@@ -167,7 +168,7 @@ impl Fuzzer {
             let var = &table()[v as usize];
             let settable = var.ty == Type::Real
                 && match var.causality {
-                    Causality::Parameter => matches!(ph, Ph::Instantiated | Ph::Init),
+                    Causality::Parameter => matches!(ph, Ph::Instantiated | Ph::InitializationMode),
                     Causality::Input => ph != Ph::Terminated,
                     _ => false,
                 };
@@ -209,9 +210,11 @@ impl Fuzzer {
         let null_vr = n > 0 && self.rng.chance(0.03);
         let s = unsafe { (self.api.set_integer)(c, if null_vr { null() } else { vrs.as_ptr() }, n, vals.as_ptr()) };
         let ph = core.phase;
-        let mut bad = null_vr || ph == Ph::Terminated;
+        let mut bad = null_vr || !allowed(Func::SetInteger, ph);
         for (&v, &x) in vrs.iter().zip(&vals) {
-            if v >= self.n_vars || table()[v as usize].ty != Type::Integer || !matches!(ph, Ph::Instantiated | Ph::Init)
+            if v >= self.n_vars
+                || table()[v as usize].ty != Type::Integer
+                || !matches!(ph, Ph::Instantiated | Ph::InitializationMode)
             {
                 bad = true;
                 continue;
