@@ -126,9 +126,20 @@ pub struct Linearization {
     dls: Option<Dls>,
 }
 
-/// `(M_r⁻¹ h_r, p̈_d + M_r⁻¹ h_r, factor of M_r)` and `(M_r⁻¹ J_iᵀ, factor of the DLS matrix)` of the velocity
-/// loop: what every direction shares.
-type Dls = (([f64; 3], [f64; 3], Cholesky<3>), ([[f64; 3]; N], Cholesky<N>));
+/// What every direction of the velocity loop's tangent shares.
+#[derive(Clone, Debug)]
+struct Dls {
+    /// `M_r⁻¹ h_r`.
+    minv_h: [f64; 3],
+    /// `c = p̈_d + M_r⁻¹ h_r`.
+    c: [f64; 3],
+    /// The factor of `M_r`.
+    chol_m: Cholesky<3>,
+    /// `W = M_r⁻¹ J_iᵀ`.
+    w: [[f64; 3]; N],
+    /// The factor of the DLS matrix.
+    chol_g: Cholesky<N>,
+}
 
 /// Number of inputs (`τ`, `v_ref`, `a_ref`), the other knowns beside the states.
 pub const N_INPUTS: usize = N + 6;
@@ -151,7 +162,7 @@ impl Linearization {
             let dls = Cholesky::new(&terms.m_r).and_then(|chol| {
                 let (w, g) = dls_gram(&terms.j_inx, &chol, mp.lambda2);
                 let minv_h = chol.solve(&terms.h_r);
-                Some(((minv_h, add(&pdd_d, &minv_h), chol), (w, g?)))
+                Some(Dls { minv_h, c: add(&pdd_d, &minv_h), chol_m: chol, w, chol_g: g? })
             });
             (None, dls)
         };
@@ -259,7 +270,7 @@ impl Linearization {
     /// `d(d(e_int)/dt)` is zero on an axis whose integration is held.
     fn velocity_loop_tangent(
         &self,
-        ((minv_h, c, chol), (w, g)): &Dls,
+        Dls { minv_h, c, chol_m: chol, w, chol_g: g }: &Dls,
         (djx, dm, dh): (&[[f64; 3]; N], &[[f64; 3]; 3], &[f64; 3]),
         (dv_ref_eff, dv, de_int, da_ref): (&[f64; 3], &[f64; 3], &[f64; 3], &[f64; 3]),
     ) -> ([f64; 3], [f64; N], [f64; 3]) {
