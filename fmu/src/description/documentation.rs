@@ -9,7 +9,7 @@ use crate::variables::{table, Type};
 use c3p_generated::{DESCRIPTION_HASH, MODEL_HASH, N_CASTERS};
 use std::fmt::Write;
 
-// The prose of `documentation/index.html`: HTML fragments in `src/doc/`, part of this crate.
+// The prose of `documentation/index.html`: HTML fragments in `doc/` (beside this file), part of this crate.
 // `{{name}}` is replaced by the start value of the variable `name` in the table (so the text
 // cannot disagree with the defaults), `{{N}}` by the number of casters and `{{alpha_deg}}` by
 // the hip angles.

@@ -1,6 +1,6 @@
 //! The thin C layer of FMI 2.0: the `fmi2*` functions common to both interfaces and those of
-//! Co-Simulation (Model Exchange: `ffi_me.rs`). Each converts its pointers to slices and calls
-//! the safe [`Instance`] under [`guard`] (the handle looked up in the registry, never
+//! Co-Simulation (Model Exchange: `model_exchange.rs`). Each converts its pointers to slices and
+//! calls the safe [`Instance`] under [`guard`] (the handle looked up in the registry, never
 //! dereferenced; a panic becomes fmi2Fatal plus a line in the FMU's log only, see
 //! [`crate::fmi::c_layer`], which the FMI 3.0 layer shares).
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::not_unsafe_ptr_arg_deref)]

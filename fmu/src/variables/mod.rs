@@ -1,6 +1,6 @@
 //! The one variable table of the FMU. `modelDescription.xml`, `documentation/index.html`, the
 //! GUID and the value-reference dispatch of the binary are all derived from it; the FMI 3.0
-//! view (`variables3.rs`) is made from it too.
+//! view (`fmi3.rs`) is made from it too.
 //!
 //! Value references are the positions in the table (0-based); the ModelVariables index used by
 //! ModelStructure is `vr + 1`. The rows are declared in `rows.rs`, the units and log categories
