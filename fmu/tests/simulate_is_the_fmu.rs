@@ -92,8 +92,10 @@ fn a_ramp_with_the_anti_windup_acting_natively_is_the_fmu_bit_for_bit() {
 
 #[test]
 fn torque_mode_natively_is_the_fmu_bit_for_bit() {
-    let mut mp = ModelParams::default();
-    mp.theta_s_0 = [45f64.to_radians(), -45f64.to_radians(), 90f64.to_radians()];
+    let mp = ModelParams {
+        theta_s_0: [45f64.to_radians(), -45f64.to_radians(), 90f64.to_radians()],
+        ..ModelParams::default()
+    };
     let tau = |t: f64| InputSet { tau: Some([0.5 * (t + 0.1).sin(), -0.3, 0.2]), ..Default::default() };
     same(&mp, &Grid::new(0.0, 1.0, 0.02).unwrap(), &tau);
 }

@@ -1,7 +1,7 @@
 //! One communication step, exactly what `fmi2DoStep` / `fmi3DoStep` integrate: the adaptive
 //! Dormand–Prince solver from `t` to `t_end` with the held inputs, then the anti-windup's hold on
 //! the integrator state itself (the solver may step a little past ±e_int_max within one internal
-//! step; identity without a limit). The FMU, [`crate::simulate`] and every native user call this
+//! step; identity without a limit). The FMU, [`crate::simulate()`] and every native user call this
 //! one function, so they simulate the same model.
 
 use crate::dynamics::derivative;

@@ -38,7 +38,7 @@ impl Fuzzer {
             *self.rng.pick(&[1e-9, 1e-300, 1e-20, 0.0, -0.0, -0.01, f64::NAN, f64::INFINITY, -f64::INFINITY, 5e-324])
         };
         let s = unsafe { (self.api.do_step)(c, tc, h, self.rng.chance(0.5) as i32) };
-        let bad = !allowed(Func::DoStep, core.phase) || !(h > 0.0 && h.is_finite()) || !tc_ok || t + h == t;
+        let bad = !(allowed(Func::DoStep, core.phase) && h > 0.0 && h.is_finite() && tc_ok && t + h != t);
         // FMI 2.0: past a defined stopTime (beyond the FMU's rounding tolerance) it is fmi2Error
         let past_stop = core.stop.is_some_and(|stop| t + h > stop + 1e-9 * stop.abs().max(1.0));
         let want = if bad {
