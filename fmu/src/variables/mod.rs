@@ -1,6 +1,6 @@
 //! The one variable table of the FMU. `modelDescription.xml`, `documentation/index.html`, the
 //! GUID and the value-reference dispatch of the binary are all derived from it; the FMI 3.0
-//! view (`variables3.rs`) is made from it too.
+//! view (`fmi3.rs`) is made from it too.
 //!
 //! Value references are the positions in the table (0-based); the ModelVariables index used by
 //! ModelStructure is `vr + 1`. The rows are declared in `rows.rs`, the units and log categories
@@ -12,11 +12,12 @@ use c3p_generated::{ALPHA, N_CASTERS as N};
 use c3p_model::{ModelParams, Outputs, Param};
 use std::sync::OnceLock;
 
+pub mod fmi3;
 mod rows;
 mod units;
 
 pub use rows::build;
-pub use units::{UnitDef, LOG_CATEGORIES, UNITS};
+pub use units::{UnitDef, UNITS};
 
 pub use c3p_model::E_INT_NO_LIMIT;
 
@@ -150,8 +151,8 @@ pub enum Type {
 
 impl Type {
     /// The type's name in the standard of `version` (the element name of the XML).
-    pub fn name(self, version: crate::func::Version) -> &'static str {
-        use crate::func::Version::*;
+    pub fn name(self, version: crate::fmi::func::Version) -> &'static str {
+        use crate::fmi::func::Version::*;
         match (self, version) {
             (Type::Real, Fmi2) => "Real",
             (Type::Integer, Fmi2) => "Integer",

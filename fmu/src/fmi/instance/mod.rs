@@ -1,5 +1,5 @@
 //! One FMU instance, for either FMI version: the state machines of Co-Simulation and Model
-//! Exchange (phases read from the function table [`crate::func`]), value access by element of
+//! Exchange (phases read from the function table [`crate::fmi::func`]), value access by element of
 //! the instance's variable table (`values.rs`), stepping (`step.rs`), and FMU states, all in safe
 //! Rust. The C layers (`ffi*.rs` for FMI 2.0, `fmi3/` for FMI 3.0) only convert pointers and
 //! value references.
@@ -8,14 +8,14 @@
 //! [`Status::Error`] with a log line naming the function and the value, and change nothing: the
 //! instance stays usable.
 
-use crate::fmi2_types::Status;
-use crate::func::{Func, Version};
-use crate::logger::{Category, Logger};
+use crate::fmi::func::{Func, Interface, Phase, Status, Version};
+use crate::fmi::logger::{Category, Logger};
 use crate::variables::{self, Variable};
 use c3p_model::solver::Stats;
 use c3p_model::{outputs, FreshParams, Inputs, ModelParams, Outputs, NS};
 use std::sync::Arc;
 
+pub mod model_exchange;
 mod step;
 #[cfg(test)]
 mod tests;
@@ -27,69 +27,6 @@ pub use values::{Row, Rows};
 /// At most this many problems of one call are logged (and checked): a caller's count `nvr`
 /// never makes the FMU allocate or log in proportion to it.
 pub const MAX_PROBLEMS_LOGGED: usize = 8;
-
-/// Where the instance is in the FMI 2.0 state machines (Co-Simulation: Instantiated →
-/// InitializationMode → StepComplete → Terminated; Model Exchange: Instantiated →
-/// InitializationMode → EventMode ⇄ ContinuousTimeMode → Terminated). A refused call leaves it
-/// where it was; fmi2Discard leaves it in `StepComplete` at the last successful time.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Phase {
-    Instantiated = 0,
-    InitializationMode = 1,
-    StepComplete = 2,
-    Terminated = 3,
-    EventMode = 4,
-    ContinuousTimeMode = 5,
-}
-
-impl Phase {
-    pub fn from_u8(v: u8) -> Option<Phase> {
-        Some(match v {
-            0 => Phase::Instantiated,
-            1 => Phase::InitializationMode,
-            2 => Phase::StepComplete,
-            3 => Phase::Terminated,
-            4 => Phase::EventMode,
-            5 => Phase::ContinuousTimeMode,
-            _ => return None,
-        })
-    }
-
-    /// The name of the phase in the standard of `version` (FMI 3.0 calls StepComplete "Step Mode").
-    pub(crate) fn name(self, version: Version) -> &'static str {
-        match self {
-            Phase::Instantiated => "Instantiated",
-            Phase::InitializationMode => "InitializationMode",
-            Phase::StepComplete if version == Version::Fmi3 => "StepMode",
-            Phase::StepComplete => "StepComplete",
-            Phase::Terminated => "Terminated",
-            Phase::EventMode => "EventMode",
-            Phase::ContinuousTimeMode => "ContinuousTimeMode",
-        }
-    }
-
-    /// Is the instance initialized (past fmi2ExitInitializationMode)?
-    pub fn initialized(self) -> bool {
-        matches!(self, Phase::StepComplete | Phase::Terminated | Phase::EventMode | Phase::ContinuousTimeMode)
-    }
-
-    /// Can an instance of `interface` be in this phase?
-    pub fn belongs_to(self, interface: Interface) -> bool {
-        match self {
-            Phase::Instantiated | Phase::InitializationMode | Phase::Terminated => true,
-            Phase::StepComplete => interface == Interface::CoSimulation,
-            Phase::EventMode | Phase::ContinuousTimeMode => interface == Interface::ModelExchange,
-        }
-    }
-}
-
-/// Which interface an instance was created for (`fmuType` of fmi2Instantiate; which
-/// fmi3Instantiate* function).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Interface {
-    CoSimulation,
-    ModelExchange,
-}
 
 /// Everything that decides the future of an instance: the FMU state.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -149,7 +86,7 @@ pub struct Instance {
     /// The variable table of the instance's FMI version, one row per scalar element, owned by
     /// the instance (a process-wide copy would outlive a dlclose of the library; issue 12 item
     /// 1). FMI 2.0: row = value reference. FMI 3.0: the rows of value reference `vr` are
-    /// `ranges[vr]` (an array has several, see [`crate::variables3`]).
+    /// `ranges[vr]` (an array has several, see [`crate::variables::fmi3`]).
     pub(crate) vars: Arc<[Variable]>,
     pub(crate) ranges: Arc<[std::ops::Range<u32>]>,
     /// Mode 1: the episode of "cannot follow the reference at a singular configuration" going
@@ -198,7 +135,7 @@ impl Instance {
         let (vars, ranges): (Arc<[Variable]>, Arc<[std::ops::Range<u32>]>) = match version {
             Version::Fmi2 => (variables::build().into(), Arc::new([])),
             Version::Fmi3 => {
-                let t = crate::variables3::build();
+                let t = crate::variables::fmi3::build();
                 (t.elements.into(), t.ranges.into())
             }
         };

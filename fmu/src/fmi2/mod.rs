@@ -1,29 +1,31 @@
 //! The thin C layer of FMI 2.0: the `fmi2*` functions common to both interfaces and those of
-//! Co-Simulation (Model Exchange: `ffi_me.rs`). Each converts its pointers to slices and calls
-//! the safe [`Instance`] under [`guard`] (the handle looked up in the registry, never
+//! Co-Simulation (Model Exchange: `model_exchange.rs`). Each converts its pointers to slices and
+//! calls the safe [`Instance`] under [`guard`] (the handle looked up in the registry, never
 //! dereferenced; a panic becomes fmi2Fatal plus a line in the FMU's log only, see
-//! [`crate::c_layer`], which the FMI 3.0 layer shares).
+//! [`crate::fmi::c_layer`], which the FMI 3.0 layer shares).
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::not_unsafe_ptr_arg_deref)]
 
-pub use crate::c_layer::catch_quietly;
-use crate::c_layer::guard_in;
-pub(crate) use crate::c_layer::{c_str, null_arg, slice, slice_mut};
-use crate::description::guid;
-use crate::fmi2_types::*;
-use crate::func::{Func, Version};
-use crate::instance::{Instance, Interface};
-use crate::logger::{Logger, Sink};
-use crate::registry;
+use crate::description::fmi2::guid;
+pub use crate::fmi::c_layer::catch_quietly;
+use crate::fmi::c_layer::guard_in;
+pub(crate) use crate::fmi::c_layer::{c_str, null_arg, slice, slice_mut};
+use crate::fmi::func::{Func, Interface, Status, Version};
+use crate::fmi::instance::Instance;
+use crate::fmi::logger::{Logger, Sink};
+use crate::fmi::registry;
+use crate::fmi2::types::*;
 use std::os::raw::c_char;
 
 mod co_simulation;
+mod model_exchange;
 mod state;
+pub mod types;
 mod values;
 
-// The Model Exchange functions and fmi2GetDirectionalDerivative live in `ffi_me.rs`; one path
+// The Model Exchange functions and fmi2GetDirectionalDerivative live in `model_exchange.rs`; one path
 // for every importer of the C layer.
-pub use crate::ffi_me::*;
 pub use co_simulation::*;
+pub use model_exchange::*;
 pub use state::*;
 pub use values::*;
 
@@ -62,7 +64,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
         let mut names: Vec<String> = Vec::new();
         for &p in cats {
             match c_str(p) {
-                Some(s) if !crate::variables::LOG_CATEGORIES.iter().any(|(n, _)| *n == s) => {
+                Some(s) if !crate::fmi::logger::LOG_CATEGORIES.iter().any(|(n, _)| *n == s) => {
                     return inst.set_debug_logging(loggingOn != FMI2_FALSE, &[s]);
                 }
                 Some(s) => {
@@ -178,10 +180,10 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::state_bytes;
+    use crate::fmi::state_bytes;
 
-    fn saved(s: fmi2FMUstate) -> Option<crate::instance::Core> {
-        crate::c_layer::saved(s as usize)
+    fn saved(s: fmi2FMUstate) -> Option<crate::fmi::instance::Core> {
+        crate::fmi::c_layer::saved(s as usize)
     }
 
     fn component_with_memory_logger() -> fmi2Component {
