@@ -5,7 +5,7 @@
 use c3p_fmu::fmi::func::{Func, Interface};
 use c3p_fmu::fmi2::types::*;
 use c3p_fmu::variables::{table, Causality, Type};
-use c3p_generated::Params;
+use c3p_generated::{Params, PARAMS};
 
 use crate::harness::LogSink;
 
@@ -66,9 +66,12 @@ pub(super) fn params_valid(c: &Core) -> bool {
         let in_xml_range = v.min.is_none_or(|m| x >= m) && v.max.is_none_or(|m| x <= m);
         in_xml_range
             && match v.name.as_str() {
-                "h" | "d" | "r" | "M_p" | "I_p" | "m_w" | "I_wx" | "I_wz" | "m_l" | "I_l" | "rel_tol" | "abs_tol"
-                | "max_step" => x > 0.0,
+                // fmu-interface.md, Behaviour on bad input: non-positive lengths, masses and
+                // inertias (every physical parameter of the description but e_l), tolerances
+                // and step are invalid; e_l lies in [0, 1]; gains and damping are >= 0
                 "e_l" => (0.0..=1.0).contains(&x),
+                "rel_tol" | "abs_tol" | "max_step" => x > 0.0,
+                n if PARAMS.iter().any(|p| p.name == n) => x > 0.0,
                 "K_p" | "K_i" | "lambda2" => x >= 0.0,
                 _ => x.is_finite(),
             }
@@ -76,20 +79,8 @@ pub(super) fn params_valid(c: &Core) -> bool {
 }
 
 pub(super) fn phys(c: &Core) -> Params {
-    let g = |n: &str| c.reals[crate::harness::vr(n) as usize];
-    Params {
-        h: g("h"),
-        d: g("d"),
-        r: g("r"),
-        m_p: g("M_p"),
-        i_p: g("I_p"),
-        m_w: g("m_w"),
-        i_wx: g("I_wx"),
-        i_wz: g("I_wz"),
-        m_l: g("m_l"),
-        i_l: g("I_l"),
-        e_l: g("e_l"),
-    }
+    // every physical parameter of the robot description, by its name (the generated list)
+    Params::from_array(PARAMS.map(|p| c.reals[crate::harness::vr(p.name) as usize]))
 }
 
 pub(super) fn mode_of(c: &Core) -> i32 {

@@ -6,6 +6,7 @@ use super::Fuzzer;
 use c3p_fmu::fmi::func::Func;
 use c3p_fmu::fmi2::types::*;
 use c3p_fmu::variables::{table, Causality, Type};
+use c3p_generated::PARAMS;
 use std::f64::consts::PI;
 use std::ptr::{null, null_mut};
 
@@ -20,15 +21,16 @@ impl Fuzzer {
         let (u1, u2, u3) = (self.rng.range(-7.0, 7.0), self.rng.range(-1.0, 1.0), self.rng.range(-10.0, 10.0));
         let r = &mut self.rng;
         match v.name.as_str() {
-            "h" | "d" | "r" | "M_p" | "I_p" | "m_w" | "I_wx" | "I_wz" | "m_l" | "I_l" => {
+            "e_l" => {
+                *r.pick(&[0.5, 0.0, 1.0, 0.25, if hostile { 1.5 } else { 0.75 }, if hostile { -0.1 } else { 0.1 }])
+            }
+            // the other physical parameters of the description: positive, scaled around the default
+            n if PARAMS.iter().any(|p| p.name == n) => {
                 if hostile && r.chance(0.15) {
                     *r.pick(&[0.0, -start, -0.0])
                 } else {
                     start * *r.pick(&[1.0, 0.5, 2.0, 0.8, 1.25])
                 }
-            }
-            "e_l" => {
-                *r.pick(&[0.5, 0.0, 1.0, 0.25, if hostile { 1.5 } else { 0.75 }, if hostile { -0.1 } else { 0.1 }])
             }
             "rel_tol" => *r.pick(&[1e-8, 1e-6, 1e-4, 1e-10, if hostile { 0.0 } else { 1e-7 }]),
             "abs_tol" => *r.pick(&[1e-10, 1e-8, 1e-6, if hostile { -1e-10 } else { 1e-9 }]),
