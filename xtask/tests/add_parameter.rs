@@ -103,10 +103,9 @@ fn a_parameter_added_to_the_description_reaches_both_fmus_without_other_edits() 
 /// `dT/dt = τ·θ̇x` (no other force does work), which holds only if M and h carry the offset
 /// consistently.
 const INNER_TEST_COM: &str = r#"
-use c3p_fmu::fmi2_types::Status;
-use c3p_fmu::instance::{Instance, Interface};
-use c3p_fmu::func::Version;
-use c3p_fmu::logger::{Logger, Sink};
+use c3p_fmu::fmi::instance::Instance;
+use c3p_fmu::fmi::func::{Interface, Status, Version};
+use c3p_fmu::fmi::logger::{Logger, Sink};
 use c3p_model::tangent::{Direction, Linearization};
 use c3p_model::{derivative, outputs, Inputs, ModelParams, Param, NS};
 
