@@ -54,6 +54,13 @@ impl Ctx {
                 let nsu = self.neg(su);
                 self.mul(nsu, du)
             }
+            Atom::Rsqrt(u) => {
+                // d(u^(−1/2)) = −½ u^(−3/2) du
+                let du = self.diff(u, s);
+                let r3 = self.rsqrt_pow(u, 3);
+                let half = self.scale(r3, Rational::new(-1, 2));
+                self.mul(half, du)
+            }
         }
     }
 
@@ -82,5 +89,7 @@ mod tests {
         assert_canon!("diff(x^-2, x)" => "-2*x^-3");
         assert_canon!("diff(y*x^2, y)" => "x^2");
         assert_canon!("diff(sin(x + 2*y), y)" => "2*cos(x + 2*y)");
+        assert_canon!("diff(rsqrt(1 + x^2), x)" => "-1*x*rsqrt(1 + x^2)^3");
+        assert_canon!("diff(x*rsqrt(1 + x^2), x)" => "rsqrt(1 + x^2) - x^2*rsqrt(1 + x^2)^3");
     }
 }

@@ -161,6 +161,10 @@ pub fn body(ir: &Ir, outputs: &[Node], given: &HashMap<Node, TokenStream>, trig:
                 let x = b.refer(ir, x);
                 quote!(#kernel([#x])[0].1)
             }
+            Op::Sqrt(x) => {
+                let x = b.refer(ir, x);
+                quote!(#x.sqrt())
+            }
             Op::Const(_) | Op::Input(_) => unreachable!(),
         };
         b.stmts.push(quote!(let #name: f64 = #expr;));
@@ -171,11 +175,11 @@ pub fn body(ir: &Ir, outputs: &[Node], given: &HashMap<Node, TokenStream>, trig:
 
 /// An emitted function as tokens: its signature parsed, its body left as tokens (parsing the
 /// thousands of statements again would double the generator's time).
-struct RawFn {
-    attrs: Vec<syn::Attribute>,
-    vis: syn::Visibility,
-    sig: syn::Signature,
-    body: proc_macro2::Group,
+pub(crate) struct RawFn {
+    pub attrs: Vec<syn::Attribute>,
+    pub vis: syn::Visibility,
+    pub sig: syn::Signature,
+    pub body: proc_macro2::Group,
 }
 
 impl syn::parse::Parse for RawFn {

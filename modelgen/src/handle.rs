@@ -136,6 +136,11 @@ impl<'c> Expr<'c> {
         self.scope.of(id)
     }
 
+    /// `1/√self`.
+    pub fn rsqrt(self) -> Expr<'c> {
+        self.unary(Ctx::rsqrt)
+    }
+
     pub fn sin(self) -> Expr<'c> {
         self.unary(Ctx::sin)
     }

@@ -37,6 +37,8 @@ pub enum Op {
     Neg(Node),
     Sin(Node),
     Cos(Node),
+    /// `√x` (correctly rounded in IEEE 754, so the same bits on every platform).
+    Sqrt(Node),
 }
 
 #[derive(Default)]
@@ -216,6 +218,13 @@ impl Ir {
         self.node(Op::Cos(a))
     }
 
+    pub fn sqrt(&mut self, a: Node) -> Node {
+        if let Some(x) = self.const_value(a) {
+            return self.constant(x.sqrt());
+        }
+        self.node(Op::Sqrt(a))
+    }
+
     /// Nodes reachable from `outputs`, in dependency order (depth-first, outputs in order).
     pub fn schedule(&self, outputs: &[Node]) -> Vec<Node> {
         self.schedule_to(outputs, &|_| false)
@@ -257,11 +266,11 @@ impl Ir {
         match self.ops[n.index()] {
             Op::Const(_) | Op::Input(_) => vec![],
             Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) => vec![a, b],
-            Op::Neg(a) | Op::Sin(a) | Op::Cos(a) => vec![a],
+            Op::Neg(a) | Op::Sin(a) | Op::Cos(a) | Op::Sqrt(a) => vec![a],
         }
     }
 
-    /// Floating-point operations (+, −, ×, ÷, negation, sin, cos) reachable from `outputs`.
+    /// Floating-point operations (+, −, ×, ÷, negation, sin, cos, √) reachable from `outputs`.
     pub fn op_count(&self, outputs: &[Node]) -> usize {
         self.op_count_to(outputs, &|_| false)
     }
@@ -291,6 +300,7 @@ impl Ir {
                 (_, Op::Neg(a)) => -x(a),
                 (_, Op::Sin(a)) => x(a).sin(),
                 (_, Op::Cos(a)) => x(a).cos(),
+                (_, Op::Sqrt(a)) => x(a).sqrt(),
             };
         }
         outputs.iter().map(|&o| v[o.index()]).collect()

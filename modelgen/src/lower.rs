@@ -107,6 +107,11 @@ impl<'a> Lower<'a> {
             }
             Atom::Sin(u) => self.trig(u).0,
             Atom::Cos(u) => self.trig(u).1,
+            Atom::Rsqrt(u) => {
+                let x = self.poly(u);
+                let r = self.ir.sqrt(x);
+                self.ir.recip(r)
+            }
         };
         self.atom_memo.insert(a, n);
         n

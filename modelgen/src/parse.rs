@@ -173,6 +173,7 @@ impl Parser<'_> {
                 let e = match name.as_str() {
                     "sin" => self.ctx.sin(arg),
                     "cos" => self.ctx.cos(arg),
+                    "rsqrt" => self.ctx.rsqrt(arg),
                     "diff" => {
                         self.expect(b',')?;
                         self.skip();

@@ -125,6 +125,12 @@ pub fn expand_angle(ctx: &mut Ctx, e: ExprId, s: SymId) -> ExprId {
     for (m, c) in terms {
         let mut t = ctx.num(c);
         for (a, k) in m {
+            if let Atom::Rsqrt(u) = ctx.atom(a) {
+                let u2 = expand_angle(ctx, u, s);
+                let f = ctx.rsqrt_pow(u2, k);
+                t = ctx.mul(t, f);
+                continue;
+            }
             let base = match ctx.atom(a) {
                 Atom::Sym(x) => ctx.sym(x),
                 Atom::Sin(u) | Atom::Cos(u) if ctx.depends_on(u, s) => {
@@ -146,6 +152,7 @@ pub fn expand_angle(ctx: &mut Ctx, e: ExprId, s: SymId) -> ExprId {
                 }
                 Atom::Sin(u) => ctx.sin(u),
                 Atom::Cos(u) => ctx.cos(u),
+                Atom::Rsqrt(_) => unreachable!("handled above"),
             };
             let f = if k >= 0 {
                 ctx.pow(base, k as u32)

@@ -41,7 +41,7 @@ impl Ctx {
     pub fn atom_depends_on(&self, a: AtomId, s: SymId) -> bool {
         match self.atoms[a.index()] {
             Atom::Sym(x) => x == s,
-            Atom::Sin(u) | Atom::Cos(u) => self.depends_on(u, s),
+            Atom::Sin(u) | Atom::Cos(u) | Atom::Rsqrt(u) => self.depends_on(u, s),
         }
     }
 
@@ -49,7 +49,7 @@ impl Ctx {
     pub fn atom_is_parametric(&self, a: AtomId) -> bool {
         match self.atoms[a.index()] {
             Atom::Sym(x) => matches!(self.syms[x.index()].kind, SymKind::Param | SymKind::Constant(_)),
-            Atom::Sin(u) | Atom::Cos(u) => {
+            Atom::Sin(u) | Atom::Cos(u) | Atom::Rsqrt(u) => {
                 self.terms(u).iter().all(|(m, _)| m.iter().all(|&(b, _)| self.atom_is_parametric(b)))
             }
         }
@@ -72,6 +72,13 @@ impl Ctx {
         for (m, c) in terms {
             let mut t = self.num(c);
             for (a, k) in m {
+                if let Atom::Rsqrt(u) = self.atoms[a.index()] {
+                    // any power, negative ones too: one atom
+                    let u2 = self.subst_memo(u, map, memo);
+                    let f = self.rsqrt_pow(u2, k);
+                    t = self.mul(t, f);
+                    continue;
+                }
                 let base = match self.atoms[a.index()] {
                     Atom::Sym(s) => match map.get(&s) {
                         Some(&x) => x,
@@ -85,6 +92,7 @@ impl Ctx {
                         let u2 = self.subst_memo(u, map, memo);
                         self.cos(u2)
                     }
+                    Atom::Rsqrt(_) => unreachable!("handled above"),
                 };
                 let f = if k >= 0 {
                     self.pow(base, k as u32)
@@ -123,6 +131,7 @@ impl Ctx {
                     },
                     Atom::Sin(u) => self.eval_memo(u, env, memo).sin(),
                     Atom::Cos(u) => self.eval_memo(u, env, memo).cos(),
+                    Atom::Rsqrt(u) => 1.0 / self.eval_memo(u, env, memo).sqrt(),
                 };
                 t *= v.powi(k);
             }
@@ -171,6 +180,7 @@ impl Ctx {
             Atom::Sym(x) => self.syms[x.index()].name.clone(),
             Atom::Sin(u) => format!("sin({})", self.to_string(u)),
             Atom::Cos(u) => format!("cos({})", self.to_string(u)),
+            Atom::Rsqrt(u) => format!("rsqrt({})", self.to_string(u)),
         }
     }
 }

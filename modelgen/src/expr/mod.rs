@@ -3,8 +3,9 @@
 //! Every expression is kept as an expanded sum of monomials with exact rational
 //! coefficients (`Σ c·Π aᵏ`), built only through canonicalising constructors:
 //! terms sorted, like terms merged, zero terms dropped, constants folded. The
-//! atoms are symbols (coordinates, rates, parameters, named intermediates) and
-//! `sin`/`cos` of an argument expression. `sin u` and `cos u` of the same
+//! atoms are symbols (coordinates, rates, parameters, named intermediates),
+//! `sin`/`cos` of an argument expression, and `rsqrt u = 1/√u` (the smooth sign of the
+//! Coulomb laws, `σ(z) = z·rsqrt(1 + z²)`). `sin u` and `cos u` of the same
 //! argument form a pair, and `sin²u = 1 − cos²u` is applied as a fixed
 //! reduction, so a monomial never holds `sin u` to a power above one.
 //!
@@ -90,6 +91,8 @@ pub enum Atom {
     Sym(SymId),
     Sin(ExprId),
     Cos(ExprId),
+    /// `1/√u` (the caller keeps `u > 0`; the Coulomb laws use `1 + z²`).
+    Rsqrt(ExprId),
 }
 
 /// A monomial: atoms with non-zero exponents, sorted by atom id.
@@ -217,6 +220,21 @@ impl Ctx {
         let (arg, _) = self.positive_arg(arg);
         let a = self.atom_id(Atom::Cos(arg));
         self.intern(vec![(vec![(a, 1)], Rational::ONE)])
+    }
+
+    /// `rsqrt(arg) = 1/√arg`, with `rsqrt 1 = 1`.
+    pub fn rsqrt(&mut self, arg: ExprId) -> ExprId {
+        self.rsqrt_pow(arg, 1)
+    }
+
+    /// `rsqrt(arg)^k` for any integer `k` (one atom with exponent `k`; `k = −2` is `arg` itself
+    /// in value but stays this atom: the engine has no rule for it).
+    pub fn rsqrt_pow(&mut self, arg: ExprId, k: i32) -> ExprId {
+        if k == 0 || self.as_const(arg) == Some(Rational::ONE) {
+            return self.int(1);
+        }
+        let a = self.atom_id(Atom::Rsqrt(arg));
+        self.intern(vec![(vec![(a, k)], Rational::ONE)])
     }
 
     fn positive_arg(&mut self, arg: ExprId) -> (ExprId, bool) {
