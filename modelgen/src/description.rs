@@ -99,7 +99,7 @@ struct RawParameters {
 
 /// The controller and solver settings of the FMU (`[parameters.runtime]`): the FMU reads each
 /// of them from the generated `RUNTIME_PARAMS` (`runtime_param("K_p")`, …), and nothing else.
-pub const RUNTIME_NAMES: [&str; 6] = ["K_p", "K_i", "lambda2", "rel_tol", "abs_tol", "max_step"];
+pub const RUNTIME_NAMES: [&str; 8] = ["K_p", "K_i", "lambda2", "rel_tol", "abs_tol", "max_step", "k_ax", "tau_max"];
 
 /// Rust keywords (strict and reserved, 2021 edition): not usable as a field of `Params`.
 const RUST_KEYWORDS: [&str; 50] = [

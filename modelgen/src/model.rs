@@ -5,7 +5,7 @@
 use crate::description::Description;
 use crate::expr::{Ctx, ExprId, SymId};
 use crate::mech::{self, Projection};
-use crate::robot::Robot;
+use crate::robot::{Robot, Variant};
 
 pub struct Model {
     pub ctx: Ctx,
@@ -27,9 +27,15 @@ pub struct Model {
 }
 
 impl Model {
+    /// The ideal model of `desc` (c3p-model.md §1–§8).
     pub fn derive(desc: &Description) -> Result<Model, String> {
+        Model::derive_variant(desc, Variant::Ideal)
+    }
+
+    /// The `variant` model of `desc`.
+    pub fn derive_variant(desc: &Description, variant: Variant) -> Result<Model, String> {
         let mut ctx = Ctx::new();
-        let robot = Robot::build(&mut ctx, desc)?;
+        let robot = Robot::build(&mut ctx, desc, variant)?;
         Model::from_robot(ctx, robot)
     }
 

@@ -133,6 +133,7 @@ impl Prepared {
                 Op::Neg(a) => p.neg(c(a)),
                 Op::Sin(a) => p.sin(c(a)),
                 Op::Cos(a) => p.cos(c(a)),
+                Op::Sqrt(a) => p.sqrt(c(a)),
             };
             assert_eq!(
                 std::mem::discriminant(&p.ops[copy.index()]),
@@ -182,11 +183,15 @@ impl Prepared {
             Op::Neg(a) => (format!("−{}", wrap(self.print(a), 3)), 3),
             Op::Sin(a) => (format!("sin {}", wrap(self.print(a), 4)), 4),
             Op::Cos(a) => (format!("cos {}", wrap(self.print(a), 4)), 4),
+            Op::Sqrt(a) => (format!("√{}", wrap(self.print(a), 4)), 4),
         }
     }
 
     /// The `PreparedParams` struct and `Params::prepare`.
-    pub fn tokens(&self) -> TokenStream {
+    /// The items of the prepared parameters, `Params::#method` computing them (`prepare_ideal`,
+    /// `prepare_real`: one set per model of the description, each in its own module).
+    pub fn tokens(&self, method: &str) -> TokenStream {
+        let method = format_ident!("{}", method);
         let fields = self.fields.iter().enumerate().map(|(i, &n)| {
             let id = field_ident(i);
             let doc = match self.formula(n) {
@@ -209,13 +214,13 @@ impl Prepared {
         let count = proc_macro2::Literal::usize_unsuffixed(self.op_count());
         let n_fields = proc_macro2::Literal::usize_unsuffixed(self.len());
         quote! {
-            /// Operations of [`Params::prepare`] (the parameter-only work of all the functions).
+            /// Operations of `Params::prepare` for this model (the parameter-only work of all its functions).
             pub const PREPARE_OPS: usize = #count;
             /// Number of values in [`PreparedParams`] besides the parameters.
             pub const N_PREPARED: usize = #n_fields;
 
             /// The parameters with the parameter-only subexpressions of every model function,
-            /// computed once by [`Params::prepare`] whenever the parameters change; the functions
+            /// computed once by `Params::prepare` whenever the parameters change; the functions
             /// read them instead of recomputing them at each state.
             #[derive(Clone, Copy, Debug, PartialEq)]
             pub struct PreparedParams {
@@ -225,9 +230,9 @@ impl Prepared {
             }
 
             impl Params {
-                /// The prepared parameters ([`PREPARE_OPS`] operations): compute them when the
-                /// parameters change, not per state.
-                pub fn prepare(&self) -> PreparedParams {
+                /// The prepared parameters of this model ([`PREPARE_OPS`] operations): compute
+                /// them when the parameters change, not per state.
+                pub fn #method(&self) -> PreparedParams {
                     #(#stmts)*
                     PreparedParams { params: *self, #(#values)* }
                 }
@@ -242,7 +247,7 @@ impl Prepared {
             }
 
             impl Default for PreparedParams {
-                fn default() -> PreparedParams { Params::DEFAULT.prepare() }
+                fn default() -> PreparedParams { Params::DEFAULT.#method() }
             }
         }
     }

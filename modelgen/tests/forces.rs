@@ -17,7 +17,7 @@ use modelgen::robot::Robot;
 fn c3p_with_friction_and_a_push() -> Model {
     let desc = c3p();
     let mut ctx = Ctx::new();
-    let mut robot = Robot::build(&mut ctx, &desc).unwrap();
+    let mut robot = Robot::build(&mut ctx, &desc, modelgen::robot::Variant::Ideal).unwrap();
     let (ts1, h) = (robot.theta_s[0], robot.param("h"));
     let alpha1 = robot.alpha[0];
     let sys = &mut robot.system;

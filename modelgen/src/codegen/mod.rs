@@ -11,6 +11,7 @@
 //! right-hand side and the terms, the parameter dependencies), [`loop_jacobian`] (that of the
 //! velocity loop), [`function`] (what they share); this module assembles the file.
 
+mod extensions;
 pub mod function;
 pub mod jacobian;
 pub mod loop_jacobian;
@@ -20,6 +21,7 @@ use crate::description::Description;
 use crate::emit;
 use crate::model::Model;
 use crate::partials::Partials;
+use crate::robot::{Variant, EXTENSIONS};
 use crate::prepare::Prepared;
 use function::{param_inputs, Func};
 use model_functions::*;
@@ -65,22 +67,53 @@ fn hex(bytes: &[u8]) -> String {
 /// Errors (never panics) for a description that [`Description::validate`] refuses.
 pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Result<Generated, String> {
     desc.validate()?;
-    let mut model = Model::derive(desc)?;
+    // The two models of the description (robot.rs, `Variant`): the ideal one, what the FMU
+    // evaluates while the §10 parameters are at their defaults, and the real one.
+    let mut model = Model::derive_variant(desc, Variant::Ideal)?;
+    let mut real = Model::derive_variant(desc, Variant::Real)?;
     let expanded = plain_projection_ops(&mut model);
     let parts = model.partials();
+    let real_parts = real.partials();
     // The functions in the order of the file; the prepared fields are numbered in this order.
     let prep = &mut Prepared::new(param_inputs(desc));
-    let (funcs, patterns) = emit_functions(&mut model, &parts, prep);
+    let (funcs, _) = emit_functions(&mut model, &parts, prep);
+    let real_prep = &mut Prepared::new(param_inputs(desc));
+    // the real model's patterns: they hold the ideal one's (its terms are the real ones' at zero)
+    let (mut real_funcs, patterns) = emit_functions(&mut real, &real_parts, real_prep);
+    let dispatch: Vec<TokenStream> = funcs.iter().map(|(_, f)| dispatcher(&f.tokens)).collect();
+    real_funcs.extend([
+        ("normal_loads", extensions::normal_loads(&real, real_prep)),
+        ("dissipated_power", extensions::dissipated_power(&mut real, real_prep)),
+    ]);
     let ops = op_counts(&funcs, prep, expanded);
+    let real_ops = op_counts(&real_funcs, real_prep, 0);
     let bodies = funcs.iter().map(|(_, f)| emit::checked_trig(f.tokens.clone()));
-    let prepared = prep.tokens();
-    let functions = quote!(#prepared #(#bodies)*);
+    let real_bodies = real_funcs.iter().map(|(_, f)| emit::checked_trig(f.tokens.clone()));
+    let (prepared, real_prepared) = (prep.tokens("prepare_ideal"), real_prep.tokens("prepare_real"));
+    let top = prepared_items(desc);
+    let functions = quote! {
+        /// The ideal model (c3p-model.md §1–§8): the functions while every §10 parameter is at its default.
+        pub mod ideal {
+            use super::*;
+            #prepared
+            #(#bodies)*
+        }
+        /// The real model (c3p-model.md §10): the platform's centre of mass off its centre, friction
+        /// and rolling resistance.
+        pub mod real {
+            use super::*;
+            #real_prepared
+            #(#real_bodies)*
+        }
+        #top
+        #(#dispatch)*
+    };
     let hashes = Hashes {
         model: hex(&Sha256::digest(functions.to_string().as_bytes())),
         description: hex(&Sha256::digest(desc_bytes)),
     };
     let items = [
-        constants(desc, &model, &ops, &hashes),
+        constants(desc, &model, &ops, &real_ops, &hashes),
         parameter_items(desc),
         output_types(),
         jacobian::types(),
@@ -95,7 +128,7 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
     };
     let syntax: syn::File = syn::parse2(file).map_err(|e| format!("internal: emitted code does not parse: {e}"))?;
     let body = prettyplease::unparse(&syntax);
-    let header = file_header(desc, source_name, &hashes.description, &ops, expanded);
+    let header = file_header(desc, source_name, &hashes.description, &ops, &real_ops, expanded);
     Ok(Generated { source: header + &body, ops, description_hash: hashes.description, model_hash: hashes.model })
 }
 
@@ -163,7 +196,12 @@ fn usize_literal(n: usize) -> proc_macro2::Literal {
 }
 
 /// The sizes, hip angles, name, hashes and operation counts as constants.
-fn constants(desc: &Description, model: &Model, ops: &OpCounts, hashes: &Hashes) -> TokenStream {
+fn constants(desc: &Description, model: &Model, ops: &OpCounts, real_ops: &OpCounts, hashes: &Hashes) -> TokenStream {
+    let real_rhs_ops = usize_literal(real_ops.get("rhs"));
+    let real_rhs_jac_ops = usize_literal(real_ops.get("rhs_jacobian"));
+    let real_terms_ops = usize_literal(real_ops.get("dynamics_terms"));
+    let real_loop_jac_ops = usize_literal(real_ops.get("loop_jacobian"));
+    let terms_ops = usize_literal(ops.get("dynamics_terms"));
     let n = model.n_casters();
     let alpha: Vec<TokenStream> = model.robot.alpha.iter().map(|&a| emit::float_literal(a)).collect();
     let n_q = usize_literal(3 + 2 * n);
@@ -204,6 +242,13 @@ fn constants(desc: &Description, model: &Model, ops: &OpCounts, hashes: &Hashes)
         pub const TERMS_JACOBIAN_OPS: usize = #terms_jac_ops;
         /// Floating-point operations of `loop_jacobian` per state evaluation, after CSE.
         pub const LOOP_JACOBIAN_OPS: usize = #loop_jac_ops;
+        /// Floating-point operations of `dynamics_terms` per state evaluation, after CSE.
+        pub const DYNAMICS_TERMS_OPS: usize = #terms_ops;
+        /// The same counts for the real model (c3p-model.md §10, [`real`]).
+        pub const REAL_RHS_OPS: usize = #real_rhs_ops;
+        pub const REAL_RHS_JACOBIAN_OPS: usize = #real_rhs_jac_ops;
+        pub const REAL_DYNAMICS_TERMS_OPS: usize = #real_terms_ops;
+        pub const REAL_LOOP_JACOBIAN_OPS: usize = #real_loop_jac_ops;
 
     }
 }
@@ -350,6 +395,7 @@ fn file_header(
     source_name: &str,
     description_hash: &str,
     ops: &OpCounts,
+    real_ops: &OpCounts,
     expanded: usize,
 ) -> String {
     let (name, n) = (&desc.name, desc.casters.len());
@@ -360,12 +406,17 @@ fn file_header(
         "// robot: {name}, {n} casters, hip angles [deg]: {}\n",
         desc.casters.iter().map(|c| format!("{}", c.alpha_deg)).collect::<Vec<_>>().join(", ")
     ));
-    header.push_str("// ops after CSE (+ - * / neg sin cos) per state evaluation, and the parameter-only\n");
+    header.push_str("// ops after CSE (+ - * / neg sin cos sqrt) per state evaluation, and the parameter-only\n");
     header.push_str("// work of each function, done once in `Params::prepare` when the parameters change:\n");
     for (f, k) in ops.rows.iter().filter(|r| r.0 != "mr_hr_expanded") {
         header.push_str(&format!("// ops: {f} = {k} per state evaluation, {} in prepare\n", ops.prepare_of(f)));
     }
     header.push_str(&format!("// ops: prepare = {} (all functions, shared values once)\n", ops.prepare));
+    header.push_str("// the real model (c3p-model.md §10, module `real`; used when a §10 parameter is not at its default):\n");
+    for (f, k) in real_ops.rows.iter().filter(|r| r.0 != "mr_hr_expanded") {
+        header.push_str(&format!("// ops: real {f} = {k} per state evaluation, {} in prepare\n", real_ops.prepare_of(f)));
+    }
+    header.push_str(&format!("// ops: real prepare = {}\n", real_ops.prepare));
     header.push_str(&format!(
         "// (M_r + h_r as the expanded plain projection SᵀMS, Sᵀ(MṠṗ + G), term by term: {expanded} ops)\n"
     ));
@@ -373,4 +424,100 @@ fn file_header(
     header.push_str("// `cargo xtask regen` (kept out of this file so that regeneration is byte-for-byte identical)\n");
     header.push('\n');
     header
+}
+
+/// The public function of `f` (an emitted function of the ideal model, whose first argument is
+/// `p: &PreparedParams`): the same signature on the top-level prepared parameters, calling the
+/// real model's function when a §10 parameter is off its default, the ideal one's otherwise.
+fn dispatcher(f: &TokenStream) -> TokenStream {
+    let emit::RawFn { attrs, vis, sig, .. } =
+        syn::parse2(f.clone()).unwrap_or_else(|e| panic!("internal: an emitted function does not parse: {e}"));
+    let name = &sig.ident;
+    let rest: Vec<&syn::Pat> = sig
+        .inputs
+        .iter()
+        .skip(1)
+        .map(|a| match a {
+            syn::FnArg::Typed(t) => &*t.pat,
+            syn::FnArg::Receiver(_) => panic!("emitted functions take no self"),
+        })
+        .collect();
+    quote! {
+        #(#attrs)*
+        #[inline]
+        #vis #sig {
+            if p.extended { real::#name(&p.real, #(#rest),*) } else { ideal::#name(&p.ideal, #(#rest),*) }
+        }
+    }
+}
+
+/// The prepared parameters of both models and the switch between them; the real model's
+/// normal loads and dissipated power, for either.
+fn prepared_items(desc: &Description) -> TokenStream {
+    let ext: Vec<_> = desc
+        .parameters
+        .physical
+        .iter()
+        .filter(|p| EXTENSIONS.contains(&p.field().as_str()))
+        .map(|p| format_ident!("{}", p.field()))
+        .collect();
+    let names = EXTENSIONS.join(", ");
+    let doc = format!("Are the §10 parameters ({names}) at their defaults (zero), so that the ideal model is the model?");
+    quote! {
+        /// Operations of [`Params::prepare`]: the prepared parameters of both models.
+        pub const PREPARE_OPS: usize = ideal::PREPARE_OPS + real::PREPARE_OPS;
+
+        /// The parameters prepared for both models, and which of the two the functions
+        /// evaluate; computed once by [`Params::prepare`] whenever the parameters change.
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct PreparedParams {
+            /// The parameters these were prepared from.
+            pub params: Params,
+            /// A §10 parameter is off its default: the functions evaluate the [`real`] model.
+            pub extended: bool,
+            pub ideal: ideal::PreparedParams,
+            pub real: real::PreparedParams,
+        }
+
+        impl Params {
+            #[doc = #doc]
+            pub fn extensions_off(&self) -> bool {
+                #(self.#ext == 0.0)&&*
+            }
+
+            /// The prepared parameters ([`PREPARE_OPS`] operations): compute them when the
+            /// parameters change, not per state.
+            pub fn prepare(&self) -> PreparedParams {
+                PreparedParams {
+                    params: *self,
+                    extended: !self.extensions_off(),
+                    ideal: self.prepare_ideal(),
+                    real: self.prepare_real(),
+                }
+            }
+        }
+
+        impl PreparedParams {
+            /// Were these prepared from `p`, bit for bit?
+            pub fn is_of(&self, p: &Params) -> bool {
+                self.real.is_of(p)
+            }
+        }
+
+        impl Default for PreparedParams {
+            fn default() -> PreparedParams { Params::DEFAULT.prepare() }
+        }
+
+        /// The static normal loads `N_i` (N) of c3p-model.md §10.2, either model.
+        #[inline]
+        pub fn normal_loads(p: &PreparedParams) -> [f64; N_CASTERS] {
+            real::normal_loads(&p.real)
+        }
+
+        /// `P_diss = −Q·q̇` (W) and its partials in `q` and `ṗ`; zero for the ideal model.
+        #[inline]
+        pub fn dissipated_power(p: &PreparedParams, q: &[f64; N_Q], pdot: &[f64; 3]) -> (f64, [f64; N_Q], [f64; 3]) {
+            if p.extended { real::dissipated_power(&p.real, q, pdot) } else { (0.0, [0.0; N_Q], [0.0; 3]) }
+        }
+    }
 }
