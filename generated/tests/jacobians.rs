@@ -24,6 +24,7 @@ fn random_case(rng: &mut Rng) -> (PreparedParams, [f64; N_Q], [f64; 3], [f64; N_
         m_l: s(rng, base.m_l),
         i_l: s(rng, base.i_l),
         e_l: rng.range(0.1, 0.9),
+        ..base
     };
     let mut q = [0.0; N_Q];
     for v in q.iter_mut() {

@@ -18,31 +18,26 @@ fn prepare_keeps_the_parameters_and_is_deterministic() {
     assert!(a.is_of(&p));
     assert_eq!(PreparedParams::default(), Params::DEFAULT.prepare());
     // The first values are 1/r and 1/d: the divisions leave the per-state functions.
-    assert_eq!((a.k0, a.k1), (1.0 / p.r, 1.0 / p.d));
+    assert_eq!((a.ideal.k0, a.ideal.k1), (1.0 / p.r, 1.0 / p.d));
+    // the §10 parameters at their defaults: the ideal model
+    assert!(p.extensions_off() && !a.extended);
+    for (k, info) in PARAMS.iter().enumerate() {
+        let mut v = Params::DEFAULT.to_array();
+        v[k] = if info.default == 0.0 { 0.01 } else { info.default };
+        let on = Params::from_array(v).prepare().extended;
+        let extension = ["x_G", "y_G", "b_s", "f_s", "b_x", "f_x", "c_rr"].contains(&info.name);
+        assert_eq!(on, extension, "{}", info.name);
+    }
 }
 
 #[test]
 fn prepared_parameters_know_which_parameters_they_are_of() {
     let p = Params::DEFAULT;
     let a = p.prepare();
-    let fields: [fn(&mut Params) -> &mut f64; 11] = [
-        |p| &mut p.h,
-        |p| &mut p.d,
-        |p| &mut p.r,
-        |p| &mut p.m_p,
-        |p| &mut p.i_p,
-        |p| &mut p.m_w,
-        |p| &mut p.i_wx,
-        |p| &mut p.i_wz,
-        |p| &mut p.m_l,
-        |p| &mut p.i_l,
-        |p| &mut p.e_l,
-    ];
-    for (k, f) in fields.iter().enumerate() {
-        let mut q = p;
-        let x = f(&mut q);
-        *x = f64::from_bits(x.to_bits() + 1); // one ulp
-        assert!(!a.is_of(&q), "a change of parameter {} ({}) went unnoticed", k, PARAM_NAMES[k]);
+    for k in 0..N_PARAMS {
+        let mut v = p.to_array();
+        v[k] = f64::from_bits(v[k].to_bits() + 1); // one ulp
+        assert!(!a.is_of(&Params::from_array(v)), "a change of parameter {} ({}) went unnoticed", k, PARAMS[k].name);
     }
     let mut z = Params { e_l: 0.0, ..p };
     let a = z.prepare();
@@ -55,10 +50,14 @@ fn the_functions_follow_the_parameters_they_are_given_prepared() {
     let q = [0.1, -0.2, 0.3, 0.7, -0.4, 1.9, 0.0, 0.0, 0.0];
     let (pdot, tau) = ([0.2, -0.1, 0.3], [0.5, -0.3, 0.2]);
     let (a, b) = (Params::DEFAULT.prepare(), other_params().prepare());
-    let (ra, rb) = (rhs(&a, &q, &pdot, &tau), rhs(&b, &q, &pdot, &tau));
+    let real = Params { x_g: 0.03, y_g: -0.02, b_s: 0.1, f_s: 0.2, b_x: 0.05, f_x: 0.1, c_rr: 0.01, ..other_params() };
+    let c = real.prepare();
+    assert!(c.extended);
+    let (ra, rb, rc) = (rhs(&a, &q, &pdot, &tau), rhs(&b, &q, &pdot, &tau), rhs(&c, &q, &pdot, &tau));
     assert_ne!(ra, rb);
+    assert_ne!(rb, rc);
     // Each result satisfies M_r p̈ + h_r = J_inxᵀ τ with the terms of its own parameters.
-    for (p, r) in [(&a, ra), (&b, rb)] {
+    for (p, r) in [(&a, ra), (&b, rb), (&c, rc)] {
         let (m, h) = mr_hr(p, &q, &pdot);
         let jx = j_inx(p, &q);
         for i in 0..3 {
@@ -70,5 +69,5 @@ fn the_functions_follow_the_parameters_they_are_given_prepared() {
 }
 
 // The op counts are per state evaluation, the prepared work counted apart (checked at compile time).
-const _: () = assert!(MR_HR_PREPARE_OPS > 0 && RHS_PREPARE_OPS > 0 && N_PREPARED > 0);
+const _: () = assert!(MR_HR_PREPARE_OPS > 0 && RHS_PREPARE_OPS > 0 && ideal::N_PREPARED > 0 && real::N_PREPARED > 0);
 const _: () = assert!(PREPARE_OPS >= RHS_PREPARE_OPS && PREPARE_OPS >= MR_HR_PREPARE_OPS);

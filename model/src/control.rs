@@ -1,5 +1,6 @@
 //! The velocity loop of \[P\] Fig. 4: sensed forward kinematics (eq. 5), PI on the platform
-//! velocity, and the dynamically consistent damped-least-squares inverse dynamics of spec §6.
+//! velocity, the dynamically consistent damped-least-squares inverse dynamics of spec §6, the
+//! axes-level wheel-velocity loop and the torque limit (c3p-model.md §10.3).
 
 use crate::linalg::{from_na, to_na, Cholesky};
 use c3p_generated::N_CASTERS as N;
@@ -120,5 +121,88 @@ impl AntiWindup {
     /// The tangent of d(e_int)/dt along the error's tangent `de` (zero on the held axes).
     pub fn d_de_int(&self, de: &[f64; 3]) -> [f64; 3] {
         std::array::from_fn(|k| if self.held[k] { 0.0 } else { de[k] })
+    }
+}
+
+/// The axes-level loop of \[P\] Fig. 4 (c3p-model.md §10.3): `τ_cmd = τ_DLS + k_ax (J_inx ṗ_d − θ̇x)`
+/// with `ṗ_d` the reference in effect. With `k_ax = 0` (the default) `τ_DLS`, bit for bit.
+pub fn axes_loop(tau_dls: &[f64; N], k_ax: f64, j_inx: &[[f64; 3]; N], v_ref: &[f64; 3], theta_x_dot: &[f64; N]) -> [f64; N] {
+    if k_ax == 0.0 {
+        return *tau_dls;
+    }
+    std::array::from_fn(|i| {
+        let wheel_ref: f64 = (0..3).map(|k| j_inx[i][k] * v_ref[k]).sum();
+        tau_dls[i] + k_ax * (wheel_ref - theta_x_dot[i])
+    })
+}
+
+/// The wheel torque limit (`tau_max`, c3p-model.md §10.3), in both modes: `τ = clamp(τ_cmd,
+/// −τ_max, τ_max)` per wheel. With the default (the largest double: no limit) `τ_cmd`, bit for
+/// bit. Its slope (for the exact tangent) is that of the piece evaluated: 0 on a wheel whose
+/// command exceeds the limit, else 1.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TorqueLimit {
+    /// The torque applied to the wheels.
+    pub tau: [f64; N],
+    /// Per wheel: the limit cuts the command (|τ_cmd| > τ_max).
+    pub limited: [bool; N],
+}
+
+impl TorqueLimit {
+    pub fn of(tau_cmd: &[f64; N], tau_max: f64) -> TorqueLimit {
+        let mut l = TorqueLimit { tau: *tau_cmd, limited: [false; N] };
+        if !(tau_max < f64::MAX) {
+            return l;
+        }
+        for i in 0..N {
+            // not f64::clamp: that panics for a (not yet validated) negative bound
+            if tau_cmd[i].abs() > tau_max {
+                l.tau[i] = tau_max.copysign(tau_cmd[i]);
+                l.limited[i] = true;
+            }
+        }
+        l
+    }
+
+    /// The tangent of the applied torque along the command's tangent (zero on limited wheels).
+    pub fn d_tau(&self, d_tau_cmd: &[f64; N]) -> [f64; N] {
+        std::array::from_fn(|i| if self.limited[i] { 0.0 } else { d_tau_cmd[i] })
+    }
+
+    pub fn any(&self) -> bool {
+        self.limited.iter().any(|&l| l)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_limit_cuts_at_the_bound_and_the_default_is_the_identity() {
+        let cmd: [f64; N] = std::array::from_fn(|i| [2.5, -0.4, -3.0, 1.0, 0.2, -7.0][i % 6]);
+        let same = TorqueLimit::of(&cmd, f64::MAX);
+        assert_eq!(same.tau.map(f64::to_bits), cmd.map(f64::to_bits));
+        assert!(!same.any());
+        let l = TorqueLimit::of(&cmd, 1.0);
+        for i in 0..N {
+            assert_eq!(l.tau[i], cmd[i].clamp(-1.0, 1.0));
+            assert_eq!(l.limited[i], cmd[i].abs() > 1.0);
+        }
+        assert_eq!(l.d_tau(&[1.0; N]), std::array::from_fn(|i| if cmd[i].abs() > 1.0 { 0.0 } else { 1.0 }));
+        let nan = TorqueLimit::of(&[f64::NAN; N], 1.0);
+        assert!(nan.tau.iter().all(|v| v.is_nan()), "a NaN command stays NaN (caught by the callers)");
+    }
+
+    #[test]
+    fn the_axes_loop_adds_the_wheel_velocity_error() {
+        let j: [[f64; 3]; N] = std::array::from_fn(|i| [1.0 + i as f64, -0.5, 0.25]);
+        let tau = [0.1; N];
+        assert_eq!(axes_loop(&tau, 0.0, &j, &[1.0, 2.0, 3.0], &[9.0; N]), tau);
+        let out = axes_loop(&tau, 2.0, &j, &[1.0, 2.0, 3.0], &[0.5; N]);
+        for i in 0..N {
+            let w = j[i][0] * 1.0 + j[i][1] * 2.0 + j[i][2] * 3.0;
+            assert!((out[i] - (0.1 + 2.0 * (w - 0.5))).abs() < 1e-15);
+        }
     }
 }

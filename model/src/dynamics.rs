@@ -2,7 +2,7 @@
 //! through the generated `rhs`; the velocity loop of \[P\] Fig. 4 (sensed velocity, PI with
 //! anti-windup, damped inverse dynamics) on the generated terms. The state derivative `ẏ`.
 
-use crate::control::{desired_acceleration, dls_torque, sensed_velocity, AntiWindup};
+use crate::control::{axes_loop, desired_acceleration, dls_torque, sensed_velocity, AntiWindup, TorqueLimit};
 use crate::inputs::Inputs;
 use crate::linalg::{det, gram, mat_t_vec, mat_vec, Cholesky};
 use crate::params::{FreshParams, ModelParams};
@@ -15,8 +15,13 @@ pub struct Eval {
     pub pdd: [f64; 3],
     pub theta_s_dot: [f64; N],
     pub theta_x_dot: [f64; N],
-    /// Torques acting on the wheels (input in mode 0, controller output in mode 1).
+    /// Torques acting on the wheels after the limit (from the input in mode 0, the controller's
+    /// in mode 1).
     pub tau: [f64; N],
+    /// Before the axes loop and the limit: the input in mode 0, the DLS torque in mode 1.
+    pub tau_dls: [f64; N],
+    /// The torque limit's view of the command.
+    pub limit: TorqueLimit,
     /// The velocity error `e = v_ref_eff − ṗ_meas` the PI law sees (zero in mode 0).
     pub velocity_error: [f64; 3],
     /// The anti-windup's view of the integrator: what the law uses and `d(e_int)/dt`.
@@ -27,10 +32,11 @@ pub fn evaluate(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> Eval {
     let (q, pdot, e_int) = split(y);
     let p = &*mp.prepared();
     if mp.mode != 1 {
-        let r = gen::rhs(p, &q, &pdot, &inp.tau);
+        let limit = TorqueLimit::of(&inp.tau, mp.tau_max);
+        let r = gen::rhs(p, &q, &pdot, &limit.tau);
         let windup = AntiWindup::inactive(&e_int);
-        let (tsd, txd) = (r.theta_s_dot, r.theta_x_dot);
-        return Eval { pdd: r.pdd, theta_s_dot: tsd, theta_x_dot: txd, tau: inp.tau, velocity_error: [0.0; 3], windup };
+        let (tsd, txd, tau, tau_dls) = (r.theta_s_dot, r.theta_x_dot, limit.tau, inp.tau);
+        return Eval { pdd: r.pdd, theta_s_dot: tsd, theta_x_dot: txd, tau, tau_dls, limit, velocity_error: [0.0; 3], windup };
     }
     let gen::Terms { j_inx: jx, j_ins: js, m_r: m, h_r: h } = gen::dynamics_terms(p, &q, &pdot);
     let tsd = mat_vec(&js, &pdot);
@@ -42,13 +48,17 @@ pub fn evaluate(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> Eval {
     let windup = AntiWindup::of(&e_int, &e, &mp.e_int_max);
     let pdd_d = desired_acceleration(&inp.a_ref, &e, &windup.e_int, mp.k_p, mp.k_i);
     let Some(chol) = Cholesky::new(&m) else {
-        let tau = [f64::NAN; N];
-        return Eval { pdd: nan3, theta_s_dot: tsd, theta_x_dot: txd, tau, velocity_error: e, windup };
+        let (tau, limit) = ([f64::NAN; N], TorqueLimit::of(&[f64::NAN; N], f64::MAX));
+        return Eval { pdd: nan3, theta_s_dot: tsd, theta_x_dot: txd, tau, tau_dls: tau, limit, velocity_error: e, windup };
     };
-    let tau = dls_torque(&jx, &chol, &h, &pdd_d, mp.lambda2);
+    // h_r is net of the modelled dissipation (the real model's), so the inverse dynamics
+    // compensates it (c3p-model.md §10.3)
+    let tau_dls = dls_torque(&jx, &chol, &h, &pdd_d, mp.lambda2);
+    let limit = TorqueLimit::of(&axes_loop(&tau_dls, mp.k_ax, &jx, &v_ref, &txd), mp.tau_max);
+    let tau = limit.tau;
     let f = mat_t_vec(&jx, &tau);
     let pdd = chol.solve(&[f[0] - h[0], f[1] - h[1], f[2] - h[2]]);
-    Eval { pdd, theta_s_dot: tsd, theta_x_dot: txd, tau, velocity_error: e, windup }
+    Eval { pdd, theta_s_dot: tsd, theta_x_dot: txd, tau, tau_dls, limit, velocity_error: e, windup }
 }
 
 /// dy/dt.
@@ -64,7 +74,8 @@ pub fn derivative(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> [f64
 /// stale take the general path out of line.
 #[inline(always)]
 pub fn finite_derivative_into(fp: &FreshParams, inp: &Inputs, t: f64, y: &[f64; NS], dy: &mut [f64; NS]) -> bool {
-    let Some(p) = fp.fresh_prepared().filter(|_| fp.mode != 1) else {
+    // the fast path is torque mode without a torque limit
+    let Some(p) = fp.fresh_prepared().filter(|_| fp.mode != 1 && !(fp.tau_max < f64::MAX)) else {
         return finite_derivative_general(fp, inp, t, y, dy);
     };
     // q and ṗ read in place

@@ -24,6 +24,12 @@ pub struct Outputs {
     pub det_j_inx: f64,
     pub kinetic_energy: f64,
     pub power: f64,
+    /// `τ·θ̇x` (W), the power the drives put in (c3p-model.md §10.2; = `power`).
+    pub power_drive: f64,
+    /// `−Q·q̇` (W, ≥ 0), the power the friction and the rolling resistance take out.
+    pub power_dissipated: f64,
+    /// The static normal loads `N_i` (N).
+    pub normal_load: [f64; N],
     pub v_ref_eff: [f64; 3],
     pub e_int: [f64; 3],
     /// `der(e_int)`: the velocity error in mode 1, zero in mode 0.
@@ -63,6 +69,9 @@ pub fn outputs(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> Outputs
         det_j_inx: det_j_inx(&jx),
         kinetic_energy: gen::kinetic_energy(p, &q, &pdot),
         power: dot(&ev.tau, &ev.theta_x_dot),
+        power_drive: dot(&ev.tau, &ev.theta_x_dot),
+        power_dissipated: gen::dissipated_power(p, &q, &pdot).0,
+        normal_load: gen::normal_loads(p),
         v_ref_eff: inp.v_ref_at(t),
         e_int,
         der_e_int: ev.windup.de_int,

@@ -28,6 +28,8 @@ pub enum Param {
     RelTol,
     AbsTol,
     MaxStep,
+    KAx,
+    TauMax,
     EIntMax(usize),
 }
 
@@ -47,7 +49,7 @@ impl Param {
             .chain((0..N).map(ThetaS0))
             .chain((0..N).map(ThetaX0))
             .chain((0..3).map(V0))
-            .chain([RelTol, AbsTol, MaxStep])
+            .chain([RelTol, AbsTol, MaxStep, KAx, TauMax])
             .chain((0..3).map(EIntMax))
     }
 
@@ -68,6 +70,8 @@ impl Param {
             RelTol => "rel_tol",
             AbsTol => "abs_tol",
             MaxStep => "max_step",
+            KAx => "k_ax",
+            TauMax => "tau_max",
             EIntMax(k) => return format!("e_int_max[{}]", k + 1),
         };
         s.to_string()
@@ -94,6 +98,8 @@ impl Param {
             RelTol => runtime_range("rel_tol"),
             AbsTol => runtime_range("abs_tol"),
             MaxStep => runtime_range("max_step"),
+            KAx => runtime_range("k_ax"),
+            TauMax => runtime_range("tau_max"),
             EIntMax(_) => (0.0, E_INT_NO_LIMIT),
         }
     }
@@ -135,6 +141,8 @@ impl Param {
             RelTol => &mut mp.rel_tol,
             AbsTol => &mut mp.abs_tol,
             MaxStep => &mut mp.max_step,
+            KAx => &mut mp.k_ax,
+            TauMax => &mut mp.tau_max,
             EIntMax(k) => &mut mp.e_int_max[k],
         })
     }

@@ -15,6 +15,8 @@ pub const DEFAULT_LAMBDA2: f64 = gen::runtime_param("lambda2").default;
 pub const DEFAULT_REL_TOL: f64 = gen::runtime_param("rel_tol").default;
 pub const DEFAULT_ABS_TOL: f64 = gen::runtime_param("abs_tol").default;
 pub const DEFAULT_MAX_STEP: f64 = gen::runtime_param("max_step").default;
+pub const DEFAULT_K_AX: f64 = gen::runtime_param("k_ax").default;
+pub const DEFAULT_TAU_MAX: f64 = gen::runtime_param("tau_max").default;
 /// Not in the robot description: limit of attempted internal steps per communication step.
 pub const DEFAULT_MAX_INTERNAL_STEPS: i32 = 100_000;
 /// `e_int_max` of "no limit" (the default: the paper's law, unbounded integrator).
@@ -38,6 +40,10 @@ pub struct ModelParams {
     pub abs_tol: f64,
     pub max_step: f64,
     pub max_internal_steps: i32,
+    /// Axes-level wheel-velocity gain (N m s/rad, c3p-model.md §10.3); 0 = no axes loop.
+    pub k_ax: f64,
+    /// Wheel torque limit (N m), both modes; `f64::MAX` = none.
+    pub tau_max: f64,
     /// Anti-windup bound of the PI integrator per axis (m, m, rad); `E_INT_NO_LIMIT` = none.
     pub e_int_max: [f64; 3],
     /// `phys` prepared for the generated functions; see [`ModelParams::prepared`].
@@ -172,6 +178,8 @@ impl Default for ModelParams {
             abs_tol: DEFAULT_ABS_TOL,
             max_step: DEFAULT_MAX_STEP,
             max_internal_steps: DEFAULT_MAX_INTERNAL_STEPS,
+            k_ax: DEFAULT_K_AX,
+            tau_max: DEFAULT_TAU_MAX,
             e_int_max: [E_INT_NO_LIMIT; 3],
             prepared: Prepared::of(&Params::DEFAULT),
         }
@@ -206,7 +214,7 @@ impl ModelParams {
                 return Err(format!("parameter {name} = {v:e} must be positive and finite"));
             }
         }
-        for (name, v) in [("K_p", self.k_p), ("K_i", self.k_i), ("lambda2", self.lambda2)] {
+        for (name, v) in [("K_p", self.k_p), ("K_i", self.k_i), ("lambda2", self.lambda2), ("k_ax", self.k_ax), ("tau_max", self.tau_max)] {
             if !(v >= 0.0 && v.is_finite()) {
                 return Err(format!("parameter {name} = {v:e} must be non-negative and finite"));
             }

@@ -175,11 +175,14 @@ pub fn non_finite(o: &Outputs) -> Option<&'static str> {
         det_j_inx,
         kinetic_energy,
         power,
+        power_drive,
+        power_dissipated,
+        normal_load,
         v_ref_eff,
         e_int,
         der_e_int,
     } = o;
-    let groups: [(&'static str, &[f64]); 17] = [
+    let groups: [(&'static str, &[f64]); 20] = [
         ("pose", pose),
         ("v", v),
         ("v_body", v_body),
@@ -194,6 +197,9 @@ pub fn non_finite(o: &Outputs) -> Option<&'static str> {
         ("det_J_inx", std::slice::from_ref(det_j_inx)),
         ("kinetic_energy", std::slice::from_ref(kinetic_energy)),
         ("power", std::slice::from_ref(power)),
+        ("power_drive", std::slice::from_ref(power_drive)),
+        ("power_dissipated", std::slice::from_ref(power_dissipated)),
+        ("normal_load", normal_load),
         ("v_ref_eff", v_ref_eff),
         ("e_int", e_int),
         ("der(e_int)", der_e_int),

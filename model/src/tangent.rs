@@ -113,6 +113,8 @@ pub struct Linearization {
     mp: ModelParams,
     q: [f64; N_Q],
     a_ref: [f64; 3],
+    /// The reference in effect (what the axes loop compares the wheels with).
+    v_ref_eff: [f64; 3],
     t: f64,
     t_set: [f64; 3],
     phi: f64,
@@ -153,7 +155,8 @@ impl Linearization {
         let ev = evaluate(mp, inp, t, y);
         let (terms, _, tj) = gen::terms_jacobian(p, &q, &pdot);
         let (rj, dls) = if mp.mode != 1 {
-            (Some(gen::rhs_jacobian(p, &q, &pdot, &inp.tau).1), None)
+            // at the torque applied (after the limit)
+            (Some(gen::rhs_jacobian(p, &q, &pdot, &ev.tau).1), None)
         } else {
             // The law as evaluated: the velocity error and the integrator as the anti-windup
             // hands it over (clamped to ±e_int_max).
@@ -166,7 +169,8 @@ impl Linearization {
             });
             (None, dls)
         };
-        Linearization { mp: *mp, q, a_ref: inp.a_ref, t, t_set: inp.t_set, phi: q[2], pdot, ev, terms, tj, rj, dls }
+        let v_ref_eff = inp.v_ref_at(t);
+        Linearization { mp: *mp, q, a_ref: inp.a_ref, v_ref_eff, t, t_set: inp.t_set, phi: q[2], pdot, ev, terms, tj, rj, dls }
     }
 
     /// The directional derivative of `ẏ` and of the outputs along `dir`. `t − t_set` enters
@@ -196,11 +200,13 @@ impl Linearization {
 
         let (dpdd, dtau, de) = match (&self.rj, &self.dls) {
             (Some(rj), _) => {
+                // the input through the torque limit (slope 0 on a limited wheel)
+                let dtau = ev.limit.d_tau(&dir.tau);
                 let dpdd = add(
                     &add(&mat_vec(&rj.d_pdd_dq, &dq), &mat_vec(&rj.d_pdd_dpdot, &dv)),
-                    &mat_vec(&rj.d_pdd_dtau, &dir.tau),
+                    &mat_vec(&rj.d_pdd_dtau, &dtau),
                 );
-                (dpdd, dir.tau, [0.0; 3])
+                (dpdd, dtau, [0.0; 3])
             }
             (None, Some(dls)) => {
                 let errors = (&dv_ref_eff, &dv, &de_int, &dir.a_ref);
@@ -256,6 +262,13 @@ impl Linearization {
             det_j_inx: d_det_j_inx(&jx, &djx),
             kinetic_energy: dot(pdot, &m_dv) + 0.5 * dot(pdot, &dm_v),
             power: dot(&dtau, &ev.theta_x_dot) + dot(&ev.tau, &dtxd),
+            power_drive: dot(&dtau, &ev.theta_x_dot) + dot(&ev.tau, &dtxd),
+            power_dissipated: {
+                let (_, d_dq, d_dpdot) = gen::dissipated_power(&self.mp.prepared(), &self.q, pdot);
+                dot(&d_dq, &dq) + dot(&d_dpdot, &dv)
+            },
+            // parameters only
+            normal_load: [0.0; N],
             v_ref_eff: dv_ref_eff,
             e_int: de_int,
             der_e_int: de,
@@ -263,10 +276,12 @@ impl Linearization {
         (dy, Some(outputs))
     }
 
-    /// Mode 1: `p̈_d = a_ref + K_p e + K_i ∫e`, `τ = G⁻¹ J (p̈_d + M⁻¹h)` with
-    /// `G = J M⁻¹ Jᵀ + λ² I`, and `p̈ = M⁻¹ (Jᵀτ − h)`, differentiated:
-    /// `dτ = G⁻¹ (db − dG τ)`, `dp̈ = M⁻¹ (dJᵀτ + Jᵀdτ − dh − dM p̈)`. `∫e` is the integrator
-    /// as the anti-windup hands it over (slope 0 on a clamped axis), and the returned
+    /// Mode 1: `p̈_d = a_ref + K_p e + K_i ∫e`, `τ_DLS = G⁻¹ J (p̈_d + M⁻¹h)` with
+    /// `G = J M⁻¹ Jᵀ + λ² I`, the axes loop `τ_cmd = τ_DLS + k_ax J (v_ref − ṗ)`, the limit
+    /// `τ = clamp(τ_cmd, ±τ_max)`, and `p̈ = M⁻¹ (Jᵀτ − h)`, differentiated:
+    /// `dτ_DLS = G⁻¹ (db − dG τ_DLS)`, `dτ_cmd = dτ_DLS + k_ax (dJ (v_ref − ṗ) + J (dv_ref − dṗ))`,
+    /// `dτ = dτ_cmd` but 0 on a limited wheel, `dp̈ = M⁻¹ (dJᵀτ + Jᵀdτ − dh − dM p̈)`. `∫e` is the
+    /// integrator as the anti-windup hands it over (slope 0 on a clamped axis), and the returned
     /// `d(d(e_int)/dt)` is zero on an axis whose integration is held.
     fn velocity_loop_tangent(
         &self,
@@ -275,7 +290,7 @@ impl Linearization {
         (dv_ref_eff, dv, de_int, da_ref): (&[f64; 3], &[f64; 3], &[f64; 3], &[f64; 3]),
     ) -> ([f64; 3], [f64; N], [f64; 3]) {
         let mp = &self.mp;
-        let (jx, tau, pdd) = (&self.terms.j_inx, &self.ev.tau, &self.ev.pdd);
+        let (jx, tau, pdd) = (&self.terms.j_inx, &self.ev.tau_dls, &self.ev.pdd);
         let de = sub(dv_ref_eff, dv);
         let de_int_law = self.ev.windup.d_e_int(de_int);
         let dpdd_d: [f64; 3] = std::array::from_fn(|k| da_ref[k] + mp.k_p * de[k] + mp.k_i * de_int_law[k]);
@@ -291,7 +306,16 @@ impl Linearization {
                 rhs[i] += dot(&djx[i], c) - dg_tau;
             }
         }
-        let dtau = g.solve(&rhs);
+        let mut dtau = g.solve(&rhs);
+        if mp.k_ax != 0.0 {
+            let lag = sub(&self.v_ref_eff, &self.pdot);
+            let dlag = sub(dv_ref_eff, dv);
+            for i in 0..N {
+                dtau[i] += mp.k_ax * (dot(&djx[i], &lag) + dot(&jx[i], &dlag));
+            }
+        }
+        let dtau = self.ev.limit.d_tau(&dtau);
+        let tau = &self.ev.tau; // applied
         let f = add(&mat_t_vec(djx, tau), &mat_t_vec(jx, &dtau));
         let dpdd = chol.solve(&sub(&sub(&f, dh), &mat_vec(dm, pdd)));
         (dpdd, dtau, self.ev.windup.d_de_int(&de))
@@ -302,7 +326,9 @@ impl Linearization {
     /// the emitted `loop_jacobian` (the whole loop differentiated in the generator); otherwise
     /// one chained direction per column.
     pub fn state_jacobian(&self) -> ([[f64; NS]; NS], [[f64; N_INPUTS]; NS]) {
-        if self.mp.mode == 1 && self.mp.lambda2 > 0.0 {
+        // the emitted loop Jacobian is that of the DLS law alone: not with the axes loop or a
+        // limited wheel
+        if self.mp.mode == 1 && self.mp.lambda2 > 0.0 && self.mp.k_ax == 0.0 && !self.ev.limit.any() {
             return self.loop_state_jacobian();
         }
         self.chained_state_jacobian()
@@ -420,7 +446,8 @@ mod tests {
         for a in [o.theta_s, o.theta_s_dot, o.theta_s_ddot, o.theta_x, o.theta_x_dot, o.theta_x_ddot, o.tau_applied] {
             v.extend(a);
         }
-        v.extend([o.det_j_inx, o.kinetic_energy, o.power]);
+        v.extend([o.det_j_inx, o.kinetic_energy, o.power, o.power_drive, o.power_dissipated]);
+        v.extend(o.normal_load);
         v.extend(o.v_ref_eff.iter().chain(&o.e_int).chain(&o.der_e_int));
         v
     }
@@ -501,6 +528,68 @@ mod tests {
                 a.iter().flatten().chain(b.iter().flatten()).zip(a2.iter().flatten().chain(b2.iter().flatten()))
             {
                 assert!((x - z).abs() <= 1e-11 * scale, "emitted {x:e}, chained {z:e}");
+            }
+        }
+    }
+
+    /// The real robot (c3p-model.md §10): every extension on, the axes loop on, and the torque
+    /// limit cutting one wheel's command, in both modes: the tangents (directional and the full
+    /// Jacobians) are those of the function evaluated, with slope 0 on the limited wheel.
+    #[test]
+    fn tangents_match_differences_for_the_real_robot_with_a_limited_wheel() {
+        let phys = c3p_generated::Params {
+            x_g: 0.04,
+            y_g: -0.03,
+            b_s: 0.05,
+            f_s: 0.2,
+            b_x: 0.02,
+            f_x: 0.1,
+            c_rr: 0.01,
+            omega_c: 0.5,
+            ..c3p_generated::Params::DEFAULT
+        };
+        let y = {
+            let mut y = [0.0; NS];
+            y.copy_from_slice(&[0.3, -0.2, 0.7, 0.9, -1.3, 2.2, 0.1, 0.2, 0.3, 0.25, -0.15, 0.3, 0.02, -0.01, 0.03]);
+            y
+        };
+        let mut inp = Inputs::new(0.1);
+        inp.tau = [0.3, -0.2, 0.5];
+        inp.v_ref = [0.4, -0.3, 0.2];
+        inp.a_ref = [0.1, 0.2, -0.3];
+        for mode in [0, 1] {
+            let mut mp = ModelParams { mode, k_p: 3.0, k_i: 2.0, k_ax: 0.7, phys, ..Default::default() };
+            mp.refresh();
+            // a limit between the two largest commands: one wheel limited, away from the kink
+            let mut mags = evaluate(&mp, &inp, 0.3, &y).tau.map(f64::abs);
+            mags.sort_by(f64::total_cmp);
+            mp.tau_max = 0.5 * (mags[N - 1] + mags[N - 2]);
+            let ev = evaluate(&mp, &inp, 0.3, &y);
+            assert_eq!(ev.limit.limited.iter().filter(|&&l| l).count(), 1, "mode {mode}: one wheel limited");
+            assert!(outputs(&mp, &inp, 0.3, &y).power_dissipated > 0.0);
+            for seed in [41, 42, 43] {
+                check_with(&mp, y, seed);
+            }
+            let (a, b) = Linearization::at(&mp, &inp, 0.3, &y).state_jacobian();
+            let h = 1e-5;
+            let cols = (0..NS).map(|j| (j, None)).chain((0..N_INPUTS).map(|j| (j, Some(()))));
+            for (j, input) in cols {
+                let at = |s: f64| {
+                    let (mut yy, mut ii) = (y, inp);
+                    match (input, j) {
+                        (None, _) => yy[j] += s * h,
+                        (Some(_), _) if j < N => ii.tau[j] += s * h,
+                        (Some(_), _) if j < N + 3 => ii.v_ref[j - N] += s * h,
+                        (Some(_), _) => ii.a_ref[j - N - 3] += s * h,
+                    }
+                    derivative(&mp, &ii, 0.3, &yy)
+                };
+                let (lo, hi) = (at(-1.0), at(1.0));
+                for i in 0..NS {
+                    let want = (hi[i] - lo[i]) / (2.0 * h);
+                    let got = if input.is_none() { a[i][j] } else { b[i][j] };
+                    assert!((got - want).abs() < 1e-6 * want.abs().max(1.0), "mode {mode}: d ydot[{i}] / d {}[{j}] = {got:e}, differences {want:e}", if input.is_none() { "y" } else { "u" });
+                }
             }
         }
     }
