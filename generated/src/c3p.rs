@@ -776,6 +776,8 @@ pub struct ParamDeps {
     pub m_r: [bool; 19],
     pub h_r: [bool; 19],
     pub g_cs: [bool; 19],
+    pub normal_loads: [bool; 19],
+    pub dissipated_power: [bool; 19],
 }
 /// Parameter dependencies of the model terms, from the symbolic expressions.
 pub const PARAM_DEPS: ParamDeps = ParamDeps {
@@ -798,6 +800,14 @@ pub const PARAM_DEPS: ParamDeps = ParamDeps {
     g_cs: [
         true, true, true, false, false, false, false, false, false, false, false, false,
         false, false, false, false, false, false, false,
+    ],
+    normal_loads: [
+        true, false, false, true, false, true, false, false, true, false, false, true,
+        true, false, false, false, false, false, false,
+    ],
+    dissipated_power: [
+        true, true, true, true, false, true, false, false, true, false, false, true,
+        true, true, true, true, true, true, true,
     ],
 };
 /// The coordinates `det J_inx` depends on (formed symbolically; not the yaw).

@@ -22,7 +22,7 @@ const fn g(name: &'static str, len: usize, unit: fn(usize) -> &'static str) -> G
 }
 
 /// The groups in the order of the FMU's variable table; `len` 0 marks a scalar.
-const GROUPS: [Group; 19] = [
+const GROUPS: [Group; 22] = [
     g("X", 0, |_| "m"),
     g("Y", 0, |_| "m"),
     g("phi", 0, |_| "rad"),
@@ -39,13 +39,16 @@ const GROUPS: [Group; 19] = [
     g("det_J_inx", 0, |_| "1/m2"),
     g("kinetic_energy", 0, |_| "J"),
     g("power", 0, |_| "W"),
+    g("power_drive", 0, |_| "W"),
+    g("power_dissipated", 0, |_| "W"),
+    g("normal_load", N, |_| "N"),
     g("v_ref_eff", 3, |k| V[k]),
     g("e_int", 3, |k| POSE[k]),
     g("der(e_int)", 3, |k| V[k]),
 ];
 
 /// Number of outputs (scalars).
-pub const N_OUT: usize = 6 + 3 * 3 + 7 * N + 3 * 3;
+pub const N_OUT: usize = 8 + 3 * 3 + 8 * N + 3 * 3;
 
 /// `(name, unit)` of every output, FMI 2.0 names (`theta_s[1]`, `der(e_int[2])`).
 pub fn names_and_units() -> Vec<(String, &'static str)> {
@@ -83,11 +86,14 @@ pub fn flat(o: &Outputs) -> [f64; N_OUT] {
         det_j_inx,
         kinetic_energy,
         power,
+        power_drive,
+        power_dissipated,
+        normal_load,
         v_ref_eff,
         e_int,
         der_e_int,
     } = o;
-    let parts: [&[f64]; 17] = [
+    let parts: [&[f64]; 20] = [
         pose,
         v,
         v_body,
@@ -102,6 +108,9 @@ pub fn flat(o: &Outputs) -> [f64; N_OUT] {
         std::slice::from_ref(det_j_inx),
         std::slice::from_ref(kinetic_energy),
         std::slice::from_ref(power),
+        std::slice::from_ref(power_drive),
+        std::slice::from_ref(power_dissipated),
+        normal_load,
         v_ref_eff,
         e_int,
         der_e_int,

@@ -19,6 +19,8 @@ pub fn unit(p: Param) -> &'static str {
         RelTol => gen::runtime_param("rel_tol").unit,
         AbsTol => gen::runtime_param("abs_tol").unit,
         MaxStep => gen::runtime_param("max_step").unit,
+        KAx => gen::runtime_param("k_ax").unit,
+        TauMax => gen::runtime_param("tau_max").unit,
         X0 | Y0 => "m",
         Phi0 | ThetaS0(_) | ThetaX0(_) => "rad",
         V0(2) => "rad/s",
@@ -34,7 +36,7 @@ fn description(p: Param) -> String {
     let axis = |k: usize| ["X", "Y", "phi"][k];
     match p {
         Phys(i) => PARAMS[i].description.to_string(),
-        Kp | Ki | Lambda2 | RelTol | AbsTol | MaxStep => gen::runtime_param(&p.name()).description.to_string(),
+        Kp | Ki | Lambda2 | RelTol | AbsTol | MaxStep | KAx | TauMax => gen::runtime_param(&p.name()).description.to_string(),
         X0 => "initial X position (world frame)".into(),
         Y0 => "initial Y position (world frame)".into(),
         Phi0 => "initial yaw angle".into(),

@@ -6,10 +6,10 @@
 //! that unit in `fmu/src/variables/units.rs`.)
 //!
 //! A parameter that enters the equations of motion needs its physics in `modelgen/src/robot.rs`
-//! too, and nothing else: the second test adds the platform's centre-of-mass offset
-//! `(x_G, y_G)` to a copy of the description and one line to a copy of `robot.rs`, regenerates
-//! with that modelgen, and checks the unchanged model and FMU crates against the mechanics
-//! (the offset platform's kinetic energy, the energy balance) and through the FMU.
+//! too, and nothing else: the second test adds a payload (a point mass `m_load` at the
+//! platform's centre) to a copy of the description and one line to a copy of `robot.rs`,
+//! regenerates with that modelgen, and checks the unchanged model and FMU crates against the
+//! mechanics (the payload's kinetic energy, the energy balance) and through the FMU.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -95,13 +95,12 @@ fn a_parameter_added_to_the_description_reaches_both_fmus_without_other_edits() 
     );
 }
 
-/// The test inside the copy for a parameter that enters the equations of motion: the platform's
-/// centre of mass at `(x_G, y_G)` in the platform frame (c3p-model.md §10.1), written into the
-/// kinetic energy in `robot.rs` and nowhere else. Checked against the mechanics, not against the
-/// generator: the platform's kinetic energy is `½ m_p |v_G|²` with `v_G = v_P + φ̇ ẑ × R(φ) r_G`
-/// (so `T(r_G) − T(0) = ½ m_p (|v_G|² − |v_P|²)`), and along the motion in torque mode
-/// `dT/dt = τ·θ̇x` (no other force does work), which holds only if M and h carry the offset
-/// consistently.
+/// The test inside the copy for a parameter that enters the equations of motion: a payload, a
+/// point mass `m_load` carried at the platform's centre, written into the kinetic energy in
+/// `robot.rs` and nowhere else. Checked against the mechanics, not against the generator: its
+/// kinetic energy is `½ m_load |v_P|²` (so `T(m_load) − T(0) = ½ m_load (Ẋ² + Ẏ²)`), and along the
+/// motion in torque mode `dT/dt = τ·θ̇x` (no other force does work), which holds only if M and h
+/// carry the payload consistently.
 const INNER_TEST_COM: &str = r#"
 use c3p_fmu::fmi::instance::Instance;
 use c3p_fmu::fmi::func::{Interface, Status, Version};
@@ -109,16 +108,15 @@ use c3p_fmu::fmi::logger::{Logger, Sink};
 use c3p_model::tangent::{Direction, Linearization};
 use c3p_model::{derivative, outputs, Inputs, ModelParams, Param, NS};
 
-fn at(x_g: f64, y_g: f64) -> ModelParams {
+fn with_load(m: f64) -> ModelParams {
     let mut mp = ModelParams::default();
-    Param::by_name("x_G").expect("x_G is a parameter").set(&mut mp, x_g);
-    Param::by_name("y_G").expect("y_G is a parameter").set(&mut mp, y_g);
+    Param::by_name("m_load").expect("m_load is a parameter").set(&mut mp, m);
     mp.refresh();
     mp
 }
 
 #[test]
-fn the_centre_of_mass_offset_enters_the_dynamics_as_the_mechanics_say() {
+fn the_payload_enters_the_dynamics_as_the_mechanics_say() {
     let mut y = [0.0f64; NS];
     y[2] = 0.4; // phi
     for (i, ts) in [0.3, -1.1, 2.0].into_iter().enumerate() {
@@ -128,32 +126,26 @@ fn the_centre_of_mass_offset_enters_the_dynamics_as_the_mechanics_say() {
     y[9..12].copy_from_slice(&v);
     let mut inp = Inputs::new(0.0);
     inp.tau = [0.3, -0.2, 0.5];
-    let (x_g, y_g) = (0.05, -0.03);
-    let (mp0, mp) = (at(0.0, 0.0), at(x_g, y_g));
+    let m_load = 7.5;
+    let (mp0, mp) = (with_load(0.0), with_load(m_load));
     assert_eq!(mp0, ModelParams::default(), "default 0: the model of before");
-    let m_p = Param::by_name("M_p").unwrap().get(&mp);
-    // the kinetic energy of the offset platform
-    let (s, c) = y[2].sin_cos();
-    let r = [c * x_g - s * y_g, s * x_g + c * y_g];
-    let v_g = [v[0] - v[2] * r[1], v[1] + v[2] * r[0]];
-    let want = 0.5 * m_p * (v_g[0] * v_g[0] + v_g[1] * v_g[1] - v[0] * v[0] - v[1] * v[1]);
+    let want = 0.5 * m_load * (v[0] * v[0] + v[1] * v[1]);
     let got = outputs(&mp, &inp, 0.0, &y).kinetic_energy - outputs(&mp0, &inp, 0.0, &y).kinetic_energy;
-    assert!((got - want).abs() < 1e-12, "T(r_G) - T(0) = {got:e}, the mechanics say {want:e}");
-    assert!(want.abs() > 1e-4, "the point must exercise the offset");
-    // dT/dt = tau . theta_x_dot along the motion, with and without the offset
+    assert!((got - want).abs() < 1e-12, "T(m_load) - T(0) = {got:e}, the mechanics say {want:e}");
+    // dT/dt = tau . theta_x_dot along the motion, with and without the payload
     for p in [&mp0, &mp] {
         let dir = Direction { y: derivative(p, &inp, 0.0, &y), ..Direction::default() };
         let dt = Linearization::at(p, &inp, 0.0, &y).along(&dir).outputs.kinetic_energy;
         let power = outputs(p, &inp, 0.0, &y).power;
         assert!((dt - power).abs() < 1e-10 * power.abs().max(1.0), "dT/dt = {dt:e}, tau.theta_x_dot = {power:e}");
     }
-    // the accelerations change with the offset
+    // the accelerations change with the payload
     assert_ne!(derivative(&mp, &inp, 0.0, &y)[9..12], derivative(&mp0, &inp, 0.0, &y)[9..12]);
     // and the FMU takes it like any parameter
     let t = c3p_fmu::variables::table();
-    let vr = t.iter().find(|v| v.name == "x_G").expect("x_G in the FMI 2.0 table").vr;
+    let vr = t.iter().find(|v| v.name == "m_load").expect("m_load in the FMI 2.0 table").vr;
     let mut i = Instance::create(Logger::new(Sink::Memory(Vec::new()), "t", false), Version::Fmi2, Interface::CoSimulation);
-    assert_eq!(i.set_real(&[vr], &[x_g]), Status::Ok);
+    assert_eq!(i.set_real(&[vr], &[m_load]), Status::Ok);
     assert_eq!(i.enter_initialization_mode(), Status::Ok);
     assert_eq!(i.exit_initialization_mode(), Status::Ok);
     assert_eq!(i.do_step(0.0, 0.01), Status::Ok);
@@ -169,10 +161,9 @@ fn a_parameter_that_enters_the_dynamics_needs_only_the_description_and_robot_rs(
     // 1. the description: two parameters
     let text = std::fs::read_to_string(root.join("robots/c3p.toml")).unwrap().replace(
         "\n# Controller and solver",
-        "x_G = { value = 0.0, unit = \"m\", range = [-1.0, 1.0], description = \"platform CoM, x in the platform frame\" }\n\
-         y_G = { value = 0.0, unit = \"m\", range = [-1.0, 1.0], description = \"platform CoM, y in the platform frame\" }\n\n# Controller and solver",
+        "m_load = { value = 0.0, unit = \"kg\", range = [0.0, 1.0e3], description = \"payload at the platform centre\" }\n\n# Controller and solver",
     );
-    assert!(text.contains("x_G"), "the description's layout changed; update this test");
+    assert!(text.contains("m_load"), "the description's layout changed; update this test");
     let robot = tmp.join("c3p-com.toml");
     std::fs::write(&robot, &text).unwrap();
 
@@ -181,13 +172,13 @@ fn a_parameter_that_enters_the_dynamics_needs_only_the_description_and_robot_rs(
     let base = std::fs::read_to_string(root.join("generated/src/c3p.rs")).unwrap();
     variant::create(&root, &ws, &base).unwrap();
     variant::add_crate(&root, &ws, "modelgen").unwrap();
-    // 2. robot.rs: the physics, the platform's point mass at its centre of mass
+    // 2. robot.rs: the physics, the payload's point mass at the platform's centre
     let robot_rs = ws.join("modelgen/src/robot.rs");
     let src = std::fs::read_to_string(&robot_rs).unwrap();
-    let old = "KineticTerm::point_mass(\"platform\", m_p, p_NP, phi)";
+    let old = "KineticTerm::rotor(\"platform yaw\", i_p, phi)";
     assert!(src.contains(old), "robot.rs changed; update this test");
-    let new = "KineticTerm::point_mass(\"platform\", m_p, p_NP + s.sym(by_field[\"x_g\"]) * V2::unit(phi) \
-               + s.sym(by_field[\"y_g\"]) * V2::unit(phi).perp(), phi)";
+    let new = "KineticTerm::rotor(\"platform yaw\", i_p, phi), \
+               KineticTerm::point_mass(\"payload\", s.sym(by_field[\"m_load\"]), p_NP, phi)";
     std::fs::write(&robot_rs, src.replace(old, new)).unwrap();
     std::fs::create_dir_all(ws.join("fmu/tests")).unwrap();
     std::fs::write(ws.join("fmu/tests/com.rs"), INNER_TEST_COM).unwrap();

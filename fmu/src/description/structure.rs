@@ -155,6 +155,8 @@ macro_rules! not_unknowns {
             | Field::RelTol
             | Field::AbsTol
             | Field::MaxStep
+            | Field::KAx
+            | Field::TauMax
             | Field::EIntMax(_)
             | Field::Alpha(_)
             | Field::Tau(_)
@@ -199,6 +201,23 @@ pub fn runtime(f: Field) -> Option<Vec<(Field, Kind)>> {
                 .into_iter()
                 .map(|(f, _)| f),
         ),
+        Field::PowerDrive => runtime(Field::Power)?.into_iter().fold(Deps::default(), |mut d, (g, k)| {
+            d.add(g, k);
+            d
+        }),
+        // −Q·q̇ of the rates θ̇s = J_ins ṗ, θ̇x = J_inx ṗ
+        Field::PowerDissipated => Deps::dependent(
+            (0..N)
+                .fold(Deps::default(), |d, i| {
+                    d.union(&rate(&r.d_theta_s_dot_dq, &r.d_theta_s_dot_dpdot, i))
+                        .union(&rate(&r.d_theta_x_dot_dq, &r.d_theta_x_dot_dpdot, i))
+                })
+                .0
+                .into_iter()
+                .map(|(f, _)| f),
+        ),
+        // parameters only
+        Field::NormalLoad(_) => Deps::default(),
         Field::DerEInt(k) => {
             let mut d = Deps::default();
             d.add(Field::V(k), Kind::Fixed);
@@ -230,6 +249,9 @@ fn start_parameter(state: Field) -> Option<Field> {
         | Field::DetJInx
         | Field::KineticEnergy
         | Field::Power
+        | Field::PowerDrive
+        | Field::PowerDissipated
+        | Field::NormalLoad(_)
         | Field::VRefEff(_)
         | Field::DerEInt(_)
         | not_unknowns!() => return None,
@@ -257,7 +279,9 @@ fn physical_deps(f: Field) -> Vec<Field> {
         Field::ThetaXDot(_) | Field::DetJInx => physical(&p.j_inx),
         Field::KineticEnergy => physical(&p.m_r),
         Field::A(_) | Field::TauApplied(_) => physical(&or(&dynamics)),
-        Field::Power => physical(&or(&dynamics)),
+        Field::Power | Field::PowerDrive => physical(&or(&dynamics)),
+        Field::PowerDissipated => physical(&p.dissipated_power),
+        Field::NormalLoad(_) => physical(&p.normal_loads),
         Field::ThetaSDdot(_) => physical(&or(&[&p.j_inx, &p.m_r, &p.h_r, &p.j_ins, &p.g_cs])),
         Field::ThetaXDdot(_) => physical(&or(&[&p.j_inx, &p.m_r, &p.h_r, &p.g_cs])),
         // the states and what follows from them without a model term
@@ -310,6 +334,8 @@ pub fn initial(f: Field) -> Vec<(Field, Kind)> {
         if !matches!(f, Field::DerEInt(_)) {
             out.add(Field::Kp, Kind::Dependent);
             out.add(Field::Lambda2, Kind::Dependent);
+            out.add(Field::KAx, Kind::Dependent);
+            out.add(Field::TauMax, Kind::Dependent);
         }
     }
     out.0

@@ -7,12 +7,12 @@
 use crate::description::fmi2::guid;
 use crate::fmi::func::Phase;
 use crate::fmi::instance::Core;
-use c3p_generated::{Params, N_CASTERS as N};
+use c3p_generated::N_CASTERS as N;
 use c3p_model::{Inputs, ModelParams, Param, Prepared, NS};
 use crc32fast::hash as crc32;
 
 const MAGIC: &[u8; 8] = b"C3PFMUST";
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 struct W(Vec<u8>);
 
@@ -72,15 +72,8 @@ impl<'a> R<'a> {
 }
 
 fn params_fields(p: &ModelParams) -> Vec<f64> {
-    // the physical parameters in the order of the robot description, then the FMU's own
-    let mut v = p.phys.to_array().to_vec();
-    v.extend_from_slice(&[p.k_p, p.k_i, p.lambda2, p.x_0, p.y_0, p.phi_0]);
-    v.extend_from_slice(&p.theta_s_0);
-    v.extend_from_slice(&p.theta_x_0);
-    v.extend_from_slice(&p.v_0);
-    v.extend_from_slice(&[p.rel_tol, p.abs_tol, p.max_step]);
-    v.extend_from_slice(&p.e_int_max);
-    v
+    // every Real parameter, in the order of the one list (the physical ones first)
+    Param::all().map(|q| q.get(p)).collect()
 }
 
 pub fn serialize(c: &Core) -> Vec<u8> {
@@ -150,33 +143,12 @@ pub fn deserialize(b: &[u8]) -> Result<Core, String> {
     let phase = Phase::from_u8(r.u8()?).ok_or("bad phase")?;
     let mode = r.i32()?;
     let max_internal_steps = r.i32()?;
-    let phys = Params::from_array(r.f64s::<{ c3p_generated::N_PARAMS }>()?);
-    let [k_p, k_i, lambda2, x_0, y_0, phi_0] = r.f64s::<6>()?;
-    let theta_s_0 = r.f64s::<N>()?;
-    let theta_x_0 = r.f64s::<N>()?;
-    let v_0 = r.f64s::<3>()?;
-    let [rel_tol, abs_tol, max_step] = r.f64s::<3>()?;
-    let e_int_max = r.f64s::<3>()?;
-    let params = ModelParams {
-        phys,
-        mode,
-        k_p,
-        k_i,
-        lambda2,
-        x_0,
-        y_0,
-        phi_0,
-        theta_s_0,
-        theta_x_0,
-        v_0,
-        rel_tol,
-        abs_tol,
-        max_step,
-        max_internal_steps,
-        e_int_max,
-        // derived from the parameters, not part of the bytes
-        prepared: Prepared::of(&phys),
-    };
+    let mut params = ModelParams { mode, max_internal_steps, ..ModelParams::default() };
+    for p in Param::all() {
+        p.set(&mut params, r.f64()?);
+    }
+    // derived from the parameters, not part of the bytes
+    params.prepared = Prepared::of(&params.phys);
     let inputs = Inputs { tau: r.f64s::<N>()?, v_ref: r.f64s::<3>()?, a_ref: r.f64s::<3>()?, t_set: r.f64s::<3>()? };
     let t = r.f64()?;
     let y = r.f64s::<NS>()?;

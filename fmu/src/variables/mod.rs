@@ -61,6 +61,8 @@ impl From<Param> for Field {
             Param::RelTol => Field::RelTol,
             Param::AbsTol => Field::AbsTol,
             Param::MaxStep => Field::MaxStep,
+            Param::KAx => Field::KAx,
+            Param::TauMax => Field::TauMax,
             Param::EIntMax(k) => Field::EIntMax(k),
         }
     }
@@ -83,6 +85,8 @@ impl Field {
             Field::RelTol => Param::RelTol,
             Field::AbsTol => Param::AbsTol,
             Field::MaxStep => Param::MaxStep,
+            Field::KAx => Param::KAx,
+            Field::TauMax => Param::TauMax,
             Field::EIntMax(k) => Param::EIntMax(k),
             _ => return None,
         })
@@ -111,6 +115,10 @@ pub enum Field {
     RelTol,
     AbsTol,
     MaxStep,
+    /// Axes-level wheel-velocity gain (mode 1, c3p-model.md §10.3).
+    KAx,
+    /// Wheel torque limit, both modes.
+    TauMax,
     /// Anti-windup bound of the PI integrator, per platform axis (mode 1).
     EIntMax(usize),
     // constants
@@ -136,6 +144,9 @@ pub enum Field {
     DetJInx,
     KineticEnergy,
     Power,
+    PowerDrive,
+    PowerDissipated,
+    NormalLoad(usize),
     // locals
     VRefEff(usize),
     EInt(usize),
@@ -293,6 +304,9 @@ pub fn output_value(o: &Outputs, f: Field) -> Option<f64> {
         Field::DetJInx => o.det_j_inx,
         Field::KineticEnergy => o.kinetic_energy,
         Field::Power => o.power,
+        Field::PowerDrive => o.power_drive,
+        Field::PowerDissipated => o.power_dissipated,
+        Field::NormalLoad(i) => o.normal_load[i],
         Field::VRefEff(k) => o.v_ref_eff[k],
         Field::EInt(k) => o.e_int[k],
         Field::DerEInt(k) => o.der_e_int[k],

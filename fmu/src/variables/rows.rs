@@ -142,6 +142,11 @@ const ROWS: &[Row] = &[
     Row::local("v_ref_eff", V, PerAxis(Field::VRefEff), "reference velocity in effect, v_ref + a_ref (t - t_set), d{axis}/dt"),
     Row::local("e_int", POSE, PerAxis(Field::EInt), "PI integrator state, integral of the {axis} velocity error (mode 1)"),
     Row::local("der(e_int[{k}])", V, PerAxis(Field::DerEInt), "derivative of e_int[{k}]: the {axis} velocity error v_ref - v in mode 1, 0 in mode 0"),
+    Row::runtime("k_ax", One(Field::KAx)),
+    Row::runtime("tau_max", One(Field::TauMax)),
+    Row::output("power_drive", u("W"), One(Field::PowerDrive), "tau . theta_x_dot, the power the drives put in (c3p-model.md section 10.2)"),
+    Row::output("power_dissipated", u("W"), One(Field::PowerDissipated), "-Q . qdot >= 0, the power friction and rolling resistance take out (c3p-model.md section 10.2)"),
+    Row::output("normal_load", u("N"), PerCaster(Field::NormalLoad), "static normal load on caster {i} (c3p-model.md section 10.2)"),
     Row::param("e_int_max", POSE, PerAxis(Field::EIntMax), "anti-windup bound of the PI integrator e_int[{k}] (mode 1): |e_int| <= e_int_max; the default (the largest double) means no limit, as in [P]"),
 ];
 

@@ -408,7 +408,15 @@ pub(crate) fn parameter_dependencies(model: &mut Model, parts: &Partials) -> Tok
         .flat_map(|g| std::iter::once(g.inertia).chain(g.base.clone()).chain([g.bias]))
         .chain(model.proj.forces.iter().flat_map(|f| f.components.clone()))
         .collect();
-    let sets = [("j_inx", j_inx), ("j_ins", j_ins), ("m_r", m_r), ("h_r", h_r), ("g_cs", parts.g_cs.clone())];
+    let sets = [
+        ("j_inx", j_inx),
+        ("j_ins", j_ins),
+        ("m_r", m_r),
+        ("h_r", h_r),
+        ("g_cs", parts.g_cs.clone()),
+        ("normal_loads", model.robot.normal_loads.clone()),
+        ("dissipated_power", vec![model.robot.dissipated_power]),
+    ];
     let fields: Vec<TokenStream> = sets
         .iter()
         .map(|(name, exprs)| {
@@ -431,6 +439,8 @@ pub(crate) fn parameter_dependencies(model: &mut Model, parts: &Partials) -> Tok
             pub m_r: [bool; #n],
             pub h_r: [bool; #n],
             pub g_cs: [bool; #n],
+            pub normal_loads: [bool; #n],
+            pub dissipated_power: [bool; #n],
         }
         /// Parameter dependencies of the model terms, from the symbolic expressions.
         pub const PARAM_DEPS: ParamDeps = ParamDeps { #(#fields),* };
