@@ -8,6 +8,9 @@ Nothing here uses the Rust code or the FMU. Modules:
 * ``inverse``      -- DLS inverse dynamics (spec §6)
 * ``dynamics_sympy`` -- independent derivation (Kane with 6 nonholonomic constraints, and
   Lagrange + projection) from the 3-D geometry, with a generated-source cache
+* ``extensions_sympy`` -- the §10 real-robot extensions (CoM offset, dissipation, normal loads,
+  axes-level loop, torque limit) for N casters: Kane and Lagrange derivations, ME f/y with the
+  complex-step Jacobian, the FMU parameter map (``fmu_parameters``)
 * ``scenarios``    -- the §7 scenario table as data
 * ``simulate``     -- scipy solve_ivp simulation of the reference equations
 """
