@@ -9,7 +9,7 @@ use c3p_fmu::variables::table;
 use c3p_generated::{self as gen, N_Q};
 use c3p_model::control::dls_torque;
 use c3p_model::linalg::Cholesky;
-use c3p_model::{evaluate, outputs, Inputs, ModelParams, NS};
+use c3p_model::{evaluate, outputs, Inputs, ModelParams, Param, NS};
 use c3p_testkit::{section8, TestState};
 
 fn deg(d: f64) -> f64 {
@@ -293,28 +293,11 @@ fn non_physics_defaults_equal_robot_description() {
         // `name = { value = 0.343, unit = "m", ... }`
         let v = v.split_once("value =").expect("`value =` in a parameter").1;
         let v: f64 = v.split(',').next().unwrap().trim().parse().unwrap();
-        let ours = match k.trim() {
-            "K_p" => d.k_p,
-            "K_i" => d.k_i,
-            "lambda2" => d.lambda2,
-            "rel_tol" => d.rel_tol,
-            "abs_tol" => d.abs_tol,
-            "max_step" => d.max_step,
-            "h" => d.phys.h,
-            "d" => d.phys.d,
-            "r" => d.phys.r,
-            "M_p" => d.phys.m_p,
-            "I_p" => d.phys.i_p,
-            "m_w" => d.phys.m_w,
-            "I_wx" => d.phys.i_wx,
-            "I_wz" => d.phys.i_wz,
-            "m_l" => d.phys.m_l,
-            "I_l" => d.phys.i_l,
-            "e_l" => d.phys.e_l,
-            other => panic!("unexpected parameter {other} in robots/c3p.toml"),
-        };
+        // every parameter of the description is a parameter of the model, by its name (the one list)
+        let p = Param::by_name(k.trim()).unwrap_or_else(|| panic!("parameter {} of robots/c3p.toml is not in the model", k.trim()));
+        let ours = p.get(&d);
         assert_eq!(ours, v, "{k}");
         found += 1;
     }
-    assert_eq!(found, 17);
+    assert_eq!(found, c3p_generated::N_PARAMS + c3p_generated::N_RUNTIME_PARAMS);
 }

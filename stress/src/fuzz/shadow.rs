@@ -66,12 +66,12 @@ pub(super) fn params_valid(c: &Core) -> bool {
         let in_xml_range = v.min.is_none_or(|m| x >= m) && v.max.is_none_or(|m| x <= m);
         in_xml_range
             && match v.name.as_str() {
-                // fmu-interface.md, Behaviour on bad input: non-positive lengths, masses and
-                // inertias (every physical parameter of the description but e_l), tolerances
-                // and step are invalid; e_l lies in [0, 1]; gains and damping are >= 0
-                "e_l" => (0.0..=1.0).contains(&x),
+                // fmu-interface.md, Behaviour on bad input: a physical parameter of the
+                // description is valid in its range (min/max; without a range in the
+                // description, the positive doubles: lengths, masses, inertias); tolerances and
+                // step are positive; gains and damping are >= 0
+                n if PARAMS.iter().any(|p| p.name == n) => true,
                 "rel_tol" | "abs_tol" | "max_step" => x > 0.0,
-                n if PARAMS.iter().any(|p| p.name == n) => x > 0.0,
                 "K_p" | "K_i" | "lambda2" => x >= 0.0,
                 _ => x.is_finite(),
             }

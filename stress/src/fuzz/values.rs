@@ -24,10 +24,14 @@ impl Fuzzer {
             "e_l" => {
                 *r.pick(&[0.5, 0.0, 1.0, 0.25, if hostile { 1.5 } else { 0.75 }, if hostile { -0.1 } else { 0.1 }])
             }
-            // the other physical parameters of the description: positive, scaled around the default
+            // the other physical parameters of the description: scaled around the default, or
+            // for those off by default (the §10 extensions) small values inside their range
             n if PARAMS.iter().any(|p| p.name == n) => {
+                let (lo, hi) = (v.min.unwrap_or(f64::MIN), v.max.unwrap_or(f64::MAX));
                 if hostile && r.chance(0.15) {
-                    *r.pick(&[0.0, -start, -0.0])
+                    *r.pick(&[0.0, -start, -0.0, lo - 1.0, 2.0 * hi])
+                } else if start == 0.0 {
+                    *r.pick(&[0.0, 0.0, 0.02, if lo < 0.0 { -0.03 } else { 0.01 }])
                 } else {
                     start * *r.pick(&[1.0, 0.5, 2.0, 0.8, 1.25])
                 }

@@ -265,10 +265,14 @@ impl Differential {
         let values: Vec<f64> = vr2
             .iter()
             .map(|&vr| {
-                let start = table()[vr as usize].start.unwrap_or(0.0);
+                let row = &table()[vr as usize];
+                let start = row.start.unwrap_or(0.0);
+                let (lo, hi) = (row.min.unwrap_or(f64::MIN), row.max.unwrap_or(f64::MAX));
                 if self.rng.chance(0.9) {
-                    start * (1.0 + 0.1 * self.rng.range(-1.0, 1.0))
-                        + if start == 0.0 { 0.2 * self.rng.range(-1.0, 1.0) } else { 0.0 }
+                    // inside the range (a parameter off by default, like the §10 friction, may
+                    // not go negative; the torque limit's default is the largest double)
+                    let off = if start == 0.0 { 0.2 * self.rng.range(if lo < 0.0 { -1.0 } else { 0.0 }, 1.0) } else { 0.0 };
+                    (start * (1.0 + 0.1 * self.rng.range(-1.0, 1.0)) + off).max(lo).min(hi)
                 } else {
                     *self.rng.pick(&VALUES)
                 }
