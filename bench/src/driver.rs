@@ -75,6 +75,14 @@ pub struct Measured {
     pub mr_hr_ratio_iqr: f64,
     pub rhs_ratio: f64,
     pub rhs_ratio_iqr: f64,
+    /// c3p-model.md §10: the ideal model's `rhs` called directly (the function of before §10),
+    /// and the public `rhs` with every extension on (the real model), medians in ns.
+    pub rhs_ideal_direct_ns: f64,
+    pub rhs_real_ns: f64,
+    /// Medians of the per-rep ratios: public `rhs` at the defaults / ideal `rhs` direct (the cost
+    /// of the switch), and extensions on / off.
+    pub rhs_switch_ratio: f64,
+    pub rhs_real_ratio: f64,
     /// The core the timing thread was pinned to (None: not pinned).
     pub pinned_cpu: Option<usize>,
     pub reps: usize,
@@ -87,7 +95,7 @@ pub struct Measured {
 impl Measured {
     pub fn to_json(&self) -> String {
         format!(
-            "{{\"n_casters\":{},\"mr_hr_ns\":{:e},\"rhs_ns\":{:e},\"casadi_mr_hr_ns\":{:e},\"casadi_rhs_ns\":{:e},\"rhs_prepare_each_ns\":{:e},\"mr_hr_ns_min\":{:e},\"rhs_ns_min\":{:e},\"casadi_mr_hr_ns_min\":{:e},\"casadi_rhs_ns_min\":{:e},\"mr_hr_ratio\":{:e},\"mr_hr_ratio_iqr\":{:e},\"rhs_ratio\":{:e},\"rhs_ratio_iqr\":{:e},\"pinned_cpu\":{},\"max_rel_err\":{:e},\"agree\":{}}}",
+            "{{\"n_casters\":{},\"mr_hr_ns\":{:e},\"rhs_ns\":{:e},\"casadi_mr_hr_ns\":{:e},\"casadi_rhs_ns\":{:e},\"rhs_prepare_each_ns\":{:e},\"mr_hr_ns_min\":{:e},\"rhs_ns_min\":{:e},\"casadi_mr_hr_ns_min\":{:e},\"casadi_rhs_ns_min\":{:e},\"mr_hr_ratio\":{:e},\"mr_hr_ratio_iqr\":{:e},\"rhs_ratio\":{:e},\"rhs_ratio_iqr\":{:e},\"rhs_ideal_direct_ns\":{:e},\"rhs_real_ns\":{:e},\"rhs_switch_ratio\":{:e},\"rhs_real_ratio\":{:e},\"pinned_cpu\":{},\"max_rel_err\":{:e},\"agree\":{}}}",
             self.n_casters,
             self.mr_hr_ns,
             self.rhs_ns,
@@ -102,6 +110,10 @@ impl Measured {
             self.mr_hr_ratio_iqr,
             self.rhs_ratio,
             self.rhs_ratio_iqr,
+            self.rhs_ideal_direct_ns,
+            self.rhs_real_ns,
+            self.rhs_switch_ratio,
+            self.rhs_real_ratio,
             self.pinned_cpu.map(|c| c.to_string()).unwrap_or_else(|| "null".into()),
             self.max_rel_err,
             self.agree
@@ -198,10 +210,31 @@ pub fn run(casadi_so: &Path, plan: Plan) -> Result<Measured, String> {
         r.pdd.iter().sum::<f64>() + r.theta_s_dot.iter().sum::<f64>() + r.theta_x_dot.iter().sum::<f64>()
     });
 
+    // §10: the function of before (the ideal model's, no switch), and the real model
+    let real = Params { x_g: 0.02, y_g: -0.01, b_s: 0.05, f_s: 0.1, b_x: 0.02, f_x: 0.05, c_rr: 0.01, ..params }.prepare();
+    let mut t_rhs_ideal = timer(n, |i: usize| {
+        let x = &inputs[i];
+        let r = generated::ideal::rhs(black_box(&p.ideal), &x.q, &x.pdot, &x.tau);
+        r.pdd.iter().sum::<f64>() + r.theta_s_dot.iter().sum::<f64>() + r.theta_x_dot.iter().sum::<f64>()
+    });
+    let mut t_rhs_real = timer(n, |i: usize| {
+        let x = &inputs[i];
+        let r = generated::rhs(black_box(&real), &x.q, &x.pdot, &x.tau);
+        r.pdd.iter().sum::<f64>() + r.theta_s_dot.iter().sum::<f64>() + r.theta_x_dot.iter().sum::<f64>()
+    });
+
     let pin = pin_to_current_core();
     let t = time_interleaved(
         plan,
-        &mut [&mut t_mr_hr, &mut t_cas_mr_hr, &mut t_rhs, &mut t_cas_rhs, &mut t_rhs_prepare_each],
+        &mut [
+            &mut t_mr_hr,
+            &mut t_cas_mr_hr,
+            &mut t_rhs,
+            &mut t_cas_rhs,
+            &mut t_rhs_prepare_each,
+            &mut t_rhs_ideal,
+            &mut t_rhs_real,
+        ],
     );
     if let Some((_, old)) = &pin {
         unpin(old);
@@ -209,6 +242,8 @@ pub fn run(casadi_so: &Path, plan: Plan) -> Result<Measured, String> {
     let st: Vec<_> = t.iter().map(|v| stats(v)).collect();
     let mr_ratio = stats(&ratios(&t[0], &t[1]));
     let rhs_ratio = stats(&ratios(&t[2], &t[3]));
+    let switch_ratio = stats(&ratios(&t[2], &t[5]));
+    let real_ratio = stats(&ratios(&t[6], &t[2]));
 
     Ok(Measured {
         n_casters: N_CASTERS,
@@ -225,6 +260,10 @@ pub fn run(casadi_so: &Path, plan: Plan) -> Result<Measured, String> {
         mr_hr_ratio_iqr: mr_ratio.iqr,
         rhs_ratio: rhs_ratio.median,
         rhs_ratio_iqr: rhs_ratio.iqr,
+        rhs_ideal_direct_ns: st[5].median,
+        rhs_real_ns: st[6].median,
+        rhs_switch_ratio: switch_ratio.median,
+        rhs_real_ratio: real_ratio.median,
         pinned_cpu: pin.map(|(c, _)| c),
         reps: plan.reps,
         calls: plan.calls,

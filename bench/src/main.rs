@@ -184,6 +184,15 @@ fn main() {
         "mr_hr_ratio_iqr": m.mr_hr_ratio_iqr,
         "rhs_ratio": m.rhs_ratio,
         "rhs_ratio_iqr": m.rhs_ratio_iqr,
+        "extensions": {
+            "rhs_ops_off": c3p_generated::RHS_OPS,
+            "rhs_ops_on": c3p_generated::REAL_RHS_OPS,
+            "rhs_ideal_direct_ns": m.rhs_ideal_direct_ns,
+            "rhs_ns_off": m.rhs_ns,
+            "rhs_ns_on": m.rhs_real_ns,
+            "rhs_switch_ratio": m.rhs_switch_ratio,
+            "rhs_on_off_ratio": m.rhs_real_ratio,
+        },
         "casadi_mr_hr_ops": cas.info["mr_hr_ops"],
         "casadi_rhs_ops": cas.info["rhs_ops"],
         "casadi_mr_hr_ops_no_cse": cas.info["mr_hr_ops_no_cse"],
@@ -287,6 +296,14 @@ fn print_table(s: &Value, rows: &[growth::Row]) {
     line("rhs_ns            generated Rust [ns], median", ns("rhs_ns"), "", None);
     line("casadi_rhs_ns     CasADi C -O3 [ns], median", ns("casadi_rhs_ns"), "", None);
     line("  rhs_ratio (median of per-rep, ±IQR/2)", rr("rhs_ratio"), "<= 0.3", ratio.map(|r| r <= TARGET_RHS_RATIO));
+    let ext = &s["extensions"];
+    let e = |k: &str| ext[k].as_f64();
+    line("§10 rhs_ops off / on (ideal / real model)", format!("{} / {}", fmt_opt(ext["rhs_ops_off"].as_u64()), fmt_opt(ext["rhs_ops_on"].as_u64())), "", None);
+    line("  rhs_ideal_direct_ns  before §10, no switch", fmt_opt(e("rhs_ideal_direct_ns").map(|v| format!("{v:.1}"))), "", None);
+    line("  rhs_ns_on       every extension on [ns]", fmt_opt(e("rhs_ns_on").map(|v| format!("{v:.1}"))), "", None);
+    let sw = e("rhs_switch_ratio");
+    line("  rhs at defaults / before §10", fmt_opt(sw.map(|r| format!("{r:.3}"))), "<= 1.05", sw.map(|r| r <= 1.05));
+    line("  rhs on / off", fmt_opt(e("rhs_on_off_ratio").map(|r| format!("{r:.2}"))), "", None);
     line(
         "  rhs_prepare_each_ns  prepare + rhs per call",
         format!("{:.1}", f("rhs_prepare_each_ns").unwrap_or(f64::NAN)),
