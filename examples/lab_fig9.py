@@ -24,8 +24,13 @@ log coordinates, scipy.optimize.least_squares (trf, 2-point Jacobian).  Residual
 times minus (4, 2, 2) s, plus a weak prior 0.05 s · ln(4 K_i / K_p²) towards a critically damped
 loop (the rule of the defaults 4/4): t2 = t3 by the symmetry of fig9p's ±0.5° start, so three
 flip times carry two numbers and without a prior K_p and K_i form a valley (shown below).
-b_s, k_ax, omega_c and tau_max stay at their defaults in the fit; the uniqueness part varies
-them.  Everything else is fig9p: theta_s0 = (135, 135.5, 134.5)°, PI on, DLS lambda2 = 1e-2.
+Two stages, because t1(f_s) has a cliff with a plateau behind it: (K_p, K_i) to t2, t3 first,
+then all three.  b_s, k_ax, omega_c and tau_max stay at their defaults in the fit; the
+uniqueness part refits along the K_i valley, fits another mechanism (PI 4/4 with a torque
+limit tau_max) and varies b_s, k_ax, omega_c and the start perturbation one at a time.
+Everything else is fig9p: theta_s0 = (135, 135.5, 134.5)°, DLS lambda2 = 1e-2, 8 s, FMU
+rel_tol 1e-8 on a 10 ms grid for the fit, 1 ms for the plotted runs.  About 250 runs, ~20 s.
+Writes <out>/lab_fig9.png, lab_fig9_uniqueness.png and lab_fig9_runs.csv (every fit run).
 """
 from __future__ import annotations
 
@@ -175,6 +180,8 @@ def summary_run(lab: Lab, p: dict, dt: float) -> dict:
             "E_diss": float(np.sum(0.5 * (pd[1:] + pd[:-1]) * np.diff(t))),
             "P_diss_peak": float(np.max(pd)), "speed_2s": float(np.hypot(v[k2, 0], v[k2, 1])),
             "speed_end": float(np.hypot(v[-1, 0], v[-1, 1])), "theta_end": vec(res, "theta_s")[-1] / DEG,
+            "dist_flip": [float(np.interp(tf, t, np.hypot(res["X"], res["Y"])))
+                          for tf in flip_times(t, vec(res, "theta_s"))],
             "N": [float(res[f"normal_load[{i}]"][0]) for i in (1, 2, 3)] if "normal_load[1]" in res else None}
 
 
@@ -382,7 +389,9 @@ def main(argv=None) -> int:
             p, tf, _ = fit(lab, ["tau_max", "f_s"], {"tau_max": 0.05, "f_s": 0.01}, dict(IDEAL), prior=False,
                            max_iter=None, label="tau_max")
             alt = {**p, "rms": rms(tf), "flip": tf}
-            print(f"  -> {pstr(p)}: flips {fmt(tf)} s, rms err {rms(tf):.4f} s")
+            ra = lab.run(p)
+            da = [float(np.interp(x, ra["time"], np.hypot(ra["X"], ra["Y"]))) for x in tf]
+            print(f"  -> {pstr(p)}: flips {fmt(tf)} s, rms err {rms(tf):.4f} s, travelled {fmt(da)} m at the flips")
             print("\nthe other §10 parameters, one at a time at the fit:")
             for k, v in (("b_s", 0.01), ("b_s", 0.05), ("k_ax", 0.01), ("k_ax", 0.1), ("omega_c", 0.003),
                          ("omega_c", 0.03)):
@@ -404,6 +413,7 @@ def main(argv=None) -> int:
                   f"peak |tau| {fmt(s['tau_peak'])} N m (at {s['t_tau_peak']:.3f} s), "
                   f"E_diss {s['E_diss']:.3f} J, peak P_diss {s['P_diss_peak']:.3f} W, "
                   f"speed {s['speed_2s']:.3f} m/s at 2 s, {s['speed_end']:.3f} m/s at {T_END:g} s, "
+                  f"travelled {fmt(s['dist_flip'])} m at the flips, "
                   f"final theta_s {fmt(s['theta_end'], '{:.2f}')} deg")
         png = out / "lab_fig9.png"
         plot_main(png, runs, fitted)

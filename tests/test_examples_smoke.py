@@ -205,3 +205,35 @@ def test_model_exchange_smoke(fmu_file, tmp_path):
     for part in (fin.split("ME (")[1], fin.split("CS (")[1]):
         ts = [float(x) for x in part.split(")")[0].split(",")]
         assert abs(ts[0] + 45) < 2 and abs(ts[1] - 315) < 2 and abs(ts[2] + 45) < 2, fin
+
+
+def test_lab_fig9_smoke(fmu_file, tmp_path):
+    """examples/lab_fig9.py --quick: 2 iterations per fit stage, 3-point scans, the plots."""
+    _need_modules("fmpy", "numpy", "scipy", "matplotlib")
+    p = _run([sys.executable, str(EXAMPLES / "lab_fig9.py"), "--quick",
+              "--fmu", fmu_file, "--out", str(tmp_path)])
+    out = p.stdout
+    for name in ("lab_fig9.png", "lab_fig9_uniqueness.png"):
+        _check_png(tmp_path / name)
+    runs = _read_csv(tmp_path / "lab_fig9_runs.csv")
+    assert 5 <= len(runs) < 100, len(runs)
+    assert "stage 2 iter  2:" in out and "stage 2 iter  3:" not in out, out   # --quick stops at 2
+
+    def triple(line, key):
+        return [float(x) for x in line.split(key + " (")[1].split(")")[0].split(",")]
+
+    ideal = next(l for l in out.splitlines() if l.startswith("ideal fig9p"))
+    t_ideal = triple(ideal, "flips")
+    assert 0.3 < t_ideal[1] < 0.7 and 0.3 < t_ideal[2] < 0.7 and 0.5 < t_ideal[0] < 1.2, ideal   # spec §7 fig9p
+    flips = next(l for l in out.splitlines() if l.startswith("flip times [s]"))
+    t_fit = triple(flips, "fitted")
+    assert all(math.isfinite(x) and 0.0 < x < 16.0 for x in t_fit), flips
+    assert t_fit[1] > t_ideal[1] and t_fit[2] > t_ideal[2], flips                 # moved towards [P]'s 2 s
+    err = float(flips.split("rms err ")[1].split()[0])
+    err_ideal = float(ideal.split("rms err ")[1].split()[0])
+    assert err < err_ideal, (err, err_ideal)
+    for k in ("K_p", "K_i", "f_s"):
+        line = next(l for l in out.splitlines() if l.strip().startswith(f"{k} ") and "=" in l)
+        assert float(line.split("=")[1].split()[0]) > 0.0, line
+    peak = next(l for l in out.splitlines() if l.startswith("peak wheel torque"))
+    assert 0.0 < float(peak.split("ideal ")[1].split(",")[0]) < 10.0, peak
