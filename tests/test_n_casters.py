@@ -120,3 +120,105 @@ def test_a_torque_run_keeps_the_energy_balance(n, robot):
     assert T[-1] > 1e-3, "it moved"
     assert err <= tol
     assert exact <= 1e-7
+
+
+# ====================================================================== §10 extensions, N casters
+EXT_CASES = [(4, "c4p.toml", 3), (6, "c6p.toml", 2)]     # (N, robot, random states per mode)
+RTOL_EXT = 1e-10
+
+
+def _ext_point(n: int, k: int, mode: int):
+    """Random parameters with every §10 extension on (x_G, y_G != 0: unequal normal loads; a
+    torque limit between the two smallest |tau_cmd| of the reference, so some wheels clamp and
+    some do not), a random state and inputs, controller gains with lambda2 > 0."""
+    from reference import extensions_sympy as E
+
+    rng = np.random.default_rng(9600 + 10 * n + k + 100 * mode)
+    P = E.random_xparams(rng)
+    x = np.concatenate([rng.uniform(-2, 2, 3), rng.uniform(-math.pi, math.pi, n),
+                        rng.uniform(-5, 5, n), rng.normal(0, 0.4, 3), rng.normal(0, 0.3, 3)])
+    u = rng.normal(0, 0.6, n + 6)
+    ctrl = dict(K_p=float(rng.uniform(0, 10)), K_i=float(rng.uniform(0, 10)),
+                lambda2=float(10 ** rng.uniform(-2, 0)))
+    return P, x, u, ctrl
+
+
+@pytest.mark.parametrize("mode", [0, 1])
+@pytest.mark.parametrize("n,robot,n_points", EXT_CASES)
+def test_me_derivatives_and_outputs_with_every_extension(n, robot, n_points, mode):
+    """The N-caster FMU's ME derivatives and outputs (normal_load[i], power_dissipated,
+    power_drive, the accelerations, tau_applied after the limit, ...) at random states against
+    reference/extensions_sympy.py for the robot's hip angles, rel 1e-10 (or 4 eps cond of the
+    DLS system in mode 1 where that is larger); the normal loads sum to m_tot g."""
+    from fmu_helpers import Fmu
+    from me_helpers import MeInstance, state_names as fmu_state_names
+    from reference import extensions_sympy as E
+
+    alpha = tuple(math.radians(a) for a in hip_angles_deg(robot))
+    assert len(alpha) == n
+    fmu = Fmu(n_caster_fmu(2, n))
+    try:
+        assert fmu_state_names(fmu) == E.state_names(n)
+        outputs = [nm for nm in E.output_names(n) if nm != "det_J_inx"]   # det: N = 3 only (spec)
+        missing = [nm for nm in outputs if nm not in fmu.vars]
+        assert not missing, missing
+        worst: dict = {}
+        clamped_any = unclamped_any = False
+        for k in range(n_points):
+            P, x, u, ctrl = _ext_point(n, k, mode)
+            _, y = E.rhs_outputs_ext(x, u, mode, P, alpha=alpha, **ctrl)
+            cmd = np.sort(np.abs([y[f"tau_cmd[{i}]"] for i in range(1, n + 1)]))
+            P = P.with_(tau_max=float(0.5 * (cmd[0] + cmd[1])))
+            f, y = E.rhs_outputs_ext(x, u, mode, P, alpha=alpha, **ctrl)
+            tol = RTOL_EXT
+            if mode == 1:
+                R = E.reduced(x[:3 + 2 * n], x[3 + 2 * n:6 + 2 * n], P, alpha)
+                J = R["S"][3 + n:]
+                A = J @ np.linalg.solve(R["M_r"], J.T) + ctrl["lambda2"] * np.eye(n)
+                tol = max(tol, 4e-16 * np.linalg.cond(A))
+            inst = MeInstance(fmu, f"ext_n{n}")
+            try:
+                inst.initialize(E.fmu_parameters(P, mode=mode, **ctrl))
+                inst.set_time(0.1 * k)
+                inst.set_x(x)
+                inst.set({**{nm: float(v) for nm, v in zip(E.input_names(n), u)}})
+                dx = inst.get_dx()
+                got = dict(zip(outputs, inst.get(outputs)))
+            finally:
+                inst.free()
+            label = f"N={n} mode {mode} point {k}"
+            blocks = {"v": slice(0, 3), "theta_s_dot": slice(3, 3 + n),
+                      "theta_x_dot": slice(3 + n, 3 + 2 * n), "a": slice(3 + 2 * n, 6 + 2 * n),
+                      "der(e_int)": slice(6 + 2 * n, 9 + 2 * n)}
+            for g, blk in blocks.items():
+                if not np.any(f[blk]):
+                    assert np.all(dx[blk] == 0.0), (label, g, dx[blk])
+                    continue
+                e = float(np.max(np.abs(dx[blk] - f[blk])) / np.max(np.abs(f[blk])))
+                worst[f"der {g}"] = max(worst.get(f"der {g}", 0.0), e)
+                assert e <= tol, f"{label}: derivatives {g}: rel {e:.2e}\n{dx[blk]}\n{f[blk]}"
+            groups: dict = {}
+            for nm in outputs:
+                groups.setdefault(nm.split("[")[0], []).append(nm)
+            for g, names in groups.items():
+                a = np.array([got[nm] for nm in names])
+                b = np.array([y[nm] for nm in names])
+                scale = float(np.max(np.abs(b)))
+                e = float(np.max(np.abs(a - b))) / scale if scale > 0 else float(np.max(np.abs(a)))
+                worst[g] = max(worst.get(g, 0.0), e)
+                assert e <= tol, f"{label}: {g}: rel {e:.2e}: FMU {a} vs reference {b}"
+            loads = np.array([got[f"normal_load[{i}]"] for i in range(1, n + 1)])
+            m_tot = P.M_p + n * (P.m_l + P.m_w)
+            assert abs(loads.sum() - m_tot * E.G_ACC) <= 1e-12 * m_tot * E.G_ACC, \
+                (label, loads.sum(), m_tot * E.G_ACC)
+            assert np.ptp(loads) > 1e-3 * loads.mean(), f"{label}: the loads differ: {loads}"
+            assert got["power_dissipated"] > 0.0
+            tau = np.array([got[f"tau_applied[{i}]"] for i in range(1, n + 1)])
+            lim = np.abs(tau) == P.tau_max
+            clamped_any |= bool(lim.any())
+            unclamped_any |= bool((~lim).any())
+        assert clamped_any and unclamped_any, "the limit clamps some wheels, not all"
+        print(f"\nN={n} mode {mode}: largest relative differences vs extensions_sympy: "
+              + ", ".join(f"{g} {e:.1e}" for g, e in sorted(worst.items())))
+    finally:
+        fmu.cleanup()

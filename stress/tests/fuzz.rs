@@ -101,10 +101,14 @@ fn fuzz_catches_faulty_fmus() {
 /// The FMI 3.0 functions, driven against the FMI 2.0 ones on the same library: the same status
 /// and the same values bit for bit for every translated call, fmi3Error with an fmi3 log line
 /// for every FMI 3.0-only call, and nothing changed by a refusal.
+///
+/// 10 000 operations: valid but large §10 friction (with the small default `omega_c`) makes the
+/// model stiff enough that DOPRI5 runs out of internal steps (fmi2Discard, as the contract says),
+/// so fewer steps succeed per operation than before §10.
 #[test]
-fn fmi3_table_agrees_with_fmi2_6000_operations() {
+fn fmi3_table_agrees_with_fmi2_10000_operations() {
     use c3p_loader::fmi3::Api3;
-    let r = c3p_stress::fuzz::fmi3::differential(Api::linked(), Api3::linked(), 20_261_216, 6_000);
+    let r = c3p_stress::fuzz::fmi3::differential(Api::linked(), Api3::linked(), 20_261_216, 10_000);
     println!("{} calls, {} steps OK, {} instances; statuses: {:?}", r.calls, r.steps_ok, r.instances, r.statuses);
     assert!(r.findings.is_empty(), "{:#?}", r.findings);
     assert!(r.steps_ok > 100, "the run must get past initialization and step: {} steps", r.steps_ok);
