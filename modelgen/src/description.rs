@@ -249,9 +249,15 @@ mod tests {
         assert_eq!(d.casters.len(), 3);
         assert_eq!(d.parameters.value("h"), Some(0.343));
         let names: Vec<&str> = d.parameters.physical.iter().map(|p| p.name.as_str()).collect();
-        assert_eq!(names, ["h", "d", "r", "M_p", "I_p", "m_w", "I_wx", "I_wz", "m_l", "I_l", "e_l"]);
+        assert_eq!(
+            names,
+            [
+                "h", "d", "r", "M_p", "I_p", "m_w", "I_wx", "I_wz", "m_l", "I_l", "e_l", "x_G", "y_G", "b_s", "f_s", "b_x",
+                "f_x", "c_rr", "omega_c"
+            ]
+        );
         assert_eq!(d.parameters.get("I_p").unwrap().unit, "kg.m2");
-        assert_eq!(d.parameters.runtime.len(), 6);
+        assert_eq!(d.parameters.runtime.len(), RUNTIME_NAMES.len());
     }
 
     #[test]

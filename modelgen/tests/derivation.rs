@@ -49,11 +49,23 @@ fn power_identity_holds_symbolically() {
     assert!(m.ctx.is_zero(diff), "ṗ·h_r − ½ṗᵀṀ_rṗ = {}", m.ctx.to_string(diff));
 }
 
+/// Both models of the description (c3p-model.md §10): the ideal one at states with the §10
+/// parameters at zero, the real one at states with them on (and at the defaults, where the two
+/// are one model).
 #[test]
 fn generated_code_matches_the_unsimplified_derivation_at_100_random_states() {
+    check_against_the_derivation(modelgen::robot::Variant::Ideal, 100);
+}
+
+#[test]
+fn generated_code_matches_the_unsimplified_real_derivation_at_40_random_states() {
+    check_against_the_derivation(modelgen::robot::Variant::Real, 40);
+}
+
+fn check_against_the_derivation(variant: modelgen::robot::Variant, samples: usize) {
     use c3p_generated as g;
     let desc = c3p();
-    let mut m = Model::derive(&desc).unwrap();
+    let mut m = Model::derive_variant(&desc, variant).unwrap();
     let (mr, hr) = m.reduced_plain();
     let tx = m.robot.theta_x.clone();
     let ts = m.robot.theta_s.clone();
@@ -61,8 +73,9 @@ fn generated_code_matches_the_unsimplified_derivation_at_100_random_states() {
     let t_red = m.expand_intermediates(m.t);
     let mut rng = Rng::new(0x5eed_c3b0);
     let mut worst = 0.0f64;
-    for k in 0..100 {
+    for k in 0..samples {
         let s = sample(&mut rng, 3, k % 2 == 1, &desc);
+        let s = if variant == modelgen::robot::Variant::Ideal { s.ideal() } else { s };
         let e = env(&m, &s, None);
         let p = g::Params::from_array(s.params.iter().map(|x| x.1).collect::<Vec<_>>().try_into().unwrap()).prepare();
         let q: [f64; 9] = s.q.clone().try_into().unwrap();
@@ -105,7 +118,7 @@ fn generated_code_matches_the_unsimplified_derivation_at_100_random_states() {
         assert!(worst_k < 1e-12, "sample {k}: deviations {:?}", [d1, d2, d3, d4, d5, d6, d7, d8, d9]);
         worst = worst.max(worst_k);
     }
-    eprintln!("worst relative deviation over 100 samples: {worst:.2e}");
+    eprintln!("{variant:?}: worst relative deviation over {samples} samples: {worst:.2e}");
 }
 
 #[test]

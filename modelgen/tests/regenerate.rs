@@ -16,7 +16,8 @@ fn lit(v: &[f64]) -> String {
 
 /// Rust source of a test that checks the emitted functions at a few states.
 fn self_check_source(desc: &Description, extra: &str) -> String {
-    let mut m = Model::derive(desc).unwrap();
+    // the real model (c3p-model.md §10): at the random samples the extensions are on
+    let mut m = Model::derive_variant(desc, modelgen::robot::Variant::Real).unwrap();
     let n = m.n_casters();
     let (mr, hr) = m.reduced_plain();
     let tx = m.robot.theta_x.clone();
@@ -111,9 +112,11 @@ fn a_parameter_added_to_the_description_reaches_the_generated_code() {
     let report = modelgen::run(&path).unwrap();
     // an unused parameter changes no equation (MODEL_HASH does change: `PreparedParams::is_of`
     // compares every parameter)
+    // the function up to the next function (of the ideal model's module, the first emitted;
+    // the real model's reads the new parameter among all in `PreparedParams::is_of` too)
     let body = |src: &str, f: &str| {
         let at = src.find(&format!("pub fn {f}(")).unwrap_or_else(|| panic!("{f} emitted"));
-        let end = src[at + 1..].find("\npub fn ").map_or(src.len(), |e| at + 1 + e);
+        let end = src[at + 1..].find("pub fn ").map_or(src.len(), |e| at + 1 + e);
         src[at..end].to_string()
     };
     let current = include_str!("../../generated/src/c3p.rs");
@@ -121,6 +124,6 @@ fn a_parameter_added_to_the_description_reaches_the_generated_code() {
         assert_eq!(body(&report.generated.source, f), body(current, f), "{f} changed by an unused parameter");
     }
     let desc = Description::parse(&text).unwrap();
-    let extra = "    assert_eq!(N_PARAMS, 12);\n    assert_eq!(Params::DEFAULT.k_bump, 7.5);\n    assert_eq!(PARAMS[11], ParamInfo { name: \"K_bump\", unit: \"N/m\", default: 7.5, min: f64::MIN_POSITIVE, max: f64::MAX, description: \"bumper stiffness\" });\n    assert_eq!(PARAM_NAMES[11], \"K_bump\");\n    assert_eq!(Params::from_array(Params::DEFAULT.to_array()), Params::DEFAULT);\n    assert!(!PARAM_DEPS.m_r[11] && PARAM_DEPS.m_r[3]);\n";
+    let extra = "    assert_eq!(N_PARAMS, 20);\n    assert_eq!(Params::DEFAULT.k_bump, 7.5);\n    assert_eq!(PARAMS[19], ParamInfo { name: \"K_bump\", unit: \"N/m\", default: 7.5, min: f64::MIN_POSITIVE, max: f64::MAX, description: \"bumper stiffness\" });\n    assert_eq!(PARAM_NAMES[19], \"K_bump\");\n    assert_eq!(Params::from_array(Params::DEFAULT.to_array()), Params::DEFAULT);\n    assert!(!PARAM_DEPS.m_r[19] && PARAM_DEPS.m_r[3]);\n";
     build_and_check(&report.generated.source, &desc, "added-param", extra);
 }

@@ -28,14 +28,20 @@ pub struct Sample {
     pub pdot: [f64; 3],
 }
 
+/// With `random_params`, every parameter random in its range (the §10 extensions in a range of
+/// the size of a real robot's: an offset of centimetres, friction of a tenth of a N m, a
+/// rate `omega_c` of the order of the speeds); else the defaults.
 pub fn sample(rng: &mut Rng, n_casters: usize, random_params: bool, defaults: &Description) -> Sample {
     let params = defaults
         .parameters
         .physical
         .iter()
         .map(|p| {
+            let ext = modelgen::robot::EXTENSIONS.contains(&p.field().as_str()) || p.field() == "omega_c";
             let v = match p.range {
                 _ if !random_params => p.value,
+                Some([lo, _]) if ext && p.field() == "omega_c" => lo.max(0.05) * rng.range(1.0, 10.0),
+                Some([lo, hi]) if ext => rng.range(lo.max(-0.1), hi.min(0.3)),
                 Some([lo, hi]) => rng.range(lo, hi),
                 None => p.value * rng.range(0.5, 2.0),
             };
@@ -109,4 +115,16 @@ pub fn min_eig3(mut a: [[f64; 3]; 3]) -> f64 {
         }
     }
     a[0][0].min(a[1][1]).min(a[2][2])
+}
+
+impl Sample {
+    /// The sample with every §10 parameter at its default (zero): a state of the ideal model.
+    pub fn ideal(mut self) -> Sample {
+        for (f, v) in self.params.iter_mut() {
+            if modelgen::robot::EXTENSIONS.contains(&f.as_str()) {
+                *v = 0.0;
+            }
+        }
+        self
+    }
 }
