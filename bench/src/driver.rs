@@ -211,7 +211,8 @@ pub fn run(casadi_so: &Path, plan: Plan) -> Result<Measured, String> {
     });
 
     // §10: the function of before (the ideal model's, no switch), and the real model
-    let real = Params { x_g: 0.02, y_g: -0.01, b_s: 0.05, f_s: 0.1, b_x: 0.02, f_x: 0.05, c_rr: 0.01, ..params }.prepare();
+    let real =
+        Params { x_g: 0.02, y_g: -0.01, b_s: 0.05, f_s: 0.1, b_x: 0.02, f_x: 0.05, c_rr: 0.01, ..params }.prepare();
     let mut t_rhs_ideal = timer(n, |i: usize| {
         let x = &inputs[i];
         let r = generated::ideal::rhs(black_box(&p.ideal), &x.q, &x.pdot, &x.tau);

@@ -298,8 +298,18 @@ fn print_table(s: &Value, rows: &[growth::Row]) {
     line("  rhs_ratio (median of per-rep, ±IQR/2)", rr("rhs_ratio"), "<= 0.3", ratio.map(|r| r <= TARGET_RHS_RATIO));
     let ext = &s["extensions"];
     let e = |k: &str| ext[k].as_f64();
-    line("§10 rhs_ops off / on (ideal / real model)", format!("{} / {}", fmt_opt(ext["rhs_ops_off"].as_u64()), fmt_opt(ext["rhs_ops_on"].as_u64())), "", None);
-    line("  rhs_ideal_direct_ns  before §10, no switch", fmt_opt(e("rhs_ideal_direct_ns").map(|v| format!("{v:.1}"))), "", None);
+    line(
+        "§10 rhs_ops off / on (ideal / real model)",
+        format!("{} / {}", fmt_opt(ext["rhs_ops_off"].as_u64()), fmt_opt(ext["rhs_ops_on"].as_u64())),
+        "",
+        None,
+    );
+    line(
+        "  rhs_ideal_direct_ns  before §10, no switch",
+        fmt_opt(e("rhs_ideal_direct_ns").map(|v| format!("{v:.1}"))),
+        "",
+        None,
+    );
     line("  rhs_ns_on       every extension on [ns]", fmt_opt(e("rhs_ns_on").map(|v| format!("{v:.1}"))), "", None);
     let sw = e("rhs_switch_ratio");
     line("  rhs at defaults / before §10", fmt_opt(sw.map(|r| format!("{r:.3}"))), "<= 1.05", sw.map(|r| r <= 1.05));

@@ -294,7 +294,8 @@ fn non_physics_defaults_equal_robot_description() {
         let v = v.split_once("value =").expect("`value =` in a parameter").1;
         let v: f64 = v.split(',').next().unwrap().trim().parse().unwrap();
         // every parameter of the description is a parameter of the model, by its name (the one list)
-        let p = Param::by_name(k.trim()).unwrap_or_else(|| panic!("parameter {} of robots/c3p.toml is not in the model", k.trim()));
+        let p = Param::by_name(k.trim())
+            .unwrap_or_else(|| panic!("parameter {} of robots/c3p.toml is not in the model", k.trim()));
         let ours = p.get(&d);
         assert_eq!(ours, v, "{k}");
         found += 1;

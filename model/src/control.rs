@@ -126,7 +126,13 @@ impl AntiWindup {
 
 /// The axes-level loop of \[P\] Fig. 4 (c3p-model.md §10.3): `τ_cmd = τ_DLS + k_ax (J_inx ṗ_d − θ̇x)`
 /// with `ṗ_d` the reference in effect. With `k_ax = 0` (the default) `τ_DLS`, bit for bit.
-pub fn axes_loop(tau_dls: &[f64; N], k_ax: f64, j_inx: &[[f64; 3]; N], v_ref: &[f64; 3], theta_x_dot: &[f64; N]) -> [f64; N] {
+pub fn axes_loop(
+    tau_dls: &[f64; N],
+    k_ax: f64,
+    j_inx: &[[f64; 3]; N],
+    v_ref: &[f64; 3],
+    theta_x_dot: &[f64; N],
+) -> [f64; N] {
     if k_ax == 0.0 {
         return *tau_dls;
     }

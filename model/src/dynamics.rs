@@ -36,7 +36,16 @@ pub fn evaluate(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> Eval {
         let r = gen::rhs(p, &q, &pdot, &limit.tau);
         let windup = AntiWindup::inactive(&e_int);
         let (tsd, txd, tau, tau_dls) = (r.theta_s_dot, r.theta_x_dot, limit.tau, inp.tau);
-        return Eval { pdd: r.pdd, theta_s_dot: tsd, theta_x_dot: txd, tau, tau_dls, limit, velocity_error: [0.0; 3], windup };
+        return Eval {
+            pdd: r.pdd,
+            theta_s_dot: tsd,
+            theta_x_dot: txd,
+            tau,
+            tau_dls,
+            limit,
+            velocity_error: [0.0; 3],
+            windup,
+        };
     }
     let gen::Terms { j_inx: jx, j_ins: js, m_r: m, h_r: h } = gen::dynamics_terms(p, &q, &pdot);
     let tsd = mat_vec(&js, &pdot);
@@ -49,7 +58,16 @@ pub fn evaluate(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> Eval {
     let pdd_d = desired_acceleration(&inp.a_ref, &e, &windup.e_int, mp.k_p, mp.k_i);
     let Some(chol) = Cholesky::new(&m) else {
         let (tau, limit) = ([f64::NAN; N], TorqueLimit::of(&[f64::NAN; N], f64::MAX));
-        return Eval { pdd: nan3, theta_s_dot: tsd, theta_x_dot: txd, tau, tau_dls: tau, limit, velocity_error: e, windup };
+        return Eval {
+            pdd: nan3,
+            theta_s_dot: tsd,
+            theta_x_dot: txd,
+            tau,
+            tau_dls: tau,
+            limit,
+            velocity_error: e,
+            windup,
+        };
     };
     // h_r is net of the modelled dissipation (the real model's), so the inverse dynamics
     // compensates it (c3p-model.md §10.3)

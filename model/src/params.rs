@@ -214,7 +214,13 @@ impl ModelParams {
                 return Err(format!("parameter {name} = {v:e} must be positive and finite"));
             }
         }
-        for (name, v) in [("K_p", self.k_p), ("K_i", self.k_i), ("lambda2", self.lambda2), ("k_ax", self.k_ax), ("tau_max", self.tau_max)] {
+        for (name, v) in [
+            ("K_p", self.k_p),
+            ("K_i", self.k_i),
+            ("lambda2", self.lambda2),
+            ("k_ax", self.k_ax),
+            ("tau_max", self.tau_max),
+        ] {
             if !(v >= 0.0 && v.is_finite()) {
                 return Err(format!("parameter {name} = {v:e} must be non-negative and finite"));
             }

@@ -170,7 +170,21 @@ impl Linearization {
             (None, dls)
         };
         let v_ref_eff = inp.v_ref_at(t);
-        Linearization { mp: *mp, q, a_ref: inp.a_ref, v_ref_eff, t, t_set: inp.t_set, phi: q[2], pdot, ev, terms, tj, rj, dls }
+        Linearization {
+            mp: *mp,
+            q,
+            a_ref: inp.a_ref,
+            v_ref_eff,
+            t,
+            t_set: inp.t_set,
+            phi: q[2],
+            pdot,
+            ev,
+            terms,
+            tj,
+            rj,
+            dls,
+        }
     }
 
     /// The directional derivative of `ẏ` and of the outputs along `dir`. `t − t_set` enters
@@ -588,7 +602,11 @@ mod tests {
                 for i in 0..NS {
                     let want = (hi[i] - lo[i]) / (2.0 * h);
                     let got = if input.is_none() { a[i][j] } else { b[i][j] };
-                    assert!((got - want).abs() < 1e-6 * want.abs().max(1.0), "mode {mode}: d ydot[{i}] / d {}[{j}] = {got:e}, differences {want:e}", if input.is_none() { "y" } else { "u" });
+                    assert!(
+                        (got - want).abs() < 1e-6 * want.abs().max(1.0),
+                        "mode {mode}: d ydot[{i}] / d {}[{j}] = {got:e}, differences {want:e}",
+                        if input.is_none() { "y" } else { "u" }
+                    );
                 }
             }
         }

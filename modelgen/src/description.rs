@@ -252,8 +252,8 @@ mod tests {
         assert_eq!(
             names,
             [
-                "h", "d", "r", "M_p", "I_p", "m_w", "I_wx", "I_wz", "m_l", "I_l", "e_l", "x_G", "y_G", "b_s", "f_s", "b_x",
-                "f_x", "c_rr", "omega_c"
+                "h", "d", "r", "M_p", "I_p", "m_w", "I_wx", "I_wz", "m_l", "I_l", "e_l", "x_G", "y_G", "b_s", "f_s",
+                "b_x", "f_x", "c_rr", "omega_c"
             ]
         );
         assert_eq!(d.parameters.get("I_p").unwrap().unit, "kg.m2");

@@ -16,8 +16,8 @@ use crate::description::{Description, Param};
 use crate::expr::{Ctx, ExprId, SymId, SymKind};
 use crate::handle::{Expr, Scope};
 use crate::mech::{rate_of, Constraint, Coord, GeneralizedForce, KineticTerm, System};
-use crate::rational::Rational;
 use crate::planar::V2;
+use crate::rational::Rational;
 use crate::scalar::Scalar;
 use std::collections::BTreeMap;
 
@@ -205,8 +205,10 @@ impl Robot {
                 Variant::Ideal if EXTENSIONS.contains(&k) => s.int(0),
                 _ => s.sym(by_field[k]),
             };
-            let [h, d, r, m_p, i_p, m_w, i_wx, i_wz, m_l, i_l, e_l] = USES[..11].try_into().map(|u: [&str; 11]| u.map(param)).expect("11");
-            let [x_g, y_g, b_s, f_s, b_x, f_x, c_rr, omega_c] = USES[11..].try_into().map(|u: [&str; 8]| u.map(param)).expect("8");
+            let [h, d, r, m_p, i_p, m_w, i_wx, i_wz, m_l, i_l, e_l] =
+                USES[..11].try_into().map(|u: [&str; 11]| u.map(param)).expect("11");
+            let [x_g, y_g, b_s, f_s, b_x, f_x, c_rr, omega_c] =
+                USES[11..].try_into().map(|u: [&str; 8]| u.map(param)).expect("8");
             let g = Geometry { h, d, r, e_l };
             let (p_NP, phi) = (V2::new(q(0), q(1)), q(2));
             // §10.1: the platform's centre of mass G at p_PG in P
@@ -239,7 +241,8 @@ impl Robot {
                 let (w_s, w_x) = (coords[theta_s[i]].rate(s), coords[theta_x[i]].rate(s));
                 let steering = -(b_s * w_s) - f_s * smooth_sign(w_s * inv_omega_c);
                 let axle = -(b_x * w_x) - (f_x + c_rr * r * loads[i]) * smooth_sign(w_x * inv_omega_c);
-                for (name, j, tau) in [("steering friction", theta_s[i], steering), ("axle friction", theta_x[i], axle)] {
+                for (name, j, tau) in [("steering friction", theta_s[i], steering), ("axle friction", theta_x[i], axle)]
+                {
                     if !tau.is_zero() {
                         forces.push(GeneralizedForce::on_coordinate(format!("{name} {k}"), &coords, j, tau));
                     }

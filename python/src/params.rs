@@ -36,7 +36,9 @@ fn description(p: Param) -> String {
     let axis = |k: usize| ["X", "Y", "phi"][k];
     match p {
         Phys(i) => PARAMS[i].description.to_string(),
-        Kp | Ki | Lambda2 | RelTol | AbsTol | MaxStep | KAx | TauMax => gen::runtime_param(&p.name()).description.to_string(),
+        Kp | Ki | Lambda2 | RelTol | AbsTol | MaxStep | KAx | TauMax => {
+            gen::runtime_param(&p.name()).description.to_string()
+        }
         X0 => "initial X position (world frame)".into(),
         Y0 => "initial Y position (world frame)".into(),
         Phi0 => "initial yaw angle".into(),

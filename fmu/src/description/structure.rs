@@ -209,8 +209,11 @@ pub fn runtime(f: Field) -> Option<Vec<(Field, Kind)>> {
         Field::PowerDissipated => Deps::dependent(
             (0..N)
                 .fold(Deps::default(), |d, i| {
-                    d.union(&rate(&r.d_theta_s_dot_dq, &r.d_theta_s_dot_dpdot, i))
-                        .union(&rate(&r.d_theta_x_dot_dq, &r.d_theta_x_dot_dpdot, i))
+                    d.union(&rate(&r.d_theta_s_dot_dq, &r.d_theta_s_dot_dpdot, i)).union(&rate(
+                        &r.d_theta_x_dot_dq,
+                        &r.d_theta_x_dot_dpdot,
+                        i,
+                    ))
                 })
                 .0
                 .into_iter()

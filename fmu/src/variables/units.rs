@@ -28,7 +28,6 @@ pub const UNITS: &[UnitDef] = &[
     UnitDef { name: "N.m", kg: 1, m: 2, s: -2, rad: 0, display: &[] },
     UnitDef { name: "N", kg: 1, m: 1, s: -2, rad: 0, display: &[] },
     UnitDef { name: "N.m.s/rad", kg: 1, m: 2, s: -1, rad: -1, display: &[] },
-
     UnitDef { name: "J", kg: 1, m: 2, s: -2, rad: 0, display: &[] },
     UnitDef { name: "W", kg: 1, m: 2, s: -3, rad: 0, display: &[] },
     UnitDef { name: "1/m2", kg: 0, m: -2, s: 0, rad: 0, display: &[] },

@@ -21,8 +21,8 @@ use crate::description::Description;
 use crate::emit;
 use crate::model::Model;
 use crate::partials::Partials;
-use crate::robot::{Variant, EXTENSIONS};
 use crate::prepare::Prepared;
+use crate::robot::{Variant, EXTENSIONS};
 use function::{param_inputs, Func};
 use model_functions::*;
 use proc_macro2::TokenStream;
@@ -412,9 +412,12 @@ fn file_header(
         header.push_str(&format!("// ops: {f} = {k} per state evaluation, {} in prepare\n", ops.prepare_of(f)));
     }
     header.push_str(&format!("// ops: prepare = {} (all functions, shared values once)\n", ops.prepare));
-    header.push_str("// the real model (c3p-model.md §10, module `real`; used when a §10 parameter is not at its default):\n");
+    header.push_str(
+        "// the real model (c3p-model.md §10, module `real`; used when a §10 parameter is not at its default):\n",
+    );
     for (f, k) in real_ops.rows.iter().filter(|r| r.0 != "mr_hr_expanded") {
-        header.push_str(&format!("// ops: real {f} = {k} per state evaluation, {} in prepare\n", real_ops.prepare_of(f)));
+        header
+            .push_str(&format!("// ops: real {f} = {k} per state evaluation, {} in prepare\n", real_ops.prepare_of(f)));
     }
     header.push_str(&format!("// ops: real prepare = {}\n", real_ops.prepare));
     header.push_str(&format!(
@@ -462,7 +465,8 @@ fn prepared_items(desc: &Description) -> TokenStream {
         .map(|p| format_ident!("{}", p.field()))
         .collect();
     let names = EXTENSIONS.join(", ");
-    let doc = format!("Are the §10 parameters ({names}) at their defaults (zero), so that the ideal model is the model?");
+    let doc =
+        format!("Are the §10 parameters ({names}) at their defaults (zero), so that the ideal model is the model?");
     quote! {
         /// Operations of [`Params::prepare`]: the prepared parameters of both models.
         pub const PREPARE_OPS: usize = ideal::PREPARE_OPS + real::PREPARE_OPS;

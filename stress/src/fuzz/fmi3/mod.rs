@@ -271,7 +271,8 @@ impl Differential {
                 if self.rng.chance(0.9) {
                     // inside the range (a parameter off by default, like the §10 friction, may
                     // not go negative; the torque limit's default is the largest double)
-                    let off = if start == 0.0 { 0.2 * self.rng.range(if lo < 0.0 { -1.0 } else { 0.0 }, 1.0) } else { 0.0 };
+                    let off =
+                        if start == 0.0 { 0.2 * self.rng.range(if lo < 0.0 { -1.0 } else { 0.0 }, 1.0) } else { 0.0 };
                     (start * (1.0 + 0.1 * self.rng.range(-1.0, 1.0)) + off).max(lo).min(hi)
                 } else {
                     *self.rng.pick(&VALUES)
