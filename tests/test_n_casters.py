@@ -1,6 +1,9 @@
 """The 4- and 6-caster FMUs that `cargo xtask test` regenerates from bench/robots/c4p.toml and
 c6p.toml and builds (xtask/src/casters.rs): their structure follows the number of casters N, and
-a torque-driven run (mode 0) keeps the energy balance dT/dt = power with finite outputs.
+a torque-driven run (mode 0) keeps the energy balance dT/dt = power with finite outputs, and
+with every §10 extension on (CoM offset, so unequal normal loads; friction; rolling resistance;
+k_ax; a torque limit) their ME derivatives and outputs match reference/extensions_sympy.py for
+the robot's hip angles (both modes, lambda2 > 0).
 
 The FMUs come from $C3P_FMU_N4 / $C3P_FMU_N6 (FMI 2.0) and $C3P3_FMU_N4 / $C3P3_FMU_N6
 (FMI 3.0); see conftest.py for what happens when they are not set.
@@ -159,7 +162,7 @@ def test_me_derivatives_and_outputs_with_every_extension(n, robot, n_points, mod
     fmu = Fmu(n_caster_fmu(2, n))
     try:
         assert fmu_state_names(fmu) == E.state_names(n)
-        outputs = [nm for nm in E.output_names(n) if nm != "det_J_inx"]   # det: N = 3 only (spec)
+        outputs = E.output_names(n)     # det_J_inx for N > 3: sqrt det(J^T J), as the reference
         missing = [nm for nm in outputs if nm not in fmu.vars]
         assert not missing, missing
         worst: dict = {}
@@ -204,6 +207,8 @@ def test_me_derivatives_and_outputs_with_every_extension(n, robot, n_points, mod
                 a = np.array([got[nm] for nm in names])
                 b = np.array([y[nm] for nm in names])
                 scale = float(np.max(np.abs(b)))
+                if g == "det_J_inx":
+                    scale = max(scale, P.h / P.r ** 3)       # near-singular states: absolute
                 e = float(np.max(np.abs(a - b))) / scale if scale > 0 else float(np.max(np.abs(a)))
                 worst[g] = max(worst.get(g, 0.0), e)
                 assert e <= tol, f"{label}: {g}: rel {e:.2e}: FMU {a} vs reference {b}"
