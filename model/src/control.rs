@@ -157,7 +157,8 @@ pub struct TorqueLimit {
 impl TorqueLimit {
     pub fn of(tau_cmd: &[f64; N], tau_max: f64) -> TorqueLimit {
         let mut l = TorqueLimit { tau: *tau_cmd, limited: [false; N] };
-        if !(tau_max < f64::MAX) {
+        // the default (and a not yet validated NaN) is no limit
+        if tau_max.is_nan() || tau_max >= f64::MAX {
             return l;
         }
         for i in 0..N {

@@ -93,7 +93,7 @@ pub fn derivative(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> [f64
 #[inline(always)]
 pub fn finite_derivative_into(fp: &FreshParams, inp: &Inputs, t: f64, y: &[f64; NS], dy: &mut [f64; NS]) -> bool {
     // the fast path is torque mode without a torque limit
-    let Some(p) = fp.fresh_prepared().filter(|_| fp.mode != 1 && !(fp.tau_max < f64::MAX)) else {
+    let Some(p) = fp.fresh_prepared().filter(|_| fp.mode != 1 && !fp.torque_limited()) else {
         return finite_derivative_general(fp, inp, t, y, dy);
     };
     // q and ṗ read in place

@@ -205,6 +205,11 @@ impl ModelParams {
         }
     }
 
+    /// Is a wheel torque limit set (`tau_max` below the largest double, its default)?
+    pub fn torque_limited(&self) -> bool {
+        self.tau_max < f64::MAX
+    }
+
     /// The physical-validity rules of the contract; the error names the parameter.
     pub fn validate(&self) -> Result<(), String> {
         // The physical parameters: the ranges of the robot description (below, with the rest).

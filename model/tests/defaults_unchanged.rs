@@ -70,7 +70,7 @@ fn run(case: &Case) -> Vec<Outputs> {
     let dt = 0.005;
     let grid = Grid::new(0.0, *t_end, dt).unwrap();
     let drive = |t: f64, _: &Outputs| match segments.iter().find(|s| (s.0 - t).abs() < 0.5 * dt) {
-        Some(s) => InputSet { v_ref: Some(s.1), a_ref: Some(s.2), tau: Some(*tau), ..InputSet::default() },
+        Some(s) => InputSet { v_ref: Some(s.1), a_ref: Some(s.2), tau: Some(*tau) },
         None if t == 0.0 => InputSet { tau: Some(*tau), ..InputSet::default() },
         None => InputSet::default(),
     };
