@@ -135,7 +135,8 @@ fn inverse3(a: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
     };
     let det: f64 = (0..3).map(|j| a[0][j] * c(0, j)).sum();
     let scale = a.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
-    if !(det.abs() > 1e-9 * scale.powi(3)) {
+    // (a NaN determinant is singular too)
+    if det.abs().partial_cmp(&(1e-9 * scale.powi(3))) != Some(std::cmp::Ordering::Greater) {
         return None;
     }
     Some(std::array::from_fn(|i| std::array::from_fn(|j| c(j, i) / det)))
