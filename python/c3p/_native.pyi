@@ -31,6 +31,11 @@ class Params:
 def simulate(params: Params, t_end: float, t_start: float, output_interval: float,
              mode: Optional[int], tau: Any, reference: Any, rel_tol: Any, abs_tol: Any,
              max_step: Any) -> Union[_Run, _Failed]: ...
+def _model_simulate(params: Params, t_end: float, t_start: float, output_interval: float,
+                    mode: Optional[int], tau: Any, reference: Any, rel_tol: Any, abs_tol: Any,
+                    max_step: Any) -> Union[_Run, _Failed]:
+    """As ``simulate``, through the runtime's own ``c3p_model::simulate`` (for the tests)."""
+    ...
 def simulate_many(params: List[Params], t_end: float, t_start: float, output_interval: float,
                   mode: Optional[int], tau: Any, reference: Any, rel_tol: Any, abs_tol: Any,
                   max_step: Any, threads: Optional[int],

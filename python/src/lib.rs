@@ -17,7 +17,33 @@ use params::PyParams;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyList, PyTuple};
-use run::{Options, Spec};
+use run::{Engine, Options, Spec};
+
+/// The options of a run from the arguments of `simulate` / `simulate_many`.
+#[allow(clippy::too_many_arguments)]
+fn options<'a, 'py>(
+    t_end: f64,
+    t_start: f64,
+    output_interval: f64,
+    mode: Option<i32>,
+    tau: &'a Option<Bound<'py, PyAny>>,
+    reference: &'a Option<Bound<'py, PyAny>>,
+    rel_tol: &'a Option<Bound<'py, PyAny>>,
+    abs_tol: &'a Option<Bound<'py, PyAny>>,
+    max_step: &'a Option<Bound<'py, PyAny>>,
+) -> Options<'a, 'py> {
+    Options {
+        t_end,
+        t_start,
+        output_interval,
+        mode,
+        tau: tau.as_ref(),
+        reference: reference.as_ref(),
+        rel_tol: rel_tol.as_ref(),
+        abs_tol: abs_tol.as_ref(),
+        max_step: max_step.as_ref(),
+    }
+}
 
 /// One run: `(time, data, stats)` or, if it failed, `(reason, partial or None)`.
 #[pyfunction]
@@ -36,19 +62,30 @@ fn simulate<'py>(
     abs_tol: Option<Bound<'py, PyAny>>,
     max_step: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyTuple>> {
-    let opt = Options {
-        t_end,
-        t_start,
-        output_interval,
-        mode,
-        tau: tau.as_ref(),
-        reference: reference.as_ref(),
-        rel_tol: rel_tol.as_ref(),
-        abs_tol: abs_tol.as_ref(),
-        max_step: max_step.as_ref(),
-    };
-    let spec = Spec::new(params.get(), &opt)?;
-    run::run_one(py, spec)
+    let opt = options(t_end, t_start, output_interval, mode, &tau, &reference, &rel_tol, &abs_tol, &max_step);
+    run::run_one(py, Spec::new(params.get(), &opt)?, Engine::Lean)
+}
+
+/// As [`simulate`], through `c3p_model::simulate` itself instead of the package's grid loop
+/// (`run::grid_run`): for the test that both give the same bits.
+#[pyfunction]
+#[pyo3(signature = (params, t_end, t_start, output_interval, mode, tau, reference, rel_tol, abs_tol, max_step))]
+#[allow(clippy::too_many_arguments)]
+fn _model_simulate<'py>(
+    py: Python<'py>,
+    params: &Bound<'py, PyParams>,
+    t_end: f64,
+    t_start: f64,
+    output_interval: f64,
+    mode: Option<i32>,
+    tau: Option<Bound<'py, PyAny>>,
+    reference: Option<Bound<'py, PyAny>>,
+    rel_tol: Option<Bound<'py, PyAny>>,
+    abs_tol: Option<Bound<'py, PyAny>>,
+    max_step: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyTuple>> {
+    let opt = options(t_end, t_start, output_interval, mode, &tau, &reference, &rel_tol, &abs_tol, &max_step);
+    run::run_one(py, Spec::new(params.get(), &opt)?, Engine::Model)
 }
 
 /// Many runs with the same options on `threads` native threads: a list of what [`simulate`]
@@ -71,17 +108,7 @@ fn simulate_many<'py>(
     threads: Option<usize>,
     progress: bool,
 ) -> PyResult<Vec<Bound<'py, PyTuple>>> {
-    let opt = Options {
-        t_end,
-        t_start,
-        output_interval,
-        mode,
-        tau: tau.as_ref(),
-        reference: reference.as_ref(),
-        rel_tol: rel_tol.as_ref(),
-        abs_tol: abs_tol.as_ref(),
-        max_step: max_step.as_ref(),
-    };
+    let opt = options(t_end, t_start, output_interval, mode, &tau, &reference, &rel_tol, &abs_tol, &max_step);
     let mut specs = Vec::with_capacity(params.len());
     for (i, p) in params.iter().enumerate() {
         let p = p
@@ -184,6 +211,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("N_STATES", c3p_model::NS)?;
     m.add_class::<PyParams>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(_model_simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_many, m)?)?;
     m.add_function(wrap_pyfunction!(rhs, m)?)?;
     m.add_function(wrap_pyfunction!(jacobian, m)?)?;

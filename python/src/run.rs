@@ -1,14 +1,26 @@
-//! `simulate` and `simulate_many`: runs of `c3p_model::simulate` (what C3P.fmu's Co-Simulation
+//! `simulate` and `simulate_many`: runs on a communication grid (what C3P.fmu's Co-Simulation
 //! computes, bit for bit) with the GIL released, one run or many on native threads.
 //!
 //! A run is a [`Spec`] (parameters, grid, inputs) made while holding the GIL; constant inputs
 //! then need no Python at all, a callable input takes the GIL at each grid point. A run's
 //! result is the same whichever thread runs it: runs share nothing.
+//!
+//! The grid loop is [`grid_run`]: `c3p_model::simulate`'s loop (the same calls of
+//! `c3p_model::step::advance` and `c3p_model::outputs` in the same order, so the same bits)
+//! without its waste for this use: the outputs of a grid point are computed once, not once for
+//! the input function and again after the inputs (they are the same unless inputs were set),
+//! and they go straight into the rows of the result instead of a `Vec<Outputs>` that is then
+//! transposed. `_model_simulate` runs `c3p_model::simulate` itself, for the test that both
+//! give the same bits.
 
 use crate::outputs::{flat, names_and_units, N_OUT};
 use crate::params::{apply, PyParams};
 use c3p_generated::N_CASTERS as N;
-use c3p_model::{simulate, Grid, InputSet, ModelParams, Outputs, SimError, Trajectory};
+use c3p_model::solver::Stats;
+use c3p_model::step::{advance, Integration};
+use c3p_model::{
+    outputs, simulate, simulate::non_finite, Grid, InputSet, Inputs, ModelParams, Outputs, SimError, Trajectory,
+};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::PyValueError;
@@ -139,9 +151,160 @@ impl Spec {
     }
 }
 
+/// The samples of a run: the grid times and the outputs as the rows of an `(N_OUT, cap)` array
+/// (row `j` is output `j` of `output_names()`, sample `k` at column `k`), filled column by
+/// column; `len` columns are filled.
+pub struct Samples {
+    t: Vec<f64>,
+    data: Vec<f64>,
+    cap: usize,
+    stats: Stats,
+}
+
+impl Samples {
+    fn new(cap: usize) -> Samples {
+        Samples { t: Vec::with_capacity(cap), data: vec![0.0; N_OUT * cap], cap, stats: Stats::default() }
+    }
+
+    fn push(&mut self, t: f64, o: &Outputs) {
+        self.push_flat(t, &flat(o));
+    }
+
+    fn push_flat(&mut self, t: f64, f: &[f64; N_OUT]) {
+        let k = self.t.len();
+        assert!(k < self.cap, "more samples than grid points");
+        for (j, v) in f.iter().enumerate() {
+            self.data[j * self.cap + k] = *v;
+        }
+        self.t.push(t);
+    }
+
+    /// The samples of a `c3p_model::simulate` trajectory.
+    fn of_trajectory(tr: &Trajectory) -> Samples {
+        let mut s = Samples::new(tr.t.len());
+        for (t, o) in tr.t.iter().zip(&tr.outputs) {
+            s.push(*t, o);
+        }
+        s.stats = tr.stats;
+        s
+    }
+
+    /// `(time, data, stats)` for Python: the times (s), the `(N_OUT, len)` array of the filled
+    /// columns (moved into numpy without a copy when every grid point was reached), the
+    /// solver's `(accepted steps, rejected steps, rhs evaluations)`.
+    fn into_py(self, py: Python<'_>) -> PyResult<Bound<'_, PyTuple>> {
+        let Samples { t, data, cap, stats } = self;
+        let n = t.len();
+        let data = if n == cap {
+            data
+        } else {
+            let mut d = Vec::with_capacity(N_OUT * n);
+            for row in data.chunks_exact(cap.max(1)).take(N_OUT) {
+                d.extend_from_slice(&row[..n]);
+            }
+            d
+        };
+        let data = Array2::from_shape_vec((N_OUT, n), data).expect("N_OUT x n").into_pyarray(py);
+        let time = PyArray1::from_vec(py, t);
+        let stats = (stats.accepted, stats.rejected, stats.evaluations);
+        PyTuple::new(py, [time.into_any(), data.into_any(), stats.into_pyobject(py)?.into_any()])
+    }
+}
+
+/// Why a run stopped early: `c3p_model::SimError`'s message, and the samples up to there (none
+/// when the parameters or the grid were refused).
+pub struct Stop {
+    reason: String,
+    partial: Option<Samples>,
+}
+
+impl Stop {
+    /// A stop with `error` (whose `done` is not used: `partial` holds the samples).
+    fn at(error: SimError, partial: Samples) -> Stop {
+        Stop { reason: error.to_string(), partial: Some(partial) }
+    }
+}
+
+/// No samples, for the `done` of a [`SimError`] that is only formatted.
+fn nothing() -> Box<Trajectory> {
+    Box::new(Trajectory { t: Vec::new(), outputs: Vec::new(), stats: Stats::default() })
+}
+
+/// `c3p_model::simulate(mp, grid, drive)` as [`Samples`]: the same calls in the same order
+/// (parameters refreshed and validated, the start, at each grid point `drive(t_k, outputs
+/// before the inputs)`, the inputs it sets, the outputs after them, then `advance` to the next
+/// point), so the same bits, with each point's outputs computed once: when `drive` sets
+/// nothing the outputs after the inputs are those before (the same function of the same
+/// values), so they are evaluated again only when it set something.
+pub fn grid_run(
+    mp: &ModelParams,
+    grid: &Grid,
+    mut drive: impl FnMut(f64, &Outputs) -> InputSet,
+) -> Result<Samples, Stop> {
+    let mut mp = *mp;
+    mp.refresh();
+    mp.validate().map_err(|m| Stop { reason: SimError::Params(m).to_string(), partial: None })?;
+    let mut inp = Inputs::new(grid.t_start);
+    let mut run = Integration::start(&mp, grid.t_start);
+    let n = grid.steps();
+    let mut out = Samples::new(n + 1);
+    let mut o = outputs(&mp, &inp, run.t, &run.y);
+    for k in 0..=n {
+        let set = drive(run.t, &o);
+        if set != InputSet::default() {
+            set.apply(&mut inp, run.t);
+            run.fsal = None;
+            o = outputs(&mp, &inp, run.t, &run.y);
+        }
+        // One pass over the flat outputs; `non_finite` (the model's check, by group) names the
+        // first bad one only when there is one.
+        let f = flat(&o);
+        if !f.iter().all(|v| v.is_finite()) {
+            let name = non_finite(&o).expect("a non-finite output is in a group");
+            return Err(Stop::at(SimError::NonFinite { t: run.t, name, done: nothing() }, out));
+        }
+        out.push_flat(run.t, &f);
+        if k == n {
+            break;
+        }
+        let t_end = grid.at(k + 1);
+        if let Err(error) = advance(&mp, &inp, &mut run, t_end, &mut out.stats) {
+            return Err(Stop::at(SimError::Solver { t_end, error, done: nothing() }, out));
+        }
+        o = outputs(&mp, &inp, run.t, &run.y);
+    }
+    Ok(out)
+}
+
+/// Which loop runs a [`Spec`]: [`grid_run`] (what `simulate` uses), or `c3p_model::simulate`
+/// itself (`_model_simulate`, only to test that both give the same bits).
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Engine {
+    Lean,
+    Model,
+}
+
+fn run_grid(
+    engine: Engine,
+    mp: &ModelParams,
+    grid: &Grid,
+    drive: impl FnMut(f64, &Outputs) -> InputSet,
+) -> Result<Samples, Stop> {
+    match engine {
+        Engine::Lean => grid_run(mp, grid, drive),
+        Engine::Model => simulate(mp, grid, drive).map(|tr| Samples::of_trajectory(&tr)).map_err(|e| {
+            let partial = match &e {
+                SimError::Solver { done, .. } | SimError::NonFinite { done, .. } => Some(Samples::of_trajectory(done)),
+                _ => None,
+            };
+            Stop { reason: e.to_string(), partial }
+        }),
+    }
+}
+
 /// Why a run failed: the simulation's reason, or the exception of a callable input.
 pub enum Failure {
-    Sim(SimError),
+    Sim(Stop),
     Callback(PyErr),
     Panic(String),
 }
@@ -149,7 +312,7 @@ pub enum Failure {
 impl Failure {
     fn reason(&self, py: Python<'_>) -> String {
         match self {
-            Failure::Sim(e) => e.to_string(),
+            Failure::Sim(s) => s.reason.clone(),
             Failure::Callback(e) => {
                 format!("the input function raised {}", e.value(py).repr().map(|r| r.to_string()).unwrap_or_default())
             }
@@ -157,9 +320,9 @@ impl Failure {
         }
     }
 
-    fn partial(&self) -> Option<&Trajectory> {
+    fn into_partial(self) -> Option<Samples> {
         match self {
-            Failure::Sim(SimError::Solver { done, .. } | SimError::NonFinite { done, .. }) => Some(done),
+            Failure::Sim(s) => s.partial,
             _ => None,
         }
     }
@@ -178,20 +341,20 @@ fn outputs_dict<'py>(py: Python<'py>, names: &[Py<PyString>], o: &Outputs) -> Py
     Ok(d)
 }
 
-/// Runs `spec` (without the GIL; a callable input takes it per grid point).
-pub fn execute(spec: &Spec) -> Result<Trajectory, Failure> {
+/// Runs `spec` through `engine` (without the GIL; a callable input takes it per grid point).
+pub fn execute(spec: &Spec, engine: Engine) -> Result<Samples, Failure> {
     let Spec { mp, grid, drive } = spec;
     let mut failed: Option<PyErr> = None;
     let result = match drive {
         Drive::Constant(set) => {
             let mut first = true;
-            simulate(mp, grid, |_, _| if std::mem::take(&mut first) { *set } else { InputSet::default() })
+            run_grid(engine, mp, grid, |_, _| if std::mem::take(&mut first) { *set } else { InputSet::default() })
         }
         Drive::Torque(f) | Drive::Reference(f) => {
             let torque = matches!(drive, Drive::Torque(_));
             let names: Vec<Py<PyString>> =
                 Python::attach(|py| names_and_units().iter().map(|(n, _)| PyString::intern(py, n).unbind()).collect());
-            simulate(mp, grid, |t, o| {
+            run_grid(engine, mp, grid, |t, o| {
                 if failed.is_some() {
                     return POISON;
                 }
@@ -222,8 +385,8 @@ pub fn execute(spec: &Spec) -> Result<Trajectory, Failure> {
 }
 
 /// [`execute`] with a panic caught as a failure of this run only.
-fn execute_caught(spec: &Spec) -> Result<Trajectory, Failure> {
-    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| execute(spec))).unwrap_or_else(|p| {
+fn execute_caught(spec: &Spec, engine: Engine) -> Result<Samples, Failure> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| execute(spec, engine))).unwrap_or_else(|p| {
         let msg = p
             .downcast_ref::<String>()
             .cloned()
@@ -233,36 +396,21 @@ fn execute_caught(spec: &Spec) -> Result<Trajectory, Failure> {
     })
 }
 
-/// `(time, data, stats)`: the grid times (s), the outputs as an `(N_OUT, n)` array (row `j`
-/// is output `j` of `output_names()`), `(accepted steps, rejected steps, rhs evaluations)`.
-fn to_py<'py>(py: Python<'py>, tr: &Trajectory) -> PyResult<Bound<'py, PyTuple>> {
-    let n = tr.t.len();
-    let mut data = vec![0.0; N_OUT * n];
-    for (k, o) in tr.outputs.iter().enumerate() {
-        for (j, v) in flat(o).into_iter().enumerate() {
-            data[j * n + k] = v;
-        }
-    }
-    let data = Array2::from_shape_vec((N_OUT, n), data).expect("N_OUT x n").into_pyarray(py);
-    let time = PyArray1::from_vec(py, tr.t.clone());
-    let stats = (tr.stats.accepted, tr.stats.rejected, tr.stats.evaluations);
-    PyTuple::new(py, [time.into_any(), data.into_any(), stats.into_pyobject(py)?.into_any()])
-}
-
 /// A run's result for Python: `(time, data, stats)`, or `(reason, partial or None)`.
-fn outcome<'py>(py: Python<'py>, r: Result<Trajectory, Failure>) -> PyResult<Bound<'py, PyTuple>> {
+fn outcome(py: Python<'_>, r: Result<Samples, Failure>) -> PyResult<Bound<'_, PyTuple>> {
     match r {
-        Ok(tr) => to_py(py, &tr),
+        Ok(s) => s.into_py(py),
         Err(f) => {
-            let partial = f.partial().map(|tr| to_py(py, tr)).transpose()?;
-            PyTuple::new(py, [f.reason(py).into_pyobject(py)?.into_any(), partial.into_pyobject(py)?.into_any()])
+            let reason = f.reason(py);
+            let partial = f.into_partial().map(|s| s.into_py(py)).transpose()?;
+            PyTuple::new(py, [reason.into_pyobject(py)?.into_any(), partial.into_pyobject(py)?.into_any()])
         }
     }
 }
 
 /// One run with the GIL released. A callable's exception is raised as it is.
-pub fn run_one<'py>(py: Python<'py>, spec: Spec) -> PyResult<Bound<'py, PyTuple>> {
-    let r = py.detach(|| execute_caught(&spec));
+pub fn run_one(py: Python<'_>, spec: Spec, engine: Engine) -> PyResult<Bound<'_, PyTuple>> {
+    let r = py.detach(|| execute_caught(&spec, engine));
     match r {
         Err(Failure::Callback(e)) => Err(e),
         r => outcome(py, r),
@@ -280,7 +428,7 @@ pub fn run_many<'py>(
     let n = specs.len();
     let threads = threads.clamp(1, n.max(1));
     let show = progress && n > 1 && std::io::stderr().is_terminal();
-    let slots: Vec<Mutex<Option<Result<Trajectory, Failure>>>> = (0..n).map(|_| Mutex::new(None)).collect();
+    let slots: Vec<Mutex<Option<Result<Samples, Failure>>>> = (0..n).map(|_| Mutex::new(None)).collect();
     let (next, done) = (AtomicUsize::new(0), AtomicUsize::new(0));
     py.detach(|| {
         std::thread::scope(|s| {
@@ -290,7 +438,7 @@ pub fn run_many<'py>(
                     if i >= n {
                         break;
                     }
-                    let r = execute_caught(&specs[i]);
+                    let r = execute_caught(&specs[i], Engine::Lean);
                     *slots[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
                     done.fetch_add(1, Ordering::Release);
                 });

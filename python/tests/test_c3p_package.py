@@ -92,6 +92,44 @@ def test_constant_torques_are_set_once_and_held_as_in_the_fmu(fmu):
     assert_same_as_fmu(res, ref)
 
 
+def _native_item(fn, p, t_end, dt, tau=None, reference=None):
+    return fn(p, float(t_end), 0.0, float(dt), None, tau, reference, None, None, None)
+
+
+def _assert_items_identical(a, b):
+    assert len(a) == len(b)
+    if len(a) == 2:      # (reason, partial or None)
+        assert a[0] == b[0]
+        assert (a[1] is None) == (b[1] is None)
+        if a[1] is not None:
+            _assert_items_identical(a[1], b[1])
+        return
+    assert a[2] == b[2]                      # solver counts
+    assert a[0].tobytes() == b[0].tobytes()  # times, bit for bit
+    assert a[1].shape == b[1].shape and a[1].tobytes() == b[1].tobytes()
+
+
+@pytest.mark.parametrize("case", ["fig9p", "reference callable", "tau feedback", "constant tau", "solver stop"])
+def test_the_packages_grid_loop_is_the_runtimes_simulate_bit_for_bit(case):
+    """simulate's own grid loop (outputs computed once per point, written straight into the
+    result) against c3p_model::simulate itself (``_native._model_simulate``): the same bits."""
+    segs = {0: {"v_ref": [0.5, 0.5, 0.0]}, 100: {"v_ref": [0.0, 0.3, 0.2], "a_ref": [0.1, 0.0, 0.0]}}
+    runs = {
+        "fig9p": (fig9p_params(), FIG9P.T_end, 0.005, None, {"v_ref": [0.5, 0.5, 0.0], "a_ref": [0.0] * 3}),
+        "reference callable": (fig9p_params(), 1.5, 0.005, None, lambda t: segs.get(int(round(t / 0.005)))),
+        "tau feedback": (c3p.Params(theta_s_0=[0.8, -0.8, 1.6], v_0=[0.1, -0.2, 0.3]), 1.0, 0.01,
+                         lambda t, o: [0.5 * math.sin(t) - 0.01 * o["theta_x_dot[1]"], -0.3, 0.2], None),
+        "constant tau": (c3p.Params(theta_s_0=[0.3, -1.2, 2.0]), 1.0, 0.02, (0.3, -0.2, 0.1), None),
+        "solver stop": (fig9p_params(max_internal_steps=3, max_step=1e-4), 1.0, 0.01, None,
+                        {"v_ref": [0.5, 0.5, 0.0]}),
+    }
+    p, t_end, dt, tau, ref = runs[case]
+    lean = _native_item(c3p._native.simulate, p, t_end, dt, tau, ref)
+    model = _native_item(c3p._native._model_simulate, p, t_end, dt, tau, ref)
+    _assert_items_identical(lean, model)
+    assert (len(lean) == 2) == (case == "solver stop")
+
+
 def test_a_reference_callable_is_set_at_every_grid_point():
     p = fig9p_params()
     # the same ramp set once (extrapolated by the runtime) or re-set at every point
