@@ -14,6 +14,7 @@ use numpy::ndarray::{ArrayD, IxDyn};
 use numpy::{IntoPyArray, PyArrayDyn, PyReadonlyArrayDyn};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use std::borrow::Cow;
 
 /// Number of inputs `u` of a mode: the torques, or torques and reference.
 fn n_u(mode: i32) -> usize {
@@ -37,49 +38,92 @@ fn params(p: &PyParams, mode: Option<i32>) -> PyResult<ModelParams> {
     Ok(mp)
 }
 
-/// The points of a call: the leading (batch) shape and the states and inputs, row-major;
-/// [`Batch::point`] reads one.
-struct Batch {
+/// The points of a call: the leading (batch) shape and the states and inputs, row-major, as
+/// numpy holds them (borrowed: read only while the GIL is held, see [`Batch::point`]).
+struct Batch<'a> {
     lead: Vec<usize>,
-    xs: Vec<f64>,
-    us: Vec<f64>,
+    xs: Cow<'a, [f64]>,
+    us: Cow<'a, [f64]>,
     nu: usize,
     n: usize,
 }
 
-impl Batch {
-    /// Point `k`: its state and inputs (a single `x` or `u` serves every point).
-    fn point(&self, k: usize) -> ([f64; NS], Inputs) {
+impl Batch<'_> {
+    /// Point `k`: its state and inputs, copied (a single `x` or `u` serves every point), or a
+    /// ValueError for a non-finite value. Called with the GIL held: Python code in another
+    /// thread may write into the arrays while it is released, so the runtime only ever sees
+    /// these copies.
+    fn point(&self, k: usize) -> PyResult<([f64; NS], Inputs)> {
         let (nx_pts, nu_pts) = (self.xs.len() / NS, self.us.len() / self.nu);
         let mut y = [0.0; NS];
         y.copy_from_slice(&self.xs[(k % nx_pts) * NS..][..NS]);
         let uk = &self.us[(k % nu_pts) * self.nu..][..self.nu];
+        for (which, v) in [("x", &y[..]), ("u", uk)] {
+            if v.iter().any(|v| !v.is_finite()) {
+                return Err(PyValueError::new_err(format!("{which} holds a non-finite value (NaN or inf)")));
+            }
+        }
         let mut inp = Inputs::new(0.0);
         inp.tau.copy_from_slice(&uk[..N]);
         if self.nu == N_INPUTS {
             inp.v_ref.copy_from_slice(&uk[N..N + 3]);
             inp.a_ref.copy_from_slice(&uk[N + 3..N + 6]);
         }
-        (y, inp)
+        Ok((y, inp))
+    }
+
+    /// Every point, copied (for the Jacobians, whose cost per point dwarfs the copy).
+    fn points(&self) -> PyResult<Vec<([f64; NS], Inputs)>> {
+        (0..self.n).map(|k| self.point(k)).collect()
+    }
+
+    /// `width` values per point from `f(state, inputs, out)`, row-major over the batch. The
+    /// points go in chunks of [`CHUNK`]: copied (GIL held) into one small buffer, then computed
+    /// with the GIL released; so a large batch makes no state-sized copy of its inputs.
+    fn map<F>(&self, py: Python<'_>, width: usize, f: F) -> PyResult<Vec<f64>>
+    where
+        F: Fn(&[f64; NS], &Inputs, &mut [f64]) + Sync,
+    {
+        let mut out = vec![0.0; self.n * width];
+        let mut pts = Vec::with_capacity(CHUNK.min(self.n));
+        for (c, chunk) in out.chunks_mut(CHUNK * width).enumerate() {
+            pts.clear();
+            for k in c * CHUNK..c * CHUNK + chunk.len() / width {
+                pts.push(self.point(k)?);
+            }
+            py.detach(|| {
+                for ((y, inp), o) in pts.iter().zip(chunk.chunks_exact_mut(width)) {
+                    f(y, inp, o);
+                }
+            });
+        }
+        Ok(out)
     }
 }
+
+/// Points per chunk of [`Batch::map`]: its buffer (about 110 KB) stays below malloc's mmap
+/// threshold, so it is reused memory, not fresh pages; a chunk takes tens of microseconds, so
+/// taking the GIL back between chunks costs well under 1 %. (Copying the whole batch first, as
+/// before, cost 2.9x the bare right-hand side per state at 20 000 states in mode 0, most of it
+/// page faults of the fresh copies.)
+const CHUNK: usize = 512;
 
 fn shape(s: &[usize]) -> String {
     format!("({})", s.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", "))
 }
 
-/// The values of `a` in row-major order, copied: the GIL is released while they are read, and
-/// Python code in another thread may write into the array meanwhile.
-fn values(a: &PyReadonlyArrayDyn<'_, f64>) -> Vec<f64> {
+/// The values of `a` in row-major order: numpy's buffer itself when it is contiguous (the
+/// package passes contiguous arrays), else a copy.
+fn values<'a>(a: &'a PyReadonlyArrayDyn<'_, f64>) -> Cow<'a, [f64]> {
     match a.as_slice() {
-        Ok(s) => s.to_vec(),
-        Err(_) => a.as_array().iter().copied().collect(),
+        Ok(s) => Cow::Borrowed(s),
+        Err(_) => Cow::Owned(a.as_array().iter().copied().collect()),
     }
 }
 
 /// `x` `(..., NS)` and `u` `(..., n_u)` as points; equal leading shapes, or one of them a
 /// single point (1-D), which is then used for every point of the other.
-fn batch(x: &PyReadonlyArrayDyn<'_, f64>, u: &PyReadonlyArrayDyn<'_, f64>, mode: i32) -> PyResult<Batch> {
+fn batch<'a>(x: &'a PyReadonlyArrayDyn<'_, f64>, u: &'a PyReadonlyArrayDyn<'_, f64>, mode: i32) -> PyResult<Batch<'a>> {
     let (xv, uv) = (x.as_array(), u.as_array());
     let nu = n_u(mode);
     if xv.ndim() == 0 || xv.shape()[xv.ndim() - 1] != NS {
@@ -108,11 +152,6 @@ fn batch(x: &PyReadonlyArrayDyn<'_, f64>, u: &PyReadonlyArrayDyn<'_, f64>, mode:
         )));
     };
     let (xs, us) = (values(x), values(u));
-    for (which, v) in [("x", &xs), ("u", &us)] {
-        if v.iter().any(|v| !v.is_finite()) {
-            return Err(PyValueError::new_err(format!("{which} holds a non-finite value (NaN or inf)")));
-        }
-    }
     let n = lead.iter().product();
     Ok(Batch { lead, xs, us, nu, n })
 }
@@ -133,14 +172,7 @@ pub fn rhs<'py>(
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let mp = params(p, mode)?;
     let b = batch(&x, &u, mp.mode)?;
-    let data = py.detach(|| {
-        let mut data = Vec::with_capacity(b.n * NS);
-        for k in 0..b.n {
-            let (y, inp) = b.point(k);
-            data.extend_from_slice(&derivative(&mp, &inp, 0.0, &y));
-        }
-        data
-    });
+    let data = b.map(py, NS, |y, inp, out| out.copy_from_slice(&derivative(&mp, inp, 0.0, y)))?;
     Ok(array(py, &b.lead, &[NS], data))
 }
 
@@ -156,7 +188,7 @@ pub fn bare_rhs_seconds(
 ) -> PyResult<f64> {
     let mp = params(p, mode)?;
     let b = batch(&x, &u, mp.mode)?;
-    let points: Vec<_> = (0..b.n).map(|k| b.point(k)).collect();
+    let points = b.points()?;
     let n = b.n.max(1) as f64;
     Ok(py.detach(|| {
         let mut best = f64::INFINITY;
@@ -182,18 +214,13 @@ pub fn jacobian<'py>(
     let mp = params(p, mode)?;
     let b = batch(&x, &u, mp.mode)?;
     let nu = n_u(mp.mode);
-    let data = py.detach(|| {
-        let mut data = Vec::with_capacity(b.n * NS * (NS + nu));
-        for k in 0..b.n {
-            let (y, inp) = b.point(k);
-            let (a, bu) = Linearization::at(&mp, &inp, 0.0, &y).state_jacobian();
-            for i in 0..NS {
-                data.extend_from_slice(&a[i]);
-                data.extend_from_slice(&bu[i][..nu]);
-            }
+    let data = b.map(py, NS * (NS + nu), |y, inp, out| {
+        let (a, bu) = Linearization::at(&mp, inp, 0.0, y).state_jacobian();
+        for (i, row) in out.chunks_exact_mut(NS + nu).enumerate() {
+            row[..NS].copy_from_slice(&a[i]);
+            row[NS..].copy_from_slice(&bu[i][..nu]);
         }
-        data
-    });
+    })?;
     Ok(array(py, &b.lead, &[NS, NS + nu], data))
 }
 
@@ -212,13 +239,13 @@ pub fn linearize<'py>(
     let mp = params(p, mode)?;
     let b = batch(&x, &u, mp.mode)?;
     let nu = n_u(mp.mode);
+    let points = b.points()?;
     let (a, bm, c, d): Abcd = py.detach(|| {
-        let m = b.n;
+        let m = points.len();
         let (mut av, mut bv) = (Vec::with_capacity(m * NS * NS), Vec::with_capacity(m * NS * nu));
         let (mut cv, mut dv) = (vec![0.0; m * N_OUT * NS], vec![0.0; m * N_OUT * nu]);
-        for k in 0..m {
-            let (y, inp) = b.point(k);
-            let lin = Linearization::at(&mp, &inp, 0.0, &y);
+        for (k, (y, inp)) in points.iter().enumerate() {
+            let lin = Linearization::at(&mp, inp, 0.0, y);
             let (ja, jb) = lin.state_jacobian();
             for i in 0..NS {
                 av.extend_from_slice(&ja[i]);
