@@ -36,6 +36,11 @@ def _model_simulate(params: Params, t_end: float, t_start: float, output_interva
                     max_step: Any) -> Union[_Run, _Failed]:
     """As ``simulate``, through the runtime's own ``c3p_model::simulate`` (for the tests)."""
     ...
+def _integration_seconds(params: Params, t_end: float, t_start: float, output_interval: float,
+                         mode: Optional[int], tau: Any, reference: Any, rel_tol: Any,
+                         abs_tol: Any, max_step: Any, repeats: int) -> Tuple[float, int]:
+    """Seconds (best of ``repeats``) and rhs evaluations of the bare integration (bench)."""
+    ...
 def simulate_many(params: List[Params], t_end: float, t_start: float, output_interval: float,
                   mode: Optional[int], tau: Any, reference: Any, rel_tol: Any, abs_tol: Any,
                   max_step: Any, threads: Optional[int],

@@ -88,6 +88,31 @@ fn _model_simulate<'py>(
     run::run_one(py, Spec::new(params.get(), &opt)?, Engine::Model)
 }
 
+/// Seconds (best of `repeats`) and right-hand-side evaluations of the bare integration of a
+/// run with constant inputs on its grid, without outputs or samples (for the bench: the floor
+/// of any run on that grid, fmpy's or `simulate`'s).
+#[pyfunction]
+#[pyo3(signature = (params, t_end, t_start, output_interval, mode, tau, reference, rel_tol, abs_tol, max_step, repeats))]
+#[allow(clippy::too_many_arguments)]
+fn _integration_seconds<'py>(
+    py: Python<'py>,
+    params: &Bound<'py, PyParams>,
+    t_end: f64,
+    t_start: f64,
+    output_interval: f64,
+    mode: Option<i32>,
+    tau: Option<Bound<'py, PyAny>>,
+    reference: Option<Bound<'py, PyAny>>,
+    rel_tol: Option<Bound<'py, PyAny>>,
+    abs_tol: Option<Bound<'py, PyAny>>,
+    max_step: Option<Bound<'py, PyAny>>,
+    repeats: usize,
+) -> PyResult<(f64, u64)> {
+    let opt = options(t_end, t_start, output_interval, mode, &tau, &reference, &rel_tol, &abs_tol, &max_step);
+    let spec = Spec::new(params.get(), &opt)?;
+    py.detach(|| run::integration_seconds(&spec, repeats)).map_err(PyValueError::new_err)
+}
+
 /// Many runs with the same options on `threads` native threads: a list of what [`simulate`]
 /// returns, in order.
 #[pyfunction]
@@ -212,6 +237,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyParams>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(_model_simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(_integration_seconds, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_many, m)?)?;
     m.add_function(wrap_pyfunction!(rhs, m)?)?;
     m.add_function(wrap_pyfunction!(jacobian, m)?)?;

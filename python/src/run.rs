@@ -471,3 +471,42 @@ pub fn run_many<'py>(
         })
         .collect()
 }
+
+/// The bench's floor of a run: seconds (best of `repeats`) and right-hand-side evaluations of
+/// only the integration of `spec` over its grid, `advance` from point to point as C3P.fmu's
+/// doStep runs it, with the inputs set once at the start and no outputs, no samples, no Python.
+/// Any run on this grid costs at least this, whatever drives it (fmpy or `simulate`). Only for
+/// constant inputs; the integration is checked to be the one `simulate` makes (its counts).
+pub fn integration_seconds(spec: &Spec, repeats: usize) -> Result<(f64, u64), String> {
+    let Spec { mp, grid, drive } = spec;
+    let Drive::Constant(set) = drive else {
+        return Err("the integration floor needs constant inputs (no callable)".into());
+    };
+    let mut mp = *mp;
+    mp.refresh();
+    mp.validate()?;
+    let once = || -> Result<Stats, String> {
+        let mut inp = Inputs::new(grid.t_start);
+        let mut run = Integration::start(&mp, grid.t_start);
+        let mut stats = Stats::default();
+        if *set != InputSet::default() {
+            set.apply(&mut inp, run.t);
+        }
+        for k in 0..grid.steps() {
+            let t_end = grid.at(k + 1);
+            advance(&mp, &inp, &mut run, t_end, &mut stats)
+                .map_err(|e| format!("the step to t = {t_end:?} s failed: {e}"))?;
+        }
+        std::hint::black_box(&run);
+        Ok(stats)
+    };
+    let mut best = f64::INFINITY;
+    let mut evaluations = 0;
+    for _ in 0..repeats.max(1) {
+        let t0 = Instant::now();
+        let stats = once()?;
+        best = best.min(t0.elapsed().as_secs_f64());
+        evaluations = stats.evaluations;
+    }
+    Ok((best, evaluations))
+}
