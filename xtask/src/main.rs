@@ -305,23 +305,32 @@ fn task_lint() -> Result<(), String> {
 }
 
 /// `cargo xtask bench [--smoke]`: the c3p-bench binary (table + target/bench/summary.json), then
-/// the Python package's figures (`bench/c3p_package.py` -> target/bench/c3p_package.json) when
-/// tests/.venv has the c3p wheel and fmpy and the FMU is built (`cargo xtask wheel --test`).
+/// the Python package's figures (`bench/c3p_package.py` -> target/bench/c3p_package.json) with
+/// the wheel of this tree (built and installed into tests/.venv first, so the figures are of
+/// this code) against `target/fmu/C3P.fmu` through fmpy. A figure that cannot be produced is an
+/// error: no tests/.venv with fmpy, no FMU, fewer than 2 cpus, or any figure the script cannot
+/// measure.
 fn task_bench(args: &[String]) -> Result<(), String> {
     let root = workspace_root();
     stage(&format!("cargo run --release -p c3p-bench -- {}", args.join(" ")));
     run(Command::new(cargo()).current_dir(&root).args(["run", "--release", "-p", "c3p-bench", "--"]).args(args))?;
     let py = root.join("tests/.venv/bin/python");
     let fmu = root.join("target/fmu/C3P.fmu");
-    let has_package = Command::new(&py)
-        .args(["-c", "import c3p, fmpy"])
+    let has_fmpy = Command::new(&py)
+        .args(["-c", "import fmpy"])
         .stderr(std::process::Stdio::null())
         .status()
         .is_ok_and(|s| s.success());
-    if !(has_package && fmu.is_file()) {
-        println!("    the c3p package's figures skipped: tests/.venv has no c3p wheel and fmpy, or no target/fmu/C3P.fmu (`cargo xtask wheel --test` sets both up)");
-        return Ok(());
+    if !has_fmpy {
+        return Err(format!(
+            "the c3p package's figures need {} with fmpy (`cargo xtask test` makes it: python3 -m venv tests/.venv, pip install -r tests/requirements.txt)",
+            py.display()
+        ));
     }
+    if !fmu.is_file() {
+        return Err(format!("the c3p package's figures need {} (`cargo xtask fmu`)", fmu.display()));
+    }
+    wheel::install(&root, &py)?;
     stage("python bench/c3p_package.py: the c3p package against fmpy and the bare runtime");
     let mut cmd = Command::new(&py);
     cmd.current_dir(&root).arg("bench/c3p_package.py").arg("--fmu").arg(&fmu);

@@ -66,12 +66,17 @@ pub fn build(root: &Path) -> Result<PathBuf, String> {
     Ok(wheel)
 }
 
-/// Builds the wheel, installs it into the suite's venv (`py`) and runs `python/tests` on `fmu`.
-pub fn test_stage(root: &Path, py: &Path, fmu: &Path) -> Result<(), String> {
+/// Builds the wheel and installs it into the venv of `py` (tests/.venv).
+pub fn install(root: &Path, py: &Path) -> Result<(), String> {
     let wheel = build(root)?;
     stage("pip install the c3p wheel into tests/.venv");
     let pip = ["-m", "pip", "install", "--disable-pip-version-check", "-q", "--force-reinstall", "--no-deps"];
-    run(Command::new(py).args(pip).arg(&wheel))?;
+    run(Command::new(py).args(pip).arg(&wheel))
+}
+
+/// Builds the wheel, installs it into the suite's venv (`py`) and runs `python/tests` on `fmu`.
+pub fn test_stage(root: &Path, py: &Path, fmu: &Path) -> Result<(), String> {
+    install(root, py)?;
     stage("python -m pytest python/tests -q (the c3p package against C3P.fmu)");
     run(Command::new(py).current_dir(root).args(["-m", "pytest", "python/tests", "-q"]).env("C3P_FMU", fmu))
 }
