@@ -51,6 +51,31 @@ def test_the_native_engine_of_the_sweep_gives_the_fmus_table(fmu, tmp_path):
                 assert abs(x - y) <= 1e-9 * max(1.0, abs(y)), f"{k}: native {x} != fmu {y}"
 
 
+def test_the_native_sweep_runs_in_chunks_on_a_scheduler_address(fmu, tmp_path):
+    """--scheduler: the address of a scheduler (the test's LocalCluster, two 1-thread worker
+    processes) the sweep connects to as to a `dask scheduler`, chunks of 3 runs per task
+    through c3p.simulate_many: the same table as the sweep's own LocalCluster run, and the
+    summary line. (The 10^5-run sweep of examples/README.md ran on `dask scheduler` and two
+    `dask worker` processes started by hand.)"""
+    need("dask", "distributed", "tqdm", "matplotlib")
+    from dask.distributed import LocalCluster
+
+    local = sweep("native", fmu.path, tmp_path / "local")
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        out = tmp_path / "sched"
+        cmd = [sys.executable, str(SWEEP), "--smoke", "--engine", "native", "--scheduler", cluster.scheduler_address,
+               "--chunk", "3", "--out", str(out)]
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, f"{' '.join(cmd)} failed:\n{p.stdout}\n{p.stderr}"
+    assert "4 runs (0 failed)" in p.stdout and "2 workers / 2 threads (native)" in p.stdout, p.stdout
+    assert "runs/s" in p.stdout and "10^6 runs at this rate" in p.stdout
+    with open(out / "sweep_K_p.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == len(local) == 4
+    for a, b in zip(rows, local):
+        assert {k: v for k, v in a.items() if k != "wall_s"} == {k: v for k, v in b.items() if k != "wall_s"}
+
+
 def test_the_sensitivity_map_shows_the_unstable_start_and_the_stable_end(tmp_path):
     need("matplotlib")
     cmd = [sys.executable, str(EXAMPLES / "sensitivity_map.py"), "--smoke", "--out", str(tmp_path)]
