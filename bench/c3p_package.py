@@ -54,15 +54,17 @@ def best(fn, n: int) -> float:
     return min(ts)
 
 
-def alternate(fa, fb, n: int):
-    """Best times of fa and fb, measured in alternation (a load change hits both)."""
+def alternate(fa, fb, n: int, cpu: bool = False):
+    """Best times of fa and fb, measured in alternation (a load change hits both); with `cpu`,
+    also the process CPU time (all threads) of each best run."""
     ta, tb = [], []
     for _ in range(max(1, n)):
         for f, ts in ((fa, ta), (fb, tb)):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             f()
-            ts.append(time.perf_counter() - t0)
-    return min(ta), min(tb)
+            ts.append((time.perf_counter() - t0, time.process_time() - c0))
+    a, b = min(ta), min(tb)
+    return (a, b) if cpu else (a[0], b[0])
 
 
 def fmpy_run(fmu, p, reference: dict, grid: np.ndarray) -> dict:
@@ -97,6 +99,32 @@ def fmpy_run(fmu, p, reference: dict, grid: np.ndarray) -> dict:
     for j, name in enumerate(fmu.out_names):
         out[name] = rows[:, j]
     return out
+
+
+def _half_batch(conn, batch, t_end, kw):
+    import c3p
+
+    c3p.simulate_many(batch, t_end, threads=1, **kw)
+    conn.send(True)
+    conn.close()
+
+
+def two_processes(batch, t_end, kw) -> None:
+    """The batch split over two forked processes running at once, 1 thread each."""
+    import multiprocessing as mp
+
+    ctx = mp.get_context("fork")
+    half = len(batch) // 2
+    procs = []
+    for part in (batch[:half], batch[half:]):
+        a, b = ctx.Pipe()
+        pr = ctx.Process(target=_half_batch, args=(b, part, t_end, kw))
+        pr.start()
+        procs.append((pr, a))
+    for pr, a in procs:
+        if not a.recv():
+            raise Missing("the 2-process control: a process failed")
+        pr.join()
 
 
 def main(argv=None) -> int:
@@ -190,16 +218,28 @@ def measure(args) -> dict:
             raise Missing(f"simulate_many: {len(bad)} of {len(out)} runs failed ({bad[0]})")
         return out
 
-    t1, t2 = alternate(lambda: many(1), lambda: many(2), max(2, reps // 2 + 1))
+    (t1, c1), (t2, c2) = alternate(lambda: many(1), lambda: many(2), max(2, reps // 2 + 1), cpu=True)
     n = len(batch)
     fig.update(many_runs=n, many_1_thread_s=t1, many_2_threads_s=t2,
                many_1_thread_runs_per_s=n / t1, many_2_threads_runs_per_s=n / t2,
                many_1_thread_runs_per_s_per_core=n / t1, many_2_threads_runs_per_s_per_core=n / t2 / 2,
-               many_speedup=t1 / t2)
+               many_speedup=t1 / t2, many_2_threads_cpus_used=c2 / t2,
+               many_1_thread_runs_per_cpu_s=n / c1, many_2_threads_runs_per_cpu_s=n / c2)
+    # The control: the same runs as two processes of 1 thread each, at the same time. If that
+    # takes as long as 2 threads, the machine (not the package) set the 2-thread figure.
+    t_procs = best(lambda: two_processes(batch, sc.t_end, kw), max(2, reps // 2 + 1))
+    fig.update(many_2_processes_s=t_procs, many_2_processes_speedup=t1 / t_procs)
     la = os.getloadavg()
     print(f"simulate_many, {n} fig9p runs: 1 thread {t1:.3f} s ({n / t1:.1f} runs/s per core), "
           f"2 threads {t2:.3f} s ({n / t2:.1f} runs/s, {n / t2 / 2:.1f} per core): "
           f"{t1 / t2:.2f}x (target >= 1.8x; load average {la[0]:.1f} on {cpus} cpus)")
+    print(f"  the 2-thread run got {c2 / t2:.2f} cpus of {cpus} (process CPU time / wall); runs per "
+          f"CPU-second {n / c1:.1f} on 1 thread, {n / c2:.1f} on 2")
+    print(f"  control: the same runs as 2 processes x 1 thread at once {t_procs:.3f} s ({t1 / t_procs:.2f}x)")
+    if t1 / t2 < 1.8:
+        verdict = ("the machine: 2 processes are no faster than 2 threads" if t_procs >= 0.9 * t2 else
+                   "the package: 2 processes are faster than 2 threads")
+        print(f"  below 1.8x because of {verdict}")
 
     # ---------------------------------------------------------------- c3p.rhs per state
     rng = np.random.default_rng(1)
