@@ -34,7 +34,7 @@ PLATFORM = {
 }
 # per-caster groups: Float64 arrays of dimension 3 with the FMI 2.0 names
 CASTER = ("tau", "theta_s", "theta_s_dot", "theta_s_ddot", "theta_x", "theta_x_dot",
-          "theta_x_ddot", "tau_applied", "theta_s_0", "theta_x_0", "alpha")
+          "theta_x_ddot", "tau_applied", "theta_s_0", "theta_x_0", "alpha", "normal_load")
 INTEGER = ("mode", "max_internal_steps")
 
 _ELEM = re.compile(r"^(der\(e_int|[A-Za-z_0-9]+)\[(\d+)\]\)?$")

@@ -104,7 +104,7 @@ def test_native_scenario_smoke():
     cargo = os.environ.get("CARGO") or shutil.which("cargo")
     if not cargo:
         pytest.skip("cargo not found: the Rust example is still compiled by `cargo test --workspace`")
-    p = _run([cargo, "run", "--quiet", "--release", "-p", "c3p-fmu", "--example", "native_scenario",
+    p = _run([cargo, "run", "--quiet", "--release", "-p", "c3p-model", "--example", "native_scenario",
               "--", "fig9p", "--smoke"], cwd=REPO, timeout=900)
     out = p.stdout
     assert "fig9p" in out and "real-time factor" in out, out
