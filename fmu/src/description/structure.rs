@@ -134,36 +134,7 @@ fn acceleration(dj: &[[bool; N_Q]; 3], row: usize) -> Deps {
     pdd_all().union(&own)
 }
 
-/// The fields that are no unknown of ModelStructure (time, parameters, constants, inputs): a
-/// pattern, so that each match below names every field and a new one fails to compile until it
-/// is placed.
-macro_rules! not_unknowns {
-    () => {
-        Field::Time
-            | Field::Mode
-            | Field::MaxInternalSteps
-            | Field::Phys(_)
-            | Field::Kp
-            | Field::Ki
-            | Field::Lambda2
-            | Field::X0
-            | Field::Y0
-            | Field::Phi0
-            | Field::ThetaS0(_)
-            | Field::ThetaX0(_)
-            | Field::V0(_)
-            | Field::RelTol
-            | Field::AbsTol
-            | Field::MaxStep
-            | Field::KAx
-            | Field::TauMax
-            | Field::EIntMax(_)
-            | Field::Alpha(_)
-            | Field::Tau(_)
-            | Field::VRef(_)
-            | Field::ARef(_)
-    };
-}
+use crate::variables::not_unknowns;
 
 /// Runtime dependencies of an output or state derivative on states and inputs, with kinds;
 /// `None` for a field that is neither.

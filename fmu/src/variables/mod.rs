@@ -285,6 +285,39 @@ pub fn set_real_param(mp: &mut ModelParams, f: Field, v: f64) -> bool {
     }
 }
 
+/// The fields that are not computed (time, parameters, constants, inputs), the others being the
+/// outputs, locals and states: a pattern, so that a match over the computed fields (the values
+/// of the outputs here, the ModelStructure in `description/structure.rs`) names every field and
+/// a new one fails to compile until it is placed.
+macro_rules! not_unknowns {
+    () => {
+        Field::Time
+            | Field::Mode
+            | Field::MaxInternalSteps
+            | Field::Phys(_)
+            | Field::Kp
+            | Field::Ki
+            | Field::Lambda2
+            | Field::X0
+            | Field::Y0
+            | Field::Phi0
+            | Field::ThetaS0(_)
+            | Field::ThetaX0(_)
+            | Field::V0(_)
+            | Field::RelTol
+            | Field::AbsTol
+            | Field::MaxStep
+            | Field::KAx
+            | Field::TauMax
+            | Field::EIntMax(_)
+            | Field::Alpha(_)
+            | Field::Tau(_)
+            | Field::VRef(_)
+            | Field::ARef(_)
+    };
+}
+pub(crate) use not_unknowns;
+
 /// Value of an output or local continuous variable.
 pub fn output_value(o: &Outputs, f: Field) -> Option<f64> {
     Some(match f {
@@ -310,7 +343,7 @@ pub fn output_value(o: &Outputs, f: Field) -> Option<f64> {
         Field::VRefEff(k) => o.v_ref_eff[k],
         Field::EInt(k) => o.e_int[k],
         Field::DerEInt(k) => o.der_e_int[k],
-        _ => return None,
+        not_unknowns!() => return None,
     })
 }
 
