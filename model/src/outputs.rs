@@ -36,6 +36,61 @@ pub struct Outputs {
     pub der_e_int: [f64; 3],
 }
 
+/// Number of output groups ([`Outputs::groups`]).
+pub const N_GROUPS: usize = 20;
+
+impl Outputs {
+    /// Every output, by name (FMI 2.0 base names; `pose` is X, Y, φ), in the order of the fields:
+    /// the one list that the checks for non-finite values and the flat views iterate.
+    pub fn groups(&self) -> [(&'static str, &[f64]); N_GROUPS] {
+        // Destructured without `..`: a new output that is not listed here does not compile.
+        let Outputs {
+            pose,
+            v,
+            v_body,
+            a,
+            theta_s,
+            theta_s_dot,
+            theta_s_ddot,
+            theta_x,
+            theta_x_dot,
+            theta_x_ddot,
+            tau_applied,
+            det_j_inx,
+            kinetic_energy,
+            power,
+            power_drive,
+            power_dissipated,
+            normal_load,
+            v_ref_eff,
+            e_int,
+            der_e_int,
+        } = self;
+        [
+            ("pose", pose),
+            ("v", v),
+            ("v_body", v_body),
+            ("a", a),
+            ("theta_s", theta_s),
+            ("theta_s_dot", theta_s_dot),
+            ("theta_s_ddot", theta_s_ddot),
+            ("theta_x", theta_x),
+            ("theta_x_dot", theta_x_dot),
+            ("theta_x_ddot", theta_x_ddot),
+            ("tau_applied", tau_applied),
+            ("det_J_inx", std::slice::from_ref(det_j_inx)),
+            ("kinetic_energy", std::slice::from_ref(kinetic_energy)),
+            ("power", std::slice::from_ref(power)),
+            ("power_drive", std::slice::from_ref(power_drive)),
+            ("power_dissipated", std::slice::from_ref(power_dissipated)),
+            ("normal_load", normal_load),
+            ("v_ref_eff", v_ref_eff),
+            ("e_int", e_int),
+            ("der(e_int)", der_e_int),
+        ]
+    }
+}
+
 pub fn outputs(mp: &ModelParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> Outputs {
     let (q, pdot, e_int) = split(y);
     let p = &*mp.prepared();

@@ -159,50 +159,5 @@ pub fn simulate(
 
 /// The first non-finite output, by name.
 pub fn non_finite(o: &Outputs) -> Option<&'static str> {
-    // Destructured without `..`: a new output that is not listed here does not compile.
-    let Outputs {
-        pose,
-        v,
-        v_body,
-        a,
-        theta_s,
-        theta_s_dot,
-        theta_s_ddot,
-        theta_x,
-        theta_x_dot,
-        theta_x_ddot,
-        tau_applied,
-        det_j_inx,
-        kinetic_energy,
-        power,
-        power_drive,
-        power_dissipated,
-        normal_load,
-        v_ref_eff,
-        e_int,
-        der_e_int,
-    } = o;
-    let groups: [(&'static str, &[f64]); 20] = [
-        ("pose", pose),
-        ("v", v),
-        ("v_body", v_body),
-        ("a", a),
-        ("theta_s", theta_s),
-        ("theta_s_dot", theta_s_dot),
-        ("theta_s_ddot", theta_s_ddot),
-        ("theta_x", theta_x),
-        ("theta_x_dot", theta_x_dot),
-        ("theta_x_ddot", theta_x_ddot),
-        ("tau_applied", tau_applied),
-        ("det_J_inx", std::slice::from_ref(det_j_inx)),
-        ("kinetic_energy", std::slice::from_ref(kinetic_energy)),
-        ("power", std::slice::from_ref(power)),
-        ("power_drive", std::slice::from_ref(power_drive)),
-        ("power_dissipated", std::slice::from_ref(power_dissipated)),
-        ("normal_load", normal_load),
-        ("v_ref_eff", v_ref_eff),
-        ("e_int", e_int),
-        ("der(e_int)", der_e_int),
-    ];
-    groups.iter().find(|(_, v)| v.iter().any(|x| !x.is_finite())).map(|(n, _)| *n)
+    o.groups().iter().find(|(_, v)| v.iter().any(|x| !x.is_finite())).map(|(n, _)| *n)
 }

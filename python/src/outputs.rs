@@ -70,51 +70,7 @@ pub fn names_and_units() -> Vec<(String, &'static str)> {
 
 /// The outputs as one vector in the order of [`names_and_units`].
 pub fn flat(o: &Outputs) -> [f64; N_OUT] {
-    // Destructured without `..`: a new output that is not listed here does not compile.
-    let Outputs {
-        pose,
-        v,
-        v_body,
-        a,
-        theta_s,
-        theta_s_dot,
-        theta_s_ddot,
-        theta_x,
-        theta_x_dot,
-        theta_x_ddot,
-        tau_applied,
-        det_j_inx,
-        kinetic_energy,
-        power,
-        power_drive,
-        power_dissipated,
-        normal_load,
-        v_ref_eff,
-        e_int,
-        der_e_int,
-    } = o;
-    let parts: [&[f64]; 20] = [
-        pose,
-        v,
-        v_body,
-        a,
-        theta_s,
-        theta_s_dot,
-        theta_s_ddot,
-        theta_x,
-        theta_x_dot,
-        theta_x_ddot,
-        tau_applied,
-        std::slice::from_ref(det_j_inx),
-        std::slice::from_ref(kinetic_energy),
-        std::slice::from_ref(power),
-        std::slice::from_ref(power_drive),
-        std::slice::from_ref(power_dissipated),
-        normal_load,
-        v_ref_eff,
-        e_int,
-        der_e_int,
-    ];
+    let parts = o.groups().map(|(_, v)| v);
     let mut out = [0.0; N_OUT];
     let mut j = 0;
     for part in parts {
