@@ -36,6 +36,7 @@ Three independent ways to the Jacobian:
 from __future__ import annotations
 
 import hashlib
+import math
 import importlib.util
 import os
 import pathlib
@@ -90,6 +91,19 @@ def _h_r(phi, ts, v, P):
     return nw.T @ (P.k_w * (ndw @ v) - P.k_c * sa**2) + na.T @ (P.k_a * (nda @ v) + P.k_c * sw * sa)
 
 
+def static_normal_loads(P: Params = DEFAULT) -> np.ndarray:
+    """The static normal loads N_i of c3p-model.md §10.2 (outputs of the ideal model too): the
+    weight m_tot g at the hips, sum N_i = m_tot g, sum N_i p_PH_i = g (M_p p_PG + (m_l + m_w)
+    sum p_PH_i), least-norm."""
+    g, n = 9.81, len(ALPHA)
+    legs = P.m_l + P.m_w
+    hips = np.array([[P.h * math.cos(a), P.h * math.sin(a)] for a in ALPHA])
+    C = np.vstack([np.ones(n), hips.T])
+    b = g * np.array([P.M_p + n * legs, P.M_p * P.x_G + legs * hips[:, 0].sum(),
+                      P.M_p * P.y_G + legs * hips[:, 1].sum()])
+    return np.linalg.pinv(C) @ b
+
+
 def rhs_outputs(x, u, mode, P: Params = DEFAULT, K_p=K_P, K_i=K_I, lambda2=LAMBDA2):
     """(f (15), y dict name -> value) at state x (15) and inputs u (9).  Complex-safe."""
     phi, ts, v, e, tau_in, v_ref, a_ref = _split(x, u)
@@ -115,7 +129,11 @@ def rhs_outputs(x, u, mode, P: Params = DEFAULT, K_p=K_P, K_i=K_I, lambda2=LAMBD
     c, s = np.cos(phi), np.sin(phi)
     vb = np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1], v[2]])
     y = dict(X=x[0], Y=x[1], phi=phi, det_J_inx=np.linalg.det(J),
-             kinetic_energy=0.5 * v @ M @ v, power=tau @ txd)
+             kinetic_energy=0.5 * v @ M @ v, power=tau @ txd,
+             # §10.2 without dissipation: the drive's power is the power; nothing dissipates
+             power_drive=tau @ txd, power_dissipated=0.0 * (tau @ txd))
+    for i, n_i in enumerate(static_normal_loads(P)):
+        y[f"normal_load[{i + 1}]"] = n_i + 0.0 * v[0]
     vecs = dict(v=v, v_body=vb, a=a, theta_s=ts, theta_s_dot=tsd, theta_s_ddot=qdd[3:],
                 theta_x=np.asarray(x)[6:9], theta_x_dot=txd, theta_x_ddot=qdd[:3],
                 tau_applied=tau, e_int=e)
@@ -330,6 +348,10 @@ def jacobian(x, u, mode, P: Params = DEFAULT, K_p=K_P, K_i=K_I, lambda2=LAMBDA2)
     put("det_J_inx", det, lift(ddetz))
     put("kinetic_energy", T, lift(dTz))
     put("power", power, dpower)
+    put("power_drive", power, dpower)
+    put("power_dissipated", 0.0, np.zeros(nk))
+    for i, n_i in enumerate(static_normal_loads(P)):
+        put(f"normal_load[{i + 1}]", n_i, np.zeros(nk))
     vecs = dict(v_body=(vb, lift(dvbz)), a=(a, da), theta_s_dot=(tsd, dtsd),
                 theta_x_dot=(txd, dtxd), theta_x_ddot=(qdd[:3], dqdd[:3]),
                 theta_s_ddot=(qdd[3:], dqdd[3:]), tau_applied=(tau, dtau))
