@@ -1,7 +1,8 @@
-"""ModelStructure of C3P.fmu against the structure observed in the independent reference
-(reference/jacobian.py): Outputs and Derivatives dependencies / dependenciesKind over both
-modes, random parameter sets and states; InitialUnknowns complete, with the observed
-dependencies and exact kinds (issue 10).
+"""ModelStructure of C3P.fmu against the structure observed in the independent reference of the
+whole model, §10 included (reference/extensions_sympy.py): Outputs and Derivatives dependencies /
+dependenciesKind over both modes, random parameter sets (the default, and sets with every §10
+extension on) and states; InitialUnknowns complete, with the observed dependencies and exact
+kinds (issue 10), the torque limit acting at some of the points.
 """
 from __future__ import annotations
 
@@ -9,8 +10,45 @@ import numpy as np
 import pytest
 
 from me_helpers import random_point
-from reference import jacobian as RJ
-from reference.params import DEFAULT, random_params
+from reference import extensions_sympy as E
+
+
+class RJ:
+    """The reference's names and Jacobians, by the names of this file (of the §1-§6 reference
+    before §10): every parameter of the model, the §10 ones included."""
+    UNKNOWNS, KNOWNS = E.unknown_names(3), E.known_names(3)
+    STATES, DERIVATIVES, INPUTS = E.state_names(3), E.derivative_names(3), E.input_names(3)
+    PARAMS = E.BASE_NAMES + E.EXTENSION_NAMES + ("K_p", "K_i", "lambda2")
+
+    @staticmethod
+    def jacobian_matrix(x, u, mode, names, P, K_p, K_i, lambda2):
+        return E.jacobian_complex_step(x, u, mode, names, P, K_p, K_i, lambda2)
+
+    @staticmethod
+    def unknown_vector(x, u, mode, names, P, K_p, K_i, lambda2):
+        return E.unknown_vector(x, u, mode, names, P, K_p, K_i, lambda2)
+
+    @staticmethod
+    def param_gradient_complex_step(x, u, mode, names, P, K_p, K_i, lambda2, eps=1e-30):
+        """d(unknowns)/d(parameter) for every parameter, by the complex step."""
+        out = {}
+        x, u = np.asarray(x, complex), np.asarray(u, complex)
+        for p in RJ.PARAMS:
+            ctrl = dict(K_p=K_p, K_i=K_i, lambda2=lambda2)
+            if p in ctrl:
+                ctrl[p] = ctrl[p] + 1j * eps
+                PP = P
+            else:
+                PP = P.with_(**{p: getattr(P, p) + 1j * eps})
+            out[p] = np.imag(E.unknown_vector(x, u, mode, names, PP, **ctrl)) / eps
+        return out
+
+
+def _limited(P, x, u, mode, ctrl):
+    """P with tau_max between the two smallest |tau_cmd| at (x, u): two wheels limited."""
+    _, y = E.rhs_outputs_ext(x, u, mode, P, **ctrl)
+    mags = np.sort(np.abs([y[f"tau_cmd[{i}]"] for i in (1, 2, 3)]))
+    return P.with_(tau_max=float(0.5 * (mags[0] + mags[1])))
 
 
 # ====================================================================== sparsity
@@ -25,7 +63,7 @@ def _observed_structure(unknowns, knowns_idx, n_states=6, n_params=3):
     for mode in (0, 1):
         for p in range(n_params):
             rng = np.random.default_rng(900 + p)
-            P = DEFAULT if p == 0 else random_params(rng)
+            P = E.XDEFAULT if p == 0 else E.random_xparams(rng)
             ctrl = dict(K_p=float(rng.uniform(0.5, 8)), K_i=float(rng.uniform(0.5, 8)),
                         lambda2=float(10 ** rng.uniform(-2, 0)))
             mats = []
@@ -115,25 +153,31 @@ def _initial_observed(me):
             c = random_point(970 + s)
             x = c["x"].copy()
             x[12:15] = 0.0                                   # e_int starts at 0
-            J = RJ.jacobian_matrix(x, c["u"], mode, names, c["P"], c["K_p"], c["K_i"],
-                                   c["lambda2"])
-            pg = RJ.param_gradient_complex_step(x, c["u"], mode, names, c["P"], c["K_p"],
-                                                c["K_i"], c["lambda2"])
+            ctrl = dict(K_p=c["K_p"], K_i=c["K_i"], lambda2=c["lambda2"])
+            # every §10 extension on; the torque limit acting at every other point
+            P = E.random_xparams(np.random.default_rng(990 + s))
+            if s % 2:
+                P = _limited(P, x, c["u"], mode, ctrl)
+            J = RJ.jacobian_matrix(x, c["u"], mode, names, P, **ctrl)
+            pg = RJ.param_gradient_complex_step(x, c["u"], mode, names, P, **ctrl)
             for i, n in enumerate(names):
                 entries = {p: J[i, RJ.KNOWNS.index(st)] for p, st in START_OF.items()}
                 entries.update({inp: J[i, RJ.KNOWNS.index(inp)] for inp in RJ.INPUTS})
                 entries.update({p: g[i] for p, g in pg.items()})
+                # the complex step leaves round-off where a factor vanishes (det J_inx in phi)
+                floor = 1e-13 * max(1.0, max(abs(e) for e in entries.values()))
                 for k, e in entries.items():
                     vals.setdefault((n, k), []).append(e)
-                    if e != 0:
+                    if abs(e) > floor:
                         obs[n].add(k)
     # mode (Integer): a dependency where the value differs between the modes
     for s in range(4):
         c = random_point(970 + s)
         x = c["x"].copy()
         x[12:15] = 0.0
-        y0 = RJ.unknown_vector(x, c["u"], 0, names, c["P"], c["K_p"], c["K_i"], c["lambda2"])
-        y1 = RJ.unknown_vector(x, c["u"], 1, names, c["P"], c["K_p"], c["K_i"], c["lambda2"])
+        P = E.random_xparams(np.random.default_rng(990 + s))
+        y0 = RJ.unknown_vector(x, c["u"], 0, names, P, c["K_p"], c["K_i"], c["lambda2"])
+        y1 = RJ.unknown_vector(x, c["u"], 1, names, P, c["K_p"], c["K_i"], c["lambda2"])
         for i, n in enumerate(names):
             if y0[i] != y1[i]:
                 obs[n].add("mode")

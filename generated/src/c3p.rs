@@ -776,7 +776,6 @@ pub struct ParamDeps {
     pub m_r: [bool; 19],
     pub h_r: [bool; 19],
     pub g_cs: [bool; 19],
-    pub normal_loads: [bool; 19],
     pub dissipated_power: [bool; 19],
 }
 /// Parameter dependencies of the model terms, from the symbolic expressions.
@@ -801,15 +800,27 @@ pub const PARAM_DEPS: ParamDeps = ParamDeps {
         true, true, true, false, false, false, false, false, false, false, false, false,
         false, false, false, false, false, false, false,
     ],
-    normal_loads: [
-        true, false, false, true, false, true, false, false, true, false, false, true,
-        true, false, false, false, false, false, false,
-    ],
     dissipated_power: [
         true, true, true, true, false, true, false, false, true, false, false, true,
         true, true, true, true, true, true, true,
     ],
 };
+/// How each static normal load depends on each physical parameter (order of
+/// [`PARAM_NAMES`]): 0 not, 1 with a constant factor, 2 otherwise.
+pub const NORMAL_LOAD_DEPS: [[u8; 19]; N_CASTERS] = [
+    [
+        2u8, 0u8, 0u8, 2u8, 0u8, 1u8, 0u8, 0u8, 1u8, 0u8, 0u8, 2u8, 2u8, 0u8, 0u8, 0u8,
+        0u8, 0u8, 0u8,
+    ],
+    [
+        2u8, 0u8, 0u8, 2u8, 0u8, 1u8, 0u8, 0u8, 1u8, 0u8, 0u8, 2u8, 2u8, 0u8, 0u8, 0u8,
+        0u8, 0u8, 0u8,
+    ],
+    [
+        2u8, 0u8, 0u8, 2u8, 0u8, 1u8, 0u8, 0u8, 1u8, 0u8, 0u8, 0u8, 2u8, 0u8, 0u8, 0u8,
+        0u8, 0u8, 0u8,
+    ],
+];
 /// The coordinates `det J_inx` depends on (formed symbolically; not the yaw).
 pub const DET_J_INX_NZ: [bool; N_Q] = [
     false, false, false, true, true, true, false, false, false,

@@ -84,8 +84,9 @@ pub fn smooth_sign(z: Expr<'_>) -> Expr<'_> {
 /// A value baked in from the description: exact as a rational where it is one (0, ½, the
 /// values at multiples of 30° that are), else a named constant.
 fn baked<'c>(s: Scope<'c>, name: &str, x: f64) -> Expr<'c> {
-    if x == 0.0 || x == x.trunc() && x.abs() < 1e9 {
-        return s.int(x as i128);
+    // zero below round-off of the solve (an exact zero of the maths: a hip on an axis)
+    if x.abs() < 1e-12 || x == x.trunc() && x.abs() < 1e9 {
+        return s.int(if x.abs() < 1e-12 { 0 } else { x as i128 });
     }
     s.constant(name, x)
 }

@@ -9,7 +9,8 @@
 
 use crate::variables::{states, Field};
 use c3p_generated::{
-    DET_J_INX_NZ, N_CASTERS as N, N_Q, PARAMS, PARAM_DEPS, PARAM_NAMES, RHS_JACOBIAN_NZ, TERMS_JACOBIAN_NZ,
+    DET_J_INX_NZ, NORMAL_LOAD_DEPS, N_CASTERS as N, N_Q, PARAMS, PARAM_DEPS, PARAM_NAMES, RHS_JACOBIAN_NZ,
+    TERMS_JACOBIAN_NZ,
 };
 
 /// `dependenciesKind` of FMI 2.0.
@@ -255,7 +256,7 @@ fn physical_deps(f: Field) -> Vec<Field> {
         Field::A(_) | Field::TauApplied(_) => physical(&or(&dynamics)),
         Field::Power | Field::PowerDrive => physical(&or(&dynamics)),
         Field::PowerDissipated => physical(&p.dissipated_power),
-        Field::NormalLoad(_) => physical(&p.normal_loads),
+        Field::NormalLoad(i) => physical(&NORMAL_LOAD_DEPS[i].map(|k| k != 0)),
         Field::ThetaSDdot(_) => physical(&or(&[&p.j_inx, &p.m_r, &p.h_r, &p.j_ins, &p.g_cs])),
         Field::ThetaXDdot(_) => physical(&or(&[&p.j_inx, &p.m_r, &p.h_r, &p.g_cs])),
         // the states and what follows from them without a model term
@@ -301,7 +302,12 @@ pub fn initial(f: Field) -> Vec<(Field, Kind)> {
         }
     }
     for p in physical_deps(f) {
-        out.add(p, Kind::Dependent);
+        // a normal load's factor may be a constant (linear in the masses)
+        let kind = match (f, p) {
+            (Field::NormalLoad(i), Field::Phys(k)) if NORMAL_LOAD_DEPS[i][k] == 1 => Kind::Constant,
+            _ => Kind::Dependent,
+        };
+        out.add(p, kind);
     }
     if loop_enters {
         out.add(Field::Mode, Kind::Dependent);

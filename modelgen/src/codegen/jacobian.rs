@@ -414,7 +414,6 @@ pub(crate) fn parameter_dependencies(model: &mut Model, parts: &Partials) -> Tok
         ("m_r", m_r),
         ("h_r", h_r),
         ("g_cs", parts.g_cs.clone()),
-        ("normal_loads", model.robot.normal_loads.clone()),
         ("dissipated_power", vec![model.robot.dissipated_power]),
     ];
     let fields: Vec<TokenStream> = sets
@@ -423,6 +422,28 @@ pub(crate) fn parameter_dependencies(model: &mut Model, parts: &Partials) -> Tok
             let deps = model.parameter_dependencies(exprs);
             let id = quote::format_ident!("{}", name);
             quote!(#id: [#(#deps),*])
+        })
+        .collect();
+    // per caster and parameter: 0 no dependency, 1 a constant factor (∂N_i/∂p has no symbol),
+    // 2 any other (the ModelStructure's kinds)
+    let syms: Vec<_> = model.robot.params.iter().map(|&(_, s)| s).collect();
+    let loads: Vec<TokenStream> = model
+        .robot
+        .normal_loads
+        .clone()
+        .into_iter()
+        .map(|e| {
+            let kinds = syms.iter().map(|&p| {
+                let d = model.ctx.diff(e, p);
+                if d.is_zero() {
+                    0u8
+                } else if syms.iter().all(|&q| !model.ctx.depends_on(d, q)) {
+                    1
+                } else {
+                    2
+                }
+            });
+            quote!([#(#kinds),*])
         })
         .collect();
     let det = model.det_j_inx_dependencies();
@@ -439,11 +460,13 @@ pub(crate) fn parameter_dependencies(model: &mut Model, parts: &Partials) -> Tok
             pub m_r: [bool; #n],
             pub h_r: [bool; #n],
             pub g_cs: [bool; #n],
-            pub normal_loads: [bool; #n],
             pub dissipated_power: [bool; #n],
         }
         /// Parameter dependencies of the model terms, from the symbolic expressions.
         pub const PARAM_DEPS: ParamDeps = ParamDeps { #(#fields),* };
+        /// How each static normal load depends on each physical parameter (order of
+        /// [`PARAM_NAMES`]): 0 not, 1 with a constant factor, 2 otherwise.
+        pub const NORMAL_LOAD_DEPS: [[u8; #n]; N_CASTERS] = [#(#loads),*];
         /// The coordinates `det J_inx` depends on (formed symbolically; not the yaw).
         pub const DET_J_INX_NZ: [bool; N_Q] = [#(#det),*];
     }
