@@ -20,3 +20,10 @@
 #[rustfmt::skip]
 mod c3p;
 pub use c3p::*;
+
+/// The slip model's description (`robots/c3p-slip.toml`, c3p-model.md §11): its no-slip terms
+/// (what its mode-1 controller uses) and, in [`c3p_slip::unconstrained`], the model with
+/// friction at the contacts. Feature `slip`.
+#[cfg(feature = "slip")]
+#[rustfmt::skip]
+pub mod c3p_slip;

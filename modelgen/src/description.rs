@@ -74,11 +74,26 @@ pub struct Caster {
     pub alpha_deg: f64,
 }
 
+/// How the wheels meet the floor (`[contact] model`, c3p-model.md §11).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Contact {
+    /// Rolling without slip (§2.1): the constrained 3-DOF model, the default.
+    #[default]
+    NoSlip,
+    /// Regularised Coulomb friction at the contacts (§11): the unconstrained `3 + 2N`-DOF model,
+    /// emitted beside the no-slip one (whose terms its mode-1 controller uses).
+    Friction,
+}
+
+/// The physical parameters the friction contact reads (c3p-model.md §11).
+pub const FRICTION_PARAMS: [&str; 2] = ["mu", "v_c"];
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct Description {
     pub name: String,
     pub parameters: Parameters,
     pub casters: Vec<Caster>,
+    pub contact: Contact,
 }
 
 /// The file as written (tables keep their order: `toml` with `preserve_order`).
@@ -88,6 +103,23 @@ struct Raw {
     name: String,
     parameters: RawParameters,
     casters: Vec<toml::Value>,
+    #[serde(default)]
+    contact: Option<RawContact>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawContact {
+    model: String,
+}
+
+/// `[contact] model`: `"no-slip"` or `"friction"`.
+fn contact(raw: Option<RawContact>) -> Result<Contact, String> {
+    match raw.as_ref().map(|c| c.model.as_str()) {
+        None | Some("no-slip") => Ok(Contact::NoSlip),
+        Some("friction") => Ok(Contact::Friction),
+        Some(other) => Err(format!("key `contact.model` = \"{other}\": must be \"no-slip\" or \"friction\"")),
+    }
 }
 
 #[derive(Deserialize)]
@@ -147,7 +179,7 @@ impl Description {
                 v.try_into().map_err(|e: toml::de::Error| format!("key `casters[{i}]`: {}", e.message().trim_end()))
             })
             .collect::<Result<Vec<Caster>, String>>()?;
-        let d = Description { name: raw.name, parameters, casters };
+        let d = Description { name: raw.name, parameters, casters, contact: contact(raw.contact)? };
         d.validate()?;
         Ok(d)
     }
@@ -193,6 +225,13 @@ impl Description {
         }
         if let Some(name) = RUNTIME_NAMES.iter().find(|&&n| !runtime.iter().any(|p| p.name == n)) {
             return Err(format!("key `parameters.runtime.{name}`: missing (the FMU reads it)"));
+        }
+        if self.contact == Contact::Friction {
+            if let Some(f) = FRICTION_PARAMS.iter().find(|&&f| !physical.iter().any(|p| p.field() == f)) {
+                return Err(format!(
+                    "key `parameters.physical`: the friction contact (`[contact] model = \"friction\"`) needs `{f}`"
+                ));
+            }
         }
         if self.casters.len() < 3 {
             return Err(format!(
@@ -302,5 +341,22 @@ mod tests {
         let bad = GOOD.replace("[[casters]]\nalpha_deg = 270.0\n", "");
         let e = Description::parse(&bad).unwrap_err();
         assert!(e.contains("at least 3"), "{e}");
+    }
+
+    #[test]
+    fn the_contact_model_is_no_slip_unless_friction_is_asked_for() {
+        assert_eq!(Description::parse(GOOD).unwrap().contact, Contact::NoSlip);
+        let slip = Description::parse(include_str!("../../robots/c3p-slip.toml")).unwrap();
+        assert_eq!(slip.contact, Contact::Friction);
+        assert_eq!(slip.parameters.value("mu"), Some(0.8));
+        let with = |model: &str| {
+            GOOD.replace("name = \"C3P\"\n", &format!("name = \"C3P\"\n[contact]\nmodel = \"{model}\"\n"))
+        };
+        assert_eq!(Description::parse(&with("no-slip")).unwrap().contact, Contact::NoSlip);
+        let e = Description::parse(&with("sticky")).unwrap_err();
+        assert!(e.contains("contact.model") && e.contains("sticky") && e.contains("friction"), "{e}");
+        // friction without its parameters names the missing one
+        let e = Description::parse(&with("friction")).unwrap_err();
+        assert!(e.contains("`mu`") && e.contains("friction"), "{e}");
     }
 }

@@ -47,6 +47,7 @@
 #![allow(clippy::needless_range_loop, clippy::redundant_guards, clippy::suspicious_arithmetic_impl)]
 
 pub mod codegen;
+pub mod contact;
 pub mod description;
 pub mod diff;
 pub mod emit;

@@ -1,6 +1,7 @@
 //! `modelgen [--robot robots/c3p.toml] [--out generated/src] [--check] [--crate DIR]`
 //!
-//! Derives the model of the robot description and writes `<out>/c3p.rs`
+//! Derives the model of the robot description and writes `<out>/c3p.rs` (`c3p_slip.rs` for a
+//! description with `[contact] model = "friction"`)
 //! (`--check`: compare instead of writing, exit 1 when they differ;
 //! `--crate DIR`: write a complete crate into DIR instead).
 
@@ -62,7 +63,7 @@ fn real_main(args: &[String]) -> Result<ExitCode, String> {
         say!("  wrote crate {}", dir.display());
         return Ok(ExitCode::SUCCESS);
     }
-    let path = out.join("c3p.rs");
+    let path = out.join(g.file);
     if check {
         let current = std::fs::read_to_string(&path).unwrap_or_default();
         if current == g.source {

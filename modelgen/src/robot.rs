@@ -12,7 +12,8 @@
 //! rolling resistance as generalized forces). The ideal one is the real one with the §10
 //! parameters at their defaults; the FMU evaluates it then, bit for bit as before §10.
 
-use crate::description::{Description, Param};
+use crate::contact::WheelContact;
+use crate::description::{Contact, Description, Param};
 use crate::expr::{Ctx, ExprId, SymId, SymKind};
 use crate::handle::{Expr, Scope};
 use crate::mech::{rate_of, Constraint, Coord, GeneralizedForce, KineticTerm, System};
@@ -170,6 +171,10 @@ pub struct Robot {
     pub normal_loads: Vec<ExprId>,
     /// `P_diss = −Q·q̇ ≥ 0` of the generalized forces (0 for the ideal model).
     pub dissipated_power: ExprId,
+    /// The friction contacts of the wheels (c3p-model.md §11), one per caster: for a description
+    /// with `[contact] model = "friction"` and the real variant, else empty. They are not in
+    /// `system` (whose constraints keep the no-slip model): the slip model replaces those.
+    pub contacts: Vec<WheelContact>,
 }
 
 impl Robot {
@@ -221,6 +226,11 @@ impl Robot {
             let alpha: Vec<f64> = desc.casters.iter().map(|c| c.alpha_deg.to_radians()).collect();
             let loads = normal_loads(&alpha, h, [m_p, m_l, m_w], p_PG)?;
             let inv_omega_c = s.of(s.with(|c| c.recip(omega_c.id()).expect("omega_c is a parameter symbol")));
+            let friction = match (desc.contact, variant) {
+                (Contact::Friction, Variant::Real) => Some((s.sym(by_field["mu"]), s.sym(by_field["v_c"]))),
+                _ => None,
+            };
+            let mut contacts = Vec::new();
             let mut forces = Vec::new();
             let mut constraints = Vec::new();
             for i in 0..n {
@@ -239,6 +249,11 @@ impl Robot {
                 let [rolling, lateral] = c.no_slip(&g, v_NC, s.sym(coords[theta_x[i]].qdot));
                 constraints.push(Constraint::new(format!("rolling {k}"), rolling));
                 constraints.push(Constraint::new(format!("lateral {k}"), lateral));
+                // §11: the same two velocities are the slip of the friction contact
+                if let Some((mu, v_c)) = friction {
+                    let name = format!("contact {k}");
+                    contacts.push(WheelContact::coulomb(name, &coords, [rolling, lateral], mu, v_c, loads[i]));
+                }
                 // §10.2: steering joint (viscous, Coulomb), axle (viscous, Coulomb, rolling resistance)
                 let (w_s, w_x) = (coords[theta_s[i]].rate(s), coords[theta_x[i]].rate(s));
                 let steering = -(b_s * w_s) - f_s * smooth_sign(w_s * inv_omega_c);
@@ -265,6 +280,7 @@ impl Robot {
                 variant,
                 normal_loads,
                 dissipated_power: dissipated_power.id(),
+                contacts,
             })
         })
     }

@@ -218,10 +218,11 @@ fn task_test() -> Result<(), String> {
     stage("system packages (dpkg-query; apt-get install as root when missing)");
     println!("    {}", setup::ensure_system_packages()?);
 
-    stage("cargo test --workspace");
-    run(Command::new(cargo()).current_dir(&root).args(["test", "--workspace"]))?;
+    stage("cargo test --workspace --features c3p-generated/slip");
+    // with the slip model (a feature of c3p-generated, off for the no-slip FMUs) and its tests
+    run(Command::new(cargo()).current_dir(&root).args(["test", "--workspace", "--features", "c3p-generated/slip"]))?;
 
-    stage("regen --check: generated/src/c3p.rs is what modelgen emits from robots/c3p.toml");
+    stage("regen --check: generated/src/c3p.rs and c3p_slip.rs are what modelgen emits from robots/c3p.toml and c3p-slip.toml");
     regen::run(&["--check".to_string()])?;
 
     task_lint()?;

@@ -1,6 +1,7 @@
-//! `cargo xtask regen [--check] [--robot FILE]`: regenerate `generated/src/c3p.rs`
-//! from the robot description with modelgen (`--check`: fail when the
-//! checked-in file differs from what modelgen writes).
+//! `cargo xtask regen [--check] [--robot FILE]`: regenerate `generated/src/c3p.rs` from
+//! `robots/c3p.toml` and `generated/src/c3p_slip.rs` from `robots/c3p-slip.toml` (the slip
+//! model, c3p-model.md §11) with modelgen, or only the model of `--robot FILE` (`--check`: fail
+//! when a checked-in file differs from what modelgen writes).
 
 use std::path::{Path, PathBuf};
 
@@ -11,16 +12,24 @@ fn workspace_root() -> PathBuf {
 pub fn run(args: &[String]) -> Result<(), String> {
     let root = workspace_root();
     let mut check = false;
-    let mut robot = root.join("robots/c3p.toml");
+    let mut robots = vec![root.join("robots/c3p.toml"), root.join("robots/c3p-slip.toml")];
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
             "--check" => check = true,
-            "--robot" => robot = PathBuf::from(it.next().ok_or("regen: --robot needs a file")?),
+            "--robot" => robots = vec![PathBuf::from(it.next().ok_or("regen: --robot needs a file")?)],
             other => return Err(format!("regen: unknown argument `{other}` (use --check, --robot FILE)")),
         }
     }
-    let report = modelgen::run(&robot)?;
+    for robot in &robots {
+        regen_one(&root, robot, check)?;
+    }
+    Ok(())
+}
+
+/// Derives and writes (or checks) the file of one description.
+fn regen_one(root: &Path, robot: &Path, check: bool) -> Result<(), String> {
+    let report = modelgen::run(robot)?;
     let g = &report.generated;
     println!("regen: {} derived and emitted in {:.3} s", robot.display(), report.seconds);
     println!(
@@ -32,7 +41,7 @@ pub fn run(args: &[String]) -> Result<(), String> {
         g.ops.prepare,
         &g.description_hash[..12]
     );
-    let path = root.join("generated/src/c3p.rs");
+    let path = root.join("generated/src").join(g.file);
     // The wall time changes run to run, so it goes to a report beside the build, not into the file.
     let report_dir = root.join("target");
     let _ = std::fs::create_dir_all(&report_dir);
@@ -44,7 +53,11 @@ pub fn run(args: &[String]) -> Result<(), String> {
         text.push_str(&format!("prepare_ops.{f} = {k}\n"));
     }
     text.push_str(&format!("prepare_ops = {}\n", g.ops.prepare));
-    let _ = std::fs::write(report_dir.join("modelgen-report.txt"), text);
+    let report_name = match g.file {
+        "c3p.rs" => "modelgen-report.txt".to_string(),
+        other => format!("modelgen-report-{}.txt", other.trim_end_matches(".rs")),
+    };
+    let _ = std::fs::write(report_dir.join(report_name), text);
     if check {
         let current = std::fs::read_to_string(&path).map_err(|e| format!("regen --check: {}: {e}", path.display()))?;
         if current != g.source {

@@ -79,6 +79,20 @@ impl GeneralizedForce {
         let q = coords.iter().map(|c| f_N.dot(p_N.map(|e| e.diff(c.q)))).collect();
         GeneralizedForce::new(name, q)
     }
+
+    /// A force acting at a material point whose velocity `v_N` (linear in the rates, as
+    /// `J(q) q̇`) is given instead of its position, as the contact point of a spinning wheel:
+    /// `Q_k = f · ∂v/∂q̇_k`, i.e. `Q = Jᵀ f`. `v` and `f` are in the same (any orthonormal) basis.
+    pub fn at_velocity<'c>(
+        name: impl Into<String>,
+        coords: &[Coord],
+        v: &[Expr<'c>],
+        f: &[Expr<'c>],
+    ) -> GeneralizedForce {
+        let s = f.first().map(|e| e.scope()).expect("a force has components");
+        let q = coords.iter().map(|c| s.sum(v.iter().zip(f).map(|(&v_j, &f_j)| f_j * v_j.diff(c.qdot)))).collect();
+        GeneralizedForce::new(name, q)
+    }
 }
 
 /// A generalized force projected onto the independent speeds.

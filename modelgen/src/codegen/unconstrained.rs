@@ -1,0 +1,240 @@
+//! Emits the unconstrained model of a friction-contact description (c3p-model.md §11), the
+//! module `unconstrained` of `c3p_slip.rs`: every coordinate independent, the no-slip
+//! constraints replaced by the wheels' friction forces.
+//!
+//! `M(q) q̈ = B τ + f(q, q̇)` with `f = Q_c + Q_d − G` (contact friction, §10.2 dissipation,
+//! bias): `rhs` solves it by `LDLᵀ` of `M` (a 9×9 for three casters, whose spin rows are
+//! diagonal: the zeros fold away while emitting). `rhs_jacobian` forms
+//! `dq̈ = M⁻¹ (∂f − ∂M q̈, ∂f/∂q̇, B)` in the same emission graph, so its columns share the factor
+//! of `M` and every subexpression with `q̈`; the symbolic partials come from the memoised
+//! [`crate::expr::Ctx::diff`], nothing is approximated.
+
+use super::function::{finish, matrix_tokens, setup, vector_tokens, Func, Rates};
+use super::jacobian::pattern_matrix;
+use crate::expr::ExprId;
+use crate::ir::Node;
+use crate::lower::Lower;
+use crate::mech;
+use crate::model::Model;
+use crate::prepare::Prepared;
+use proc_macro2::TokenStream;
+use quote::quote;
+
+/// `f = Q_c + Q_d − G` and the symbolic partials the Jacobian needs, over the coordinates.
+pub(crate) struct Equations {
+    f: Vec<ExprId>,
+    /// `∂f_k/∂q_m` `[k][m]`, `∂f_k/∂q̇_m` `[k][m]`.
+    df_dq: Vec<Vec<ExprId>>,
+    df_dqdot: Vec<Vec<ExprId>>,
+    /// `∂M_kj/∂q_m` `[k][j][m]`.
+    dm_dq: Vec<Vec<Vec<ExprId>>>,
+}
+
+impl Equations {
+    pub(crate) fn derive(model: &mut Model) -> Equations {
+        let sys = &model.robot.system;
+        let nq = sys.coords.len();
+        let (q, qdot): (Vec<_>, Vec<_>) = sys.coords.iter().map(|c| (c.q, c.qdot)).unzip();
+        let forces: Vec<&mech::GeneralizedForce> =
+            sys.forces.iter().chain(model.robot.contacts.iter().map(|c| &c.generalized)).collect();
+        let ctx = &mut model.ctx;
+        let f: Vec<ExprId> = (0..nq)
+            .map(|k| {
+                let parts: Vec<ExprId> = forces.iter().map(|g| g.components[k]).collect();
+                let q_k = ctx.sum(parts);
+                ctx.sub(q_k, model.g[k])
+            })
+            .collect();
+        let partials = |ctx: &mut crate::expr::Ctx, e: ExprId, by: &[crate::expr::SymId]| {
+            by.iter().map(|&v| ctx.diff(e, v)).collect::<Vec<_>>()
+        };
+        let df_dq = f.iter().map(|&e| partials(ctx, e, &q)).collect();
+        let df_dqdot = f.iter().map(|&e| partials(ctx, e, &qdot)).collect();
+        let dm_dq = model.m.iter().map(|row| row.iter().map(|&e| partials(ctx, e, &q)).collect()).collect();
+        Equations { f, df_dq, df_dqdot, dm_dq }
+    }
+}
+
+/// `M` and `B τ + f` lowered, and `q̈` solved from them: what `rhs` and `rhs_jacobian` share,
+/// lowered in the same order so that the two give the same bits.
+struct Lowered<'a> {
+    lw: Lower<'a>,
+    m: Vec<Vec<Node>>,
+    qdd: Vec<Node>,
+}
+
+fn lowered<'a>(model: &'a Model, eq: &Equations) -> Lowered<'a> {
+    let mut lw = setup(model, Rates::Full);
+    let m: Vec<Vec<Node>> = model.m.iter().map(|row| row.iter().map(|&e| lw.poly(e)).collect()).collect();
+    let mut b: Vec<Node> = eq.f.iter().map(|&e| lw.poly(e)).collect();
+    for (i, &j) in model.robot.theta_x.iter().enumerate() {
+        let tau = lw.ir.input(&format!("tau[{i}]"));
+        b[j] = lw.ir.add(b[j], tau);
+    }
+    let qdd = mech::solve_ldlt(&mut lw.ir, &m, &b);
+    Lowered { lw, m, qdd }
+}
+
+pub(crate) fn rhs(model: &Model, eq: &Equations, prep: &mut Prepared) -> Func {
+    let Lowered { lw, qdd, .. } = lowered(model, eq);
+    let (stmts, ret, ops) = finish(&lw, prep, &qdd, |r| vector_tokens(r, &qdd));
+    Func {
+        tokens: quote! {
+            /// `q̈ = M⁻¹ (B τ + Q_c + Q_d − G)` (c3p-model.md §11): the accelerations of every
+            /// coordinate `(X, Y, φ, θs…, θx…)` under wheel torques `τ` (N·m).
+            pub fn rhs(p: &PreparedParams, q: &[f64; N_Q], qdot: &[f64; N_Q], tau: &[f64; N_CASTERS]) -> [f64; N_Q] {
+                #(#stmts)* #ret
+            }
+        },
+        ops,
+    }
+}
+
+/// `rhs_jacobian(p, q, q̇, τ) -> ([f64; N_Q], Jacobian)` and the pattern `RHS_JACOBIAN_NZ`.
+pub(crate) fn rhs_jacobian(model: &Model, eq: &Equations, prep: &mut Prepared) -> (Func, TokenStream) {
+    let Lowered { mut lw, m, qdd } = lowered(model, eq);
+    let nq = qdd.len();
+    let poly = |lw: &mut Lower, e: &[ExprId]| e.iter().map(|&x| lw.poly(x)).collect::<Vec<Node>>();
+    let df_dq: Vec<Vec<Node>> = eq.df_dq.iter().map(|r| poly(&mut lw, r)).collect();
+    let df_dqdot: Vec<Vec<Node>> = eq.df_dqdot.iter().map(|r| poly(&mut lw, r)).collect();
+    let dm_dq: Vec<Vec<Vec<Node>>> = eq.dm_dq.iter().map(|r| r.iter().map(|e| poly(&mut lw, e)).collect()).collect();
+    let ir = &mut lw.ir;
+    // one solve with the factor of M per column: ∂f/∂q_m − (∂M/∂q_m) q̈, ∂f/∂q̇_m, and B e_i
+    let mut cols_q = Vec::with_capacity(nq);
+    for mm in 0..nq {
+        let rhs: Vec<Node> = (0..nq)
+            .map(|k| {
+                let mut acc = df_dq[k][mm];
+                for j in 0..nq {
+                    let t = ir.mul(dm_dq[k][j][mm], qdd[j]);
+                    acc = ir.sub(acc, t);
+                }
+                acc
+            })
+            .collect();
+        cols_q.push(mech::solve_ldlt(ir, &m, &rhs));
+    }
+    let cols_qdot: Vec<Vec<Node>> = (0..nq)
+        .map(|mm| {
+            let rhs: Vec<Node> = (0..nq).map(|k| df_dqdot[k][mm]).collect();
+            mech::solve_ldlt(ir, &m, &rhs)
+        })
+        .collect();
+    let cols_tau: Vec<Vec<Node>> = model
+        .robot
+        .theta_x
+        .iter()
+        .map(|&j| {
+            let e: Vec<Node> = (0..nq).map(|k| ir.constant(if k == j { 1.0 } else { 0.0 })).collect();
+            mech::solve_ldlt(ir, &m, &e)
+        })
+        .collect();
+    let rows = |cols: &[Vec<Node>]| (0..nq).map(|k| cols.iter().map(|c| c[k]).collect()).collect::<Vec<Vec<Node>>>();
+    let blocks = [rows(&cols_q), rows(&cols_qdot), rows(&cols_tau)];
+    let names = [quote!(d_qdd_dq), quote!(d_qdd_dqdot), quote!(d_qdd_dtau)];
+    let mut outs = qdd.clone();
+    for blk in &blocks {
+        outs.extend(blk.iter().flatten());
+    }
+    let pats = blocks.iter().zip(&names).map(|(blk, name)| {
+        let p = pattern_matrix(&lw.ir, blk);
+        quote!(#name: #p)
+    });
+    let pattern = quote! {
+        /// Structural non-zeros of [`rhs_jacobian`] (`true`: not identically zero).
+        pub const RHS_JACOBIAN_NZ: Jacobian<bool> = Jacobian { #(#pats),* };
+    };
+    let (stmts, ret, ops) = finish(&lw, prep, &outs, |r| {
+        let a = vector_tokens(r, &qdd);
+        let fields = blocks.iter().zip(&names).map(|(blk, name)| {
+            let m = matrix_tokens(r, blk);
+            quote!(#name: #m)
+        });
+        quote!((#a, Jacobian { #(#fields),* }))
+    });
+    let tokens = quote! {
+        /// [`rhs`] and its exact Jacobian with respect to `q`, `q̇` and `τ`:
+        /// `dq̈ = M⁻¹ (∂f − ∂M q̈, ∂f/∂q̇, B)`, sharing the factor of `M`.
+        pub fn rhs_jacobian(p: &PreparedParams, q: &[f64; N_Q], qdot: &[f64; N_Q], tau: &[f64; N_CASTERS]) -> ([f64; N_Q], Jacobian) {
+            #(#stmts)* #ret
+        }
+    };
+    (Func { tokens, ops }, pattern)
+}
+
+/// `contact(p, q, q̇) -> Contact`: slip velocities and friction forces of every wheel.
+pub(crate) fn contact(model: &Model, prep: &mut Prepared) -> Func {
+    let mut lw = setup(model, Rates::Full);
+    let contacts = &model.robot.contacts;
+    let mut field = |pick: &dyn Fn(&crate::contact::WheelContact) -> ExprId| {
+        contacts.iter().map(|c| lw.poly(pick(c))).collect::<Vec<Node>>()
+    };
+    let fields = [field(&|c| c.slip[0]), field(&|c| c.slip[1]), field(&|c| c.force[0]), field(&|c| c.force[1])];
+    let outs: Vec<Node> = fields.iter().flatten().copied().collect();
+    let (stmts, ret, ops) = finish(&lw, prep, &outs, |r| {
+        let [a, b, c, d] = [0, 1, 2, 3].map(|i| vector_tokens(r, &fields[i]));
+        quote!(Contact { slip_long: #a, slip_lat: #b, force_long: #c, force_lat: #d })
+    });
+    Func {
+        tokens: quote! {
+            /// The wheels' slip velocities and friction forces (c3p-model.md §11).
+            pub fn contact(p: &PreparedParams, q: &[f64; N_Q], qdot: &[f64; N_Q]) -> Contact { #(#stmts)* #ret }
+        },
+        ops,
+    }
+}
+
+/// `kinetic_energy(p, q, q̇)` and `dissipated_power(p, q, q̇)` over the free rates.
+pub(crate) fn energy(model: &Model, prep: &mut Prepared) -> [Func; 2] {
+    let mut lw = setup(model, Rates::Full);
+    let t = lw.poly(model.t);
+    let (stmts, ret, ops) = finish(&lw, prep, &[t], |r| r(t));
+    let kinetic = Func {
+        tokens: quote! {
+            /// Kinetic energy `T(q, q̇)` (J), every rate free.
+            pub fn kinetic_energy(p: &PreparedParams, q: &[f64; N_Q], qdot: &[f64; N_Q]) -> f64 { #(#stmts)* #ret }
+        },
+        ops,
+    };
+    let mut lw = setup(model, Rates::Full);
+    let d = lw.poly(model.robot.dissipated_power);
+    let (stmts, ret, ops) = finish(&lw, prep, &[d], |r| r(d));
+    let dissipated = Func {
+        tokens: quote! {
+            /// `P_diss = −Q_d·q̇` (W) of the §10.2 dissipation, every rate free.
+            pub fn dissipated_power(p: &PreparedParams, q: &[f64; N_Q], qdot: &[f64; N_Q]) -> f64 { #(#stmts)* #ret }
+        },
+        ops,
+    };
+    [kinetic, dissipated]
+}
+
+/// The output types of the module.
+pub(crate) fn types() -> TokenStream {
+    quote! {
+        /// The exact Jacobian of [`rhs`], rows by acceleration `q̈_k`, columns by known.
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct Jacobian<T = f64> {
+            /// `∂q̈/∂q`.
+            pub d_qdd_dq: [[T; N_Q]; N_Q],
+            /// `∂q̈/∂q̇`.
+            pub d_qdd_dqdot: [[T; N_Q]; N_Q],
+            /// `∂q̈/∂τ = M⁻¹ B`.
+            pub d_qdd_dtau: [[T; N_CASTERS]; N_Q],
+        }
+
+        /// The contact of every wheel (c3p-model.md §11), in the rolling direction `w_i` and
+        /// along the axle `a_i` of its caster.
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct Contact {
+            /// `s_l = v_NC·w − r θ̇x` (m/s).
+            pub slip_long: [f64; N_CASTERS],
+            /// `s_t = v_NC·a` (m/s).
+            pub slip_lat: [f64; N_CASTERS],
+            /// Friction force on the wheel along `w` (N).
+            pub force_long: [f64; N_CASTERS],
+            /// Friction force on the wheel along `a` (N).
+            pub force_lat: [f64; N_CASTERS],
+        }
+    }
+}
