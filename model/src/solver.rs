@@ -44,6 +44,10 @@ pub struct Stats {
     pub accepted: u64,
     pub rejected: u64,
     pub evaluations: u64,
+    /// Jacobian evaluations (the Rosenbrock solver; 0 for DOPRI5).
+    pub jacobians: u64,
+    /// LU factorisations of the iteration matrix (the Rosenbrock solver; 0 for DOPRI5).
+    pub decompositions: u64,
 }
 
 const C2: f64 = 1.0 / 5.0;
@@ -98,7 +102,8 @@ fn all_finite<const D: usize>(v: &[f64; D]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
-fn err_norm<const D: usize>(s: &Settings, y0: &[f64; D], y1: &[f64; D], e: &[f64; D]) -> f64 {
+/// RMS of `e` scaled by `abs_tol + rel_tol·max(|y0|, |y1|)` (Hairer's mixed norm).
+pub(crate) fn err_norm<const D: usize>(s: &Settings, y0: &[f64; D], y1: &[f64; D], e: &[f64; D]) -> f64 {
     let mut acc = 0.0;
     for i in 0..D {
         let sc = s.abs_tol + s.rel_tol * y0[i].abs().max(y1[i].abs());
