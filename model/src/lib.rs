@@ -44,6 +44,7 @@ pub mod linalg;
 pub mod outputs;
 pub mod param;
 pub mod params;
+pub mod rosenbrock;
 pub mod simulate;
 pub mod solver;
 pub mod state;
