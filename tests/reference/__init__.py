@@ -11,6 +11,9 @@ Nothing here uses the Rust code or the FMU. Modules:
 * ``extensions_sympy`` -- the §10 real-robot extensions (CoM offset, dissipation, normal loads,
   axes-level loop, torque limit) for N casters: Kane and Lagrange derivations, ME f/y with the
   complex-step Jacobian, the FMU parameter map (``fmu_parameters``)
+* ``slip_sympy``   -- the §11 slip model (unconstrained equations, regularised Coulomb contact,
+  mode 1 with the sensed velocity of eq. 5) for N casters: sympy derivation from the 3-D bodies,
+  derivatives, symbolic Jacobian, outputs; ``slip_simulate`` integrates it (Radau/BDF)
 * ``scenarios``    -- the §7 scenario table as data
 * ``simulate``     -- scipy solve_ivp simulation of the reference equations
 """
