@@ -53,20 +53,23 @@ def rel(a, b):
     return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
 
 
-def random_state(rng, n, slip=1.0, e_int=False):
-    """(q, qdot) with the rates rolling plus a random slip of size `slip` (rad/s)."""
+def random_state(rng, P, n, slip=1.0, e_int=False):
+    """(q, qdot) with the rates rolling (for P's geometry) plus a random slip of size `slip`
+    (rad/s); with e_int, a random integrator state appended."""
     q = np.concatenate([rng.uniform(-2, 2, 3), rng.uniform(-math.pi, math.pi, n),
                         rng.uniform(-5, 5, n)])
     v = rng.normal(0, 0.4, 3)
-    J, Js = E.jacobians(q, E.XDEFAULT, robot(n))
+    J, Js = E.jacobians(q, P.xparams(), robot(n))
     x = np.concatenate([q, v, Js @ v + slip * rng.normal(0, 1, n),
                         J @ v + slip * rng.normal(0, 1, n)])
     return np.concatenate([x, rng.normal(0, 0.2, 3)]) if e_int else x
 
 
 def random_slip_params(rng):
-    return S.SDEFAULT.with_(mu=rng.uniform(0.1, 1.0), v_c=10 ** rng.uniform(-3, -1),
-                            k_ax=rng.uniform(0, 0.05), **FRICTION)
+    """Every parameter drawn (extensions_sympy.random_xparams: the body parameters around the
+    defaults, CoM offset, friction, k_ax) and mu, v_c."""
+    return S.slip_params(E.random_xparams(rng), mu=rng.uniform(0.1, 1.0),
+                         v_c=10 ** rng.uniform(-3, -1))
 
 
 # ====================================================================== parameters
@@ -90,7 +93,7 @@ def test_M_G_T_and_Q_d_equal_the_extensions_reference(k):
     rng = np.random.default_rng(10 + k)
     n = 3
     P = random_slip_params(rng)
-    x = random_state(rng, n)
+    x = random_state(rng, P, n)
     q, qd = x[:9], x[9:]
     eq = S.equations(q, qd, P)
     M, G, T = E.lagrange_M_G_T(q, qd, P.xparams())
@@ -109,7 +112,7 @@ def test_slip_velocities_are_the_contact_velocity_of_section_2_1(k):
     rng = np.random.default_rng(20 + k)
     n = 3
     P = random_slip_params(rng)
-    x = random_state(rng, n)
+    x = random_state(rng, P, n)
     q, qd = x[:9], x[9:]
     phi, ts, v = q[2], q[3:6], qd[:3]
     tsd, txd = qd[3:6], qd[6:9]
@@ -117,7 +120,8 @@ def test_slip_velocities_are_the_contact_velocity_of_section_2_1(k):
     w = np.column_stack([-np.sin(b), np.cos(b)])
     a = np.column_stack([np.cos(b), np.sin(b)])
     al = np.asarray(ALPHA)
-    v_H = np.column_stack([v[0] - v[2] * P.h * np.sin(phi + al), v[1] + v[2] * P.h * np.cos(phi + al)])
+    v_H = np.column_stack([v[0] - v[2] * P.h * np.sin(phi + al),
+                           v[1] + v[2] * P.h * np.cos(phi + al)])
     v_C = v_H + ((v[2] + tsd) * P.d)[:, None] * a
     eq = S.equations(q, qd, P)
     assert rel(eq["slip_long"], np.sum(v_C * w, axis=1) - P.r * txd) < 1e-13
@@ -132,7 +136,7 @@ def test_friction_is_the_regularised_coulomb_law_and_Q_c_its_generalized_force(k
     rng = np.random.default_rng(30 + k)
     n = 3
     P = random_slip_params(rng)
-    x = random_state(rng, n, slip=[1.0, 0.03, 1e-3][k % 3])
+    x = random_state(rng, P, n, slip=[1.0, 0.03, 1e-3][k % 3])
     q, qd = x[:9], x[9:]
     eq = S.equations(q, qd, P)
     Nl = E.normal_loads(P.xparams())
@@ -223,7 +227,8 @@ def test_the_slip_model_tends_to_the_no_slip_model_in_proportion_to_v_c(limit_ru
               + f"  ({out['seconds']:.1f} s, {out['nfev']} f, {out['njev']} J)")
     for big, small in zip(V_CS, V_CS[1:]):
         ratios = {k: devs[big][k] / devs[small][k] for k in devs[big]}
-        print(f"ratio {big:.2e}/{small:.2e}: " + ", ".join(f"{k} {r:.4f}" for k, r in ratios.items()))
+        print(f"ratio {big:.2e}/{small:.2e}: "
+              + ", ".join(f"{k} {r:.4f}" for k, r in ratios.items()))
         for k, r in ratios.items():
             assert 1.9 < r < 2.1, (k, r)
     d = devs[V_CS[0]]                    # and small in absolute terms (0.5 s, v about 0.085 m/s)
@@ -243,7 +248,7 @@ def test_the_power_balance_holds_at_every_state(mode, k):
     rng = np.random.default_rng(40 + 10 * mode + k)
     n = 3
     P = random_slip_params(rng).with_(tau_max=0.8)
-    x = random_state(rng, n, slip=[1.0, 0.05, 0.0][k % 3], e_int=True)
+    x = random_state(rng, P, n, slip=[1.0, 0.05, 0.0][k % 3], e_int=True)
     u = rng.normal(0, 0.6, n + 6)
     f, y = S.rhs_outputs(x, u, mode, P)
     q, qd, qdd = x[:9], x[9:18], f[9:18]
@@ -257,7 +262,6 @@ def test_energy_balance_along_a_sliding_run_with_friction():
     """Mode 0, sinusoidal torques up to 1 N m from a moving start, mu = 0.1 (mu N_i r = 0.36 N m:
     the wheels spin and slide), the §10 friction and CoM offset on: T(t) - T(0) =
     W_drive - W_diss - W_slip over 0.5 s, and P_slip >= 0 all along."""
-    n = 3
     P = S.SDEFAULT.with_(mu=0.1, **FRICTION)
     amp, om, ph, c = (np.array(a) for a in ([0.9, 0.7, 1.0], [2.1, 3.3, 1.4], [0.0, 1.0, -0.7],
                                             [0.05, -0.04, 0.02]))
@@ -317,7 +321,7 @@ def test_the_mode_0_jacobian_equals_the_complex_step_and_central_differences(k, 
     rng = np.random.default_rng(60 + k)
     n = 3
     P = random_slip_params(rng).with_(tau_max=0.8)
-    x = random_state(rng, n, slip=slip)
+    x = random_state(rng, P, n, slip=slip)
     tau = np.array([0.3, -1.2, 0.5]) + rng.normal(0, 0.1, 3)
     nx = len(x)
     Jf = S.jacobian(x, tau, P)
@@ -335,7 +339,7 @@ def test_the_mode_1_jacobian_equals_the_complex_step_and_central_differences(k, 
     rng = np.random.default_rng(70 + k)
     n = 3
     P = random_slip_params(rng)
-    x = random_state(rng, n, slip=slip, e_int=True)
+    x = random_state(rng, P, n, slip=slip, e_int=True)
     v_ref, a_ref = rng.normal(0, 0.5, 3), rng.normal(0, 0.5, 3)
     e_int_max = np.array([np.inf, abs(x[-2]) * 0.5, np.inf])        # axis 2 at its limit
     ctrl = dict(K_p=3.0, K_i=2.0, lambda2=0.02, e_int_max=e_int_max)
@@ -363,7 +367,7 @@ def test_the_slip_residual_is_the_projected_slip(k):
     n = 3
     P = random_slip_params(rng)
     for slip in (0.0, 0.5):
-        x = random_state(rng, n, slip=slip, e_int=True)
+        x = random_state(rng, P, n, slip=slip, e_int=True)
         _, y = S.rhs_outputs(x, rng.normal(0, 0.5, n + 6), k % 2, P)
         res = S.output_vector(y, "slip_residual")
         assert len(res) == 2 * n and abs(y["slip_indicator"] - np.linalg.norm(res)) < 1e-15
@@ -385,7 +389,7 @@ def test_one_slipping_wheel_shows_in_the_residual(which):
     than the platform allows): its slip is exactly -r (or +d) times that, the others roll, and
     the eq. (5) residual is nonzero."""
     rng = np.random.default_rng(90)
-    x = random_state(rng, 3, slip=0.0)
+    x = random_state(rng, S.SDEFAULT, 3, slip=0.0)
     k = 6 if which == "spin" else 3
     x[9 + k] += 1.0
     eq = S.equations(x[:9], x[9:])
@@ -404,7 +408,7 @@ def test_the_slip_power_is_never_negative():
     rng = np.random.default_rng(95)
     for j in range(200):
         P = random_slip_params(rng)
-        x = random_state(rng, 3, slip=10 ** rng.uniform(-6, 1))
+        x = random_state(rng, P, 3, slip=10 ** rng.uniform(-6, 1))
         eq = S.equations(x[:9], x[9:], P)
         vs2 = eq["slip_long"] ** 2 + eq["slip_lat"] ** 2
         assert eq["power_slip"] >= 0.0
@@ -429,7 +433,7 @@ def test_turning_the_whole_robot_turns_its_accelerations(mode, k):
     rng = np.random.default_rng(100 + 10 * mode + k)
     n = 3
     P = random_slip_params(rng)
-    x = random_state(rng, n, slip=0.2, e_int=True)
+    x = random_state(rng, P, n, slip=0.2, e_int=True)
     u = rng.normal(0, 0.5, n + 6)
     psi = rng.uniform(-math.pi, math.pi)
     R = _rot(psi)
@@ -465,7 +469,7 @@ def test_relabelling_the_casters_of_the_symmetric_robot_turns_it(mode):
     rng = np.random.default_rng(120 + mode)
     n = 3
     P = random_slip_params(rng).with_(x_G=0.0, y_G=0.0)
-    x = random_state(rng, n, slip=0.3, e_int=True)
+    x = random_state(rng, P, n, slip=0.3, e_int=True)
     u = rng.normal(0, 0.5, n + 6)
     perm = [2, 0, 1]
     xp = x.copy()
@@ -514,7 +518,7 @@ def test_n_casters_from_the_bench_descriptions(n):
     rng = np.random.default_rng(130 + n)
     P = random_slip_params(rng).with_(tau_max=0.8)
     for slip in (0.5, 0.0):
-        x = random_state(rng, n, slip=slip, e_int=True)
+        x = random_state(rng, P, n, slip=slip, e_int=True)
         q, qd = x[:nq], x[nq:2 * nq]
         u = rng.normal(0, 0.6, n + 6)
         eq = S.equations(q, qd, P, al)

@@ -2,8 +2,8 @@
 model"), for N casters with hip angles `alpha` (default robots/c3p.toml; ``robot_alpha`` reads
 bench/robots/c4p.toml, c6p.toml, ...).
 
-Written from the spec only (§1, §2.1, §2.5, §4, §6, §10, §11); nothing here reads the Rust code or
-the generated code.
+Written from the spec only (§1, §2.1, §2.5, §4, §6, §10, §11); nothing here reads the Rust code
+or the generated code.
 
 Derivation (``_derive``, symbolic, compiled with cse into a module cached under tests/.cache/,
 keyed by a hash of the derivation's source, the sympy version and N):
@@ -54,7 +54,6 @@ import importlib.util
 import math
 import os
 import pathlib
-import re
 import tomllib
 from dataclasses import asdict, field, make_dataclass, replace
 
@@ -375,7 +374,7 @@ def jacobian(x, tau, params: "SlipParams" = SDEFAULT, alpha=ALPHA):
     return Jf
 
 
-# ============================================================================ mode 1: sensing, control
+# ============================================================================ mode 1: sensing
 def sensed_velocity(q, qdot, P: "SlipParams" = SDEFAULT, alpha=ALPHA):
     """Eq. (5): (pdot_s, residual) with pdot_s = A^+ [theta_x_dot; theta_s_dot], A = [J_inx; J_ins]
     at q, and the slip residual (I - A A^+)[theta_x_dot; theta_s_dot] (2N, wheels first)."""
@@ -435,7 +434,8 @@ def jacobian_mode1(x, v_ref, a_ref, params: "SlipParams" = SDEFAULT, K_p=K_P, K_
         z[k] += 1j * eps
         ck = ctl(z[:nx], z[nx:nx + 3], z[nx + 3:])
         dctl[:, k] = np.imag(np.concatenate([ck["tau"], ck["der_e_int"]])) / eps
-    Jp = jacobian(x, c["tau"], params, alpha)      # (nx) x (nx + N); tau already clamped
+    Jp = jacobian(x, c["tau"], params, alpha)      # at the clamped tau (slope 1; the clamp's
+                                                   # slope is in dctl)
     Jf = np.zeros((nx, nx + 6))
     Jf[:, :nx] = Jp[:, :nx]
     Jf += Jp[:, nx:] @ dctl[:n]
