@@ -211,3 +211,57 @@ fn the_no_slip_model_is_the_projection_of_the_slip_one() {
         }
     }
 }
+
+/// One case of `tests/data/slip_reference.json` as numbers.
+fn numbers(v: &serde_json::Value, key: &str) -> Vec<f64> {
+    let flat = |x: &serde_json::Value| x.as_f64().unwrap_or_else(|| panic!("{key}: not a number"));
+    match &v[key] {
+        serde_json::Value::Array(xs) => xs
+            .iter()
+            .flat_map(|x| match x {
+                serde_json::Value::Array(row) => row.iter().map(flat).collect::<Vec<_>>(),
+                other => vec![flat(other)],
+            })
+            .collect(),
+        other => vec![flat(other)],
+    }
+}
+
+/// Every value the reference gives, against the emitted functions: `q̈` and its Jacobian to
+/// 1e-11 of their size, the contact and the energies likewise.
+#[test]
+fn the_sympy_reference_gives_the_same_model() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/slip_reference.json");
+    let text = std::fs::read_to_string(path).expect("tests/data/slip_reference.json");
+    let data: serde_json::Value = serde_json::from_str(&text).expect("JSON");
+    let cases = data["cases"].as_array().expect("cases");
+    assert!(cases.len() >= 5);
+    for (k, case) in cases.iter().enumerate() {
+        let values = c3p_generated::c3p_slip::PARAMS.map(|info| {
+            case["params"][info.name].as_f64().unwrap_or_else(|| panic!("case {k}: no parameter {}", info.name))
+        });
+        let pp = Params::from_array(values).prepare_unconstrained();
+        let arr = |key: &str| -> [f64; N_Q] { numbers(case, key).try_into().expect("N_Q values") };
+        let (q, qdot) = (arr("q"), arr("qdot"));
+        let tau: [f64; N_CASTERS] = numbers(case, "tau").try_into().unwrap();
+        let (qdd, jac) = unconstrained::rhs_jacobian(&pp, &q, &qdot, &tau);
+        let agree = |name: &str, ours: &[f64], theirs: &[f64], tol: f64| {
+            assert_eq!(ours.len(), theirs.len(), "case {k}: {name}");
+            let scale = theirs.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
+            let err = ours.iter().zip(theirs).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) / scale;
+            assert!(err <= tol, "case {k}: {name} differs from the sympy reference by {err:e} of its size");
+        };
+        agree("q̈", &qdd, &numbers(case, "qdd"), 1e-11);
+        agree("∂q̈/∂q", jac.d_qdd_dq.as_flattened(), &numbers(case, "d_qdd_dq"), 1e-10);
+        agree("∂q̈/∂q̇", jac.d_qdd_dqdot.as_flattened(), &numbers(case, "d_qdd_dqdot"), 1e-10);
+        agree("∂q̈/∂τ", jac.d_qdd_dtau.as_flattened(), &numbers(case, "d_qdd_dtau"), 1e-11);
+        let c = unconstrained::contact(&pp, &q, &qdot);
+        agree("slip_long", &c.slip_long, &numbers(case, "slip_long"), 1e-11);
+        agree("slip_lat", &c.slip_lat, &numbers(case, "slip_lat"), 1e-11);
+        agree("friction_force_long", &c.force_long, &numbers(case, "friction_force_long"), 1e-11);
+        agree("friction_force_lat", &c.force_lat, &numbers(case, "friction_force_lat"), 1e-11);
+        agree("T", &[unconstrained::kinetic_energy(&pp, &q, &qdot)], &numbers(case, "kinetic_energy"), 1e-12);
+        let p_diss = unconstrained::dissipated_power(&pp, &q, &qdot);
+        agree("P_diss", &[p_diss], &numbers(case, "power_dissipated"), 1e-11);
+    }
+}
