@@ -5,7 +5,8 @@
 //! generated `PARAMS` / `RUNTIME_PARAMS`), the state layout, the dynamics of both modes (torque
 //! input; the velocity loop of \[P\] Fig. 4 with PI, anti-windup and damped inverse dynamics),
 //! the outputs, the exact tangent ([`tangent::Linearization`]), the adaptive Dormand–Prince
-//! solver, one communication step ([`step::advance`]) and [`simulate()`]. No FMI types, no
+//! solver ([`solver`]) and the L-stable Rodas4 with the exact Jacobian for stiff models
+//! ([`rosenbrock`], for the slip model of c3p-model.md §11), one communication step ([`step::advance`]) and [`simulate()`]. No FMI types, no
 //! `extern "C"`: the FMU crate (`c3p-fmu`) is a C layer over this one, and the examples, the
 //! bench and the Python package call [`simulate()`], so they all run exactly what the FMU runs.
 //!

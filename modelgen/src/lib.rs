@@ -20,7 +20,11 @@
 //! [`mech::GeneralizedForce`] per force law) → [`lower`] (Horner factoring into the
 //! emission graph [`ir`], which does the CSE) → [`prepare`] (the parameter-only
 //! work of every function hoisted into `Params::prepare`) → [`emit`] / [`codegen`]
-//! (quote + prettyplease). The symbolic engine is [`expr`] (canonical
+//! (quote + prettyplease). A description with `[contact] model = "friction"` (c3p-model.md §11)
+//! also gets the unconstrained model: [`contact`] (the wheels' regularised Coulomb friction, whose
+//! slip velocities are the no-slip constraints' own expressions) → `codegen/unconstrained.rs`
+//! (`M q̈ = B τ + Q_c + Q_d − G` and its exact Jacobian, module `unconstrained` of
+//! `c3p_slip.rs`). The symbolic engine is [`expr`] (canonical
 //! hash-consed polynomials over symbols and sin/cos atoms), [`diff`] and
 //! [`rational`]; [`handle`] gives `Copy` expression handles with operators,
 //! [`scalar`] and [`planar`] the scalar trait and the planar vector the
