@@ -9,8 +9,9 @@ from reference import write_slip_values as W
 
 
 def test_the_slip_values_file_is_the_reference_now():
-    stored = json.loads(W.OUT.read_text())["cases"]
-    fresh = W.cases()
+    data = json.loads(W.OUT.read_text())
+    stored = data["cases"] + data["loop_cases"]
+    fresh = W.cases() + W.loop_cases()
     assert len(stored) == len(fresh)
     for k, (a, b) in enumerate(zip(stored, fresh)):
         assert a.keys() == b.keys(), k

@@ -47,6 +47,8 @@ pub mod param;
 pub mod params;
 pub mod rosenbrock;
 pub mod simulate;
+#[cfg(feature = "slip")]
+pub mod slip;
 pub mod solver;
 pub mod state;
 pub mod step;

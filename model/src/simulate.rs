@@ -90,20 +90,21 @@ pub struct Trajectory {
     pub stats: Stats,
 }
 
-/// Why a run stopped. The samples up to the failure are kept.
+/// Why a run stopped. The samples up to the failure are kept (`T`: the run's samples, those of
+/// the no-slip model or of the slip model's [`crate::slip::SlipTrajectory`]).
 #[derive(Clone, Debug, PartialEq)]
-pub enum SimError {
+pub enum SimError<T = Trajectory> {
     /// The parameters are refused (as at fmi2ExitInitializationMode); the message names one.
     Params(String),
     /// The grid is unusable.
     Grid(String),
     /// The solver could not meet the tolerance (the FMU's Discard) in the step ending at `t_end`.
-    Solver { t_end: f64, error: SolverError, done: Box<Trajectory> },
+    Solver { t_end: f64, error: SolverError, done: Box<T> },
     /// An output would be non-finite at `t` (the FMU discards such a step).
-    NonFinite { t: f64, name: &'static str, done: Box<Trajectory> },
+    NonFinite { t: f64, name: &'static str, done: Box<T> },
 }
 
-impl std::fmt::Display for SimError {
+impl<T> std::fmt::Display for SimError<T> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             SimError::Params(m) | SimError::Grid(m) => f.write_str(m),
@@ -115,7 +116,7 @@ impl std::fmt::Display for SimError {
     }
 }
 
-impl std::error::Error for SimError {}
+impl<T: std::fmt::Debug> std::error::Error for SimError<T> {}
 
 /// Simulates `mp` on `grid`; `drive(t_k, outputs before the inputs of t_k)` says what the master
 /// sets at each point (the outputs at `t_0` are those of the start with no inputs set).

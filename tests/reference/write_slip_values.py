@@ -61,8 +61,40 @@ def cases():
     return out
 
 
+def loop_cases():
+    """Mode 1 (the loop on the eq. (5) velocity): random parameters, a slipping state with an
+    integrator, the reference; one case with the axes loop, the limit on a wheel and an
+    anti-windup bound that clamps an axis."""
+    out = []
+    for k in range(4):
+        rng = np.random.default_rng(600 + k)
+        P = S.slip_params(E.random_xparams(rng, k_ax=(k % 2 == 1)), mu=rng.uniform(0.1, 1.0),
+                          v_c=10 ** rng.uniform(-3, -1))
+        q, qdot = _state(rng, P, [0.3, 1e-2][k % 2])
+        e_int = rng.normal(0.0, 0.2, 3)
+        gains = dict(K_p=float(rng.uniform(1, 5)), K_i=float(rng.uniform(1, 5)), lambda2=float(10 ** rng.uniform(-3, -1)))
+        v_ref, a_ref = rng.normal(0, 0.4, 3), rng.normal(0, 0.2, 3)
+        e_int_max = [math.inf] * 3
+        x = np.concatenate([q, qdot, e_int])
+        if k == 3:
+            c = S.controller(x, v_ref, a_ref, P, **gains)
+            P = P.with_(tau_max=float(0.5 * np.max(np.abs(c["tau_cmd"]))))
+            e_int_max = [abs(float(e_int[0])) * 0.5, math.inf, math.inf]
+        f = S.derivatives_mode1(x, v_ref, a_ref, P, e_int_max=e_int_max, **gains)
+        jac = S.jacobian_mode1(x, v_ref, a_ref, P, e_int_max=e_int_max, **gains)
+        nx = len(x)
+        params = {n: float(getattr(P, n)) for n in S.XNAMES + S.CONTACT_NAMES if n not in ("k_ax", "tau_max")}
+        big = 1.7976931348623157e308
+        out.append(dict(
+            params=params, k_ax=float(P.k_ax), tau_max=min(float(P.tau_max), big), **gains,
+            e_int_max=[min(v, big) for v in e_int_max], v_ref=v_ref.tolist(), a_ref=a_ref.tolist(),
+            y=x.tolist(), dy=f.tolist(), d_dy_dy=jac[:, :nx].tolist()))
+    return out
+
+
 def text() -> str:
-    return json.dumps({"about": __doc__.splitlines()[0], "cases": cases()}, indent=1) + "\n"
+    return json.dumps({"about": __doc__.splitlines()[0], "cases": cases(), "loop_cases": loop_cases()},
+                      indent=1) + "\n"
 
 
 if __name__ == "__main__":

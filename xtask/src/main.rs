@@ -300,8 +300,8 @@ fn task_lint() -> Result<(), String> {
         .current_dir(&root)
         .args(["doc", "--workspace", "--no-deps"])
         .env("RUSTDOCFLAGS", "-D warnings"))?;
-    stage("cargo clippy --workspace --all-targets -- -D warnings");
-    let clippy = ["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"];
+    stage("cargo clippy --workspace --all-targets --features c3p-generated/slip -- -D warnings");
+    let clippy = ["clippy", "--workspace", "--all-targets", "--features", "c3p-generated/slip", "--", "-D", "warnings"];
     run(Command::new(cargo()).current_dir(&root).args(clippy))
 }
 

@@ -1,0 +1,213 @@
+//! One evaluation of the slip model and its exact Jacobian, both modes.
+//!
+//! Mode 0: the input torques (through the limit) drive `M q̈ = B τ + Q_c + Q_d − G`.
+//! Mode 1 (c3p-model.md §11): the loop senses `q` and the wheel and steering rates, takes the
+//! platform velocity of eq. (5), `ṗ_s = A⁺ [θ̇x; θ̇s]` (`A = [J_inx; J_ins]`), and runs the
+//! no-slip loop on it: PI with anti-windup and the damped inverse dynamics of the no-slip model
+//! at `(q, ṗ_s)` ([`crate::dynamics::evaluate`] on the state `(q, ṗ_s, ∫e)`), then the axes
+//! loop with the measured wheel rates and the limit. The true velocity is not sensed.
+//!
+//! The Jacobian chains exact pieces: the generated `rhs_jacobian` of the unconstrained model,
+//! the no-slip loop's tangent ([`crate::tangent::Linearization`]) for `τ_DLS` and `d(∫e)/dt`,
+//! and `dṗ_s = (AᵀA)⁻¹ (dAᵀ r − Aᵀ dA ṗ_s) + A⁺ d[θ̇x; θ̇s]` (`r` the eq. (5) residual, `dA`
+//! from the generated `terms_jacobian`); the limit and the anti-windup with the slopes of the
+//! piece evaluated.
+
+use super::params::SlipParams;
+use super::state::{split, I_EINT, I_QDOT, NS};
+use crate::control::{axes_loop, sensed_velocity, AntiWindup, TorqueLimit};
+use crate::inputs::Inputs;
+use crate::linalg::{dot, gram, Cholesky};
+use crate::params::ModelParams;
+use crate::tangent::{Direction, Linearization};
+use c3p_generated::c3p_slip::unconstrained::{self, PreparedParams};
+use c3p_generated::{self as gen, N_CASTERS as N, N_Q};
+
+/// One evaluation of the slip model at `(t, y)` with the held inputs.
+#[derive(Clone, Copy, Debug)]
+pub struct SlipEval {
+    pub qdd: [f64; N_Q],
+    /// The torques on the wheels, after the limit.
+    pub tau: [f64; N],
+    /// Before the limit: the input (mode 0) or the loop's command (mode 1).
+    pub tau_cmd: [f64; N],
+    pub limit: TorqueLimit,
+    /// The platform velocity of eq. (5) from the wheel and steering rates (what the loop sees).
+    pub v_sensed: [f64; 3],
+    /// The eq. (5) residual `[θ̇x; θ̇s] − A ṗ_s` (wheels first): zero while no wheel slips.
+    pub residual: [f64; 2 * N],
+    /// `e = v_ref − ṗ_s` (mode 1; zero in mode 0).
+    pub velocity_error: [f64; 3],
+    pub windup: AntiWindup,
+}
+
+/// The sensing of eq. (5) at `(q, q̇)`: `J_inx`, `J_ins`, `ṗ_s` and the residual.
+struct Sensed {
+    j_inx: [[f64; 3]; N],
+    j_ins: [[f64; 3]; N],
+    v: [f64; 3],
+    residual: [f64; 2 * N],
+}
+
+fn rates(qdot: &[f64; N_Q]) -> ([f64; N], [f64; N]) {
+    (std::array::from_fn(|i| qdot[3 + i]), std::array::from_fn(|i| qdot[3 + N + i]))
+}
+
+fn sense(mp: &ModelParams, q: &[f64; N_Q], qdot: &[f64; N_Q]) -> Sensed {
+    let p = mp.prepared();
+    let (j_inx, j_ins) = (gen::j_inx(&p, q), gen::j_ins(&p, q));
+    let (tsd, txd) = rates(qdot);
+    let v = sensed_velocity(&j_inx, &j_ins, &txd, &tsd).unwrap_or([f64::NAN; 3]);
+    let residual =
+        std::array::from_fn(|r| if r < N { txd[r] - dot(&j_inx[r], &v) } else { tsd[r - N] - dot(&j_ins[r - N], &v) });
+    Sensed { j_inx, j_ins, v, residual }
+}
+
+/// The controller's model: the no-slip loop alone (its own axes loop and limit off: the slip
+/// model closes those with the measured wheel rates).
+fn controller_model(mp: &ModelParams) -> ModelParams {
+    ModelParams { mode: 1, k_ax: 0.0, tau_max: f64::MAX, ..*mp }
+}
+
+/// The no-slip state the loop sees: `(q, ṗ_s, ∫e)`.
+fn loop_state(q: &[f64; N_Q], v_s: &[f64; 3], e_int: &[f64; 3]) -> [f64; crate::NS] {
+    let mut y = [0.0; crate::NS];
+    y[..N_Q].copy_from_slice(q);
+    y[crate::I_PDOT..crate::I_PDOT + 3].copy_from_slice(v_s);
+    y[crate::I_EINT..crate::I_EINT + 3].copy_from_slice(e_int);
+    y
+}
+
+pub fn evaluate(sp: &SlipParams, pp: &PreparedParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> SlipEval {
+    let mp = &sp.base;
+    let (q, qdot, e_int) = split(y);
+    let s = sense(mp, &q, &qdot);
+    let (tau_cmd, velocity_error, windup) = if mp.mode != 1 {
+        (inp.tau, [0.0; 3], AntiWindup::inactive(&e_int))
+    } else {
+        let ev = crate::dynamics::evaluate(&controller_model(mp), inp, t, &loop_state(&q, &s.v, &e_int));
+        let txd = rates(&qdot).1;
+        (axes_loop(&ev.tau_dls, mp.k_ax, &s.j_inx, &inp.v_ref_at(t), &txd), ev.velocity_error, ev.windup)
+    };
+    let limit = TorqueLimit::of(&tau_cmd, mp.tau_max);
+    let qdd = unconstrained::rhs(pp, &q, &qdot, &limit.tau);
+    SlipEval { qdd, tau: limit.tau, tau_cmd, limit, v_sensed: s.v, residual: s.residual, velocity_error, windup }
+}
+
+/// `dy/dt = (q̇, q̈, d(∫e)/dt)`.
+pub fn derivative(sp: &SlipParams, pp: &PreparedParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> [f64; NS] {
+    let ev = evaluate(sp, pp, inp, t, y);
+    let mut dy = [0.0; NS];
+    dy[..N_Q].copy_from_slice(&y[I_QDOT..I_QDOT + N_Q]);
+    dy[I_QDOT..I_QDOT + N_Q].copy_from_slice(&ev.qdd);
+    dy[I_EINT..I_EINT + 3].copy_from_slice(&ev.windup.de_int);
+    dy
+}
+
+/// `Σ_m T[i][k][m] dq_m`.
+fn along(t: &[[[f64; N_Q]; 3]; N], dq: &[f64; N_Q]) -> [[f64; 3]; N] {
+    std::array::from_fn(|i| std::array::from_fn(|k| dot(&t[i][k], dq)))
+}
+
+/// The exact Jacobian of [`derivative`]: `∂ẏ/∂y` and `∂ẏ/∂t` (the reference's ramp).
+pub fn jacobian(
+    sp: &SlipParams,
+    pp: &PreparedParams,
+    inp: &Inputs,
+    t: f64,
+    y: &[f64; NS],
+) -> ([[f64; NS]; NS], [f64; NS]) {
+    let mp = &sp.base;
+    let (q, qdot, e_int) = split(y);
+    let ev = evaluate(sp, pp, inp, t, y);
+    let (_, jac) = unconstrained::rhs_jacobian(pp, &q, &qdot, &ev.tau);
+    let mut d = [[0.0; NS]; NS];
+    let mut dt = [0.0; NS];
+    for k in 0..N_Q {
+        d[k][I_QDOT + k] = 1.0;
+        for m in 0..N_Q {
+            d[I_QDOT + k][m] = jac.d_qdd_dq[k][m];
+            d[I_QDOT + k][I_QDOT + m] = jac.d_qdd_dqdot[k][m];
+        }
+    }
+    if mp.mode != 1 {
+        return (d, dt);
+    }
+    // The loop's columns: how each known moves τ and d(∫e)/dt, then q̈ through ∂q̈/∂τ.
+    let s = sense(mp, &q, &qdot);
+    let ctrl = controller_model(mp);
+    let lin = Linearization::at(&ctrl, inp, t, &loop_state(&q, &s.v, &e_int));
+    let (_, _, tj) = gen::terms_jacobian(&mp.prepared(), &q, &s.v);
+    let Some(ata) = Cholesky::new(&{
+        let mut a = gram(&s.j_inx);
+        let b = gram(&s.j_ins);
+        for (r, br) in a.iter_mut().zip(b) {
+            for (x, y) in r.iter_mut().zip(br) {
+                *x += y;
+            }
+        }
+        a
+    }) else {
+        return ([[f64::NAN; NS]; NS], [f64::NAN; NS]);
+    };
+    let v_ref = inp.v_ref_at(t);
+    // one column: the direction of the no-slip loop state (dq, dṗ_s, d∫e), the measured wheel
+    // rates' change and the reference's; its τ and d(∫e)/dt
+    let column = |dq: [f64; N_Q], dv_s: [f64; 3], de: [f64; 3], dtxd: [f64; N], dv_ref: [f64; 3]| {
+        let mut y = [0.0; crate::NS];
+        y[..N_Q].copy_from_slice(&dq);
+        y[crate::I_PDOT..crate::I_PDOT + 3].copy_from_slice(&dv_s);
+        y[crate::I_EINT..crate::I_EINT + 3].copy_from_slice(&de);
+        let tg = lin.along(&Direction { y, v_ref: dv_ref, ..Direction::default() });
+        let djx = along(&tj.d_j_inx_dq, &dq);
+        let dtau_cmd: [f64; N] = std::array::from_fn(|i| {
+            tg.outputs.tau_applied[i] + mp.k_ax * (dot(&djx[i], &v_ref) + dot(&s.j_inx[i], &dv_ref) - dtxd[i])
+        });
+        (ev.limit.d_tau(&dtau_cmd), tg.dy[crate::I_EINT..crate::I_EINT + 3].try_into().expect("3"))
+    };
+    let mut put = |col: usize, (dtau, dde): ([f64; N], [f64; 3]), d: &mut [[f64; NS]; NS]| {
+        for k in 0..N_Q {
+            let v: f64 = (0..N).map(|i| jac.d_qdd_dtau[k][i] * dtau[i]).sum();
+            if col == NS {
+                dt[I_QDOT + k] += v;
+            } else {
+                d[I_QDOT + k][col] += v;
+            }
+        }
+        for k in 0..3 {
+            if col == NS {
+                dt[I_EINT + k] = dde[k];
+            } else {
+                d[I_EINT + k][col] = dde[k];
+            }
+        }
+    };
+    // ṗ_s's slopes: A⁺ on the rates, (AᵀA)⁻¹ (dAᵀ r − Aᵀ dA ṗ_s) on q
+    let a_row = |r: usize| if r < N { s.j_inx[r] } else { s.j_ins[r - N] };
+    for m in 0..N_Q {
+        let dq: [f64; N_Q] = std::array::from_fn(|k| if k == m { 1.0 } else { 0.0 });
+        let (djx, djs) = (along(&tj.d_j_inx_dq, &dq), along(&tj.d_j_ins_dq, &dq));
+        let da_row = |r: usize| if r < N { djx[r] } else { djs[r - N] };
+        let mut b = [0.0; 3];
+        for r in 0..2 * N {
+            let (a, da) = (a_row(r), da_row(r));
+            let da_v = dot(&da, &s.v);
+            for k in 0..3 {
+                b[k] += da[k] * s.residual[r] - a[k] * da_v;
+            }
+        }
+        put(m, column(dq, ata.solve(&b), [0.0; 3], [0.0; N], [0.0; 3]), &mut d);
+    }
+    for r in 0..2 * N {
+        // the rate of row r of A: θ̇x_r (wheels) or θ̇s_(r−N) (steering)
+        let col = if r < N { I_QDOT + 3 + N + r } else { I_QDOT + 3 + (r - N) };
+        let dtxd: [f64; N] = std::array::from_fn(|i| if r == i { 1.0 } else { 0.0 });
+        put(col, column([0.0; N_Q], ata.solve(&a_row(r)), [0.0; 3], dtxd, [0.0; 3]), &mut d);
+    }
+    for k in 0..3 {
+        let de: [f64; 3] = std::array::from_fn(|j| if j == k { 1.0 } else { 0.0 });
+        put(I_EINT + k, column([0.0; N_Q], [0.0; 3], de, [0.0; N], [0.0; 3]), &mut d);
+    }
+    put(NS, column([0.0; N_Q], [0.0; 3], [0.0; 3], [0.0; N], inp.a_ref), &mut d);
+    (d, dt)
+}
