@@ -17,6 +17,7 @@ mod harness;
 mod jacobian;
 mod native;
 mod sides;
+mod slip;
 mod util;
 
 use serde_json::{json, Value};
@@ -28,6 +29,8 @@ const TARGET_MR_HR_OPS: usize = 280;
 const TARGET_RHS_RATIO: f64 = 0.3;
 const TARGET_GENERATOR_S: f64 = 1.0;
 const TARGET_NATIVE_RTF: f64 = 10_000.0;
+/// Wall time DOPRI5 gets on the slip model's fig9p (s).
+const SLIP_DOPRI_BUDGET_S: f64 = 30.0;
 /// Length of the scenario behind the real-time factors (s).
 const SCENARIO_S: f64 = 10.0;
 
@@ -131,6 +134,8 @@ fn main() {
     });
     let native = native::fig9p_rtf(&mut ctx, SCENARIO_S, if smoke { 1 } else { 5 });
     let fmpy_rtf = sides::fmpy_rtf(&mut ctx, &py, SCENARIO_S);
+    eprintln!("bench: the slip model (c3p-model.md §11): generated functions, fig9p with Rodas4 and DOPRI5…");
+    let slip = slip::run(&mut ctx, plan, if smoke { 2.0 } else { SLIP_DOPRI_BUDGET_S });
 
     // ---- growth with the number of casters ---------------------------------------------------
     let mut rows = vec![growth::Row {
@@ -206,6 +211,7 @@ fn main() {
         "native_evaluations": native.as_ref().map(|n| n.evaluations),
         "native_final_theta_s_deg": native.as_ref().map(|n| n.final_theta_s_deg.clone()),
         "fmpy_rtf": fmpy_rtf,
+        "slip": slip.as_ref().map(slip::SlipBench::to_json),
         "jacobian_ops": c3p_generated::RHS_JACOBIAN_OPS,
         "jacobian_mode1_ops": c3p_generated::LOOP_JACOBIAN_OPS,
         "jacobian_mode1_runtime_ns": jac.as_ref().map(|j| j.runtime_mode1_ns),
@@ -355,6 +361,50 @@ fn print_table(s: &Value, rows: &[growth::Row]) {
     );
     line("  same, native, 1 ms communication steps", fmt_opt(f("native_rtf_1ms").map(|v| format!("{v:.0}"))), "", None);
     line("fmpy_rtf          fig9p 10 s, fmpy 1 ms", fmt_opt(f("fmpy_rtf").map(|v| format!("{v:.1}"))), "", None);
+    let sl = &s["slip"];
+    let g = |k: &str| sl[k].as_f64();
+    line(
+        "slip rhs          ops / ns (unconstrained, 9 DOF)",
+        format!("{} / {}", sl["rhs_ops"], fmt_opt(g("rhs_ns").map(|v| format!("{v:.0}")))),
+        "",
+        None,
+    );
+    line(
+        "slip rhs_jacobian ops / ns",
+        format!("{} / {}", sl["rhs_jacobian_ops"], fmt_opt(g("rhs_jacobian_ns").map(|v| format!("{v:.0}")))),
+        "",
+        None,
+    );
+    line(
+        "slip fig9p 8 s, Rodas4: steps / evals / RTF",
+        format!(
+            "{} / {} / {}",
+            sl["rodas"]["accepted"],
+            sl["rodas"]["evaluations"],
+            fmt_opt(g("rodas_rtf").map(|v| format!("{v:.0}")))
+        ),
+        ">= 100 RTF",
+        g("rodas_rtf").map(|v| v >= 100.0),
+    );
+    line(
+        "  DOPRI5, same model and tolerance: reached / wall",
+        format!(
+            "{} s of 8 / {} s, {} steps, {} evals",
+            fmt_opt(g("dopri_reached_s").map(|v| format!("{v:.3}"))),
+            fmt_opt(g("dopri_wall_s").map(|v| format!("{v:.1}"))),
+            sl["dopri"]["accepted"],
+            sl["dopri"]["evaluations"]
+        ),
+        "",
+        None,
+    );
+    let er = g("evaluations_per_s_ratio_dopri_over_rodas");
+    line(
+        "  evaluations per simulated s, DOPRI5 / Rodas4",
+        fmt_opt(er.map(|v| format!("{v:.0}"))),
+        ">= 100",
+        er.map(|v| v >= 100.0),
+    );
     line(
         "agreement         max rel err vs CasADi",
         format!("{:.1e}", s["agreement"]["max_rel_err"].as_f64().unwrap_or(f64::NAN)),
