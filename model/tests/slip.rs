@@ -51,7 +51,11 @@ fn the_loop_on_the_sensed_velocity_is_the_sympy_references() {
             assert!(ev.limit.any() && ev.windup.clamped[0], "case 3 has the limit and the anti-windup acting");
         }
         let dy = slip::derivative(&sp, &pp, &inp, 0.0, &y);
-        let (jac, _) = slip::jacobian(&sp, &pp, &inp, 0.0, &y);
+        let j = slip::jacobian_with_inputs(&sp, &pp, &inp, 0.0, &y);
+        assert_eq!((j.d_dy, j.d_dt), slip::jacobian(&sp, &pp, &inp, 0.0, &y));
+        let jac = j.d_dy;
+        // the reference's columns (v_ref, a_ref: the inputs after τ)
+        let d_dref: Vec<f64> = j.d_du.iter().flat_map(|row| row[N..].to_vec()).collect();
         let agree = |name: &str, ours: &[f64], theirs: &[f64], tol: f64| {
             let scale = theirs.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             let err = ours.iter().zip(theirs).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) / scale;
@@ -59,6 +63,7 @@ fn the_loop_on_the_sensed_velocity_is_the_sympy_references() {
         };
         agree("dy/dt", &dy, &numbers(&case["dy"]), 1e-11);
         agree("∂ẏ/∂y", jac.as_flattened(), &numbers(&case["d_dy_dy"]), 1e-9);
+        agree("∂ẏ/∂(v_ref, a_ref)", &d_dref, &numbers(&case["d_dy_dref"]), 1e-9);
     }
 }
 

@@ -88,7 +88,7 @@ def loop_cases():
         out.append(dict(
             params=params, k_ax=float(P.k_ax), tau_max=min(float(P.tau_max), big), **gains,
             e_int_max=[min(v, big) for v in e_int_max], v_ref=v_ref.tolist(), a_ref=a_ref.tolist(),
-            y=x.tolist(), dy=f.tolist(), d_dy_dy=jac[:, :nx].tolist()))
+            y=x.tolist(), dy=f.tolist(), d_dy_dy=jac[:, :nx].tolist(), d_dy_dref=jac[:, nx:].tolist()))
     return out
 
 

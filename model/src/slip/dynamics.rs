@@ -109,6 +109,9 @@ fn along(t: &[[[f64; N_Q]; 3]; N], dq: &[f64; N_Q]) -> [[f64; 3]; N] {
     std::array::from_fn(|i| std::array::from_fn(|k| dot(&t[i][k], dq)))
 }
 
+/// Number of inputs `(τ, v_ref, a_ref)`, the knowns beside the states.
+pub const N_INPUTS: usize = N + 6;
+
 /// The exact Jacobian of [`derivative`]: `∂ẏ/∂y` and `∂ẏ/∂t` (the reference's ramp).
 pub fn jacobian(
     sp: &SlipParams,
@@ -117,97 +120,140 @@ pub fn jacobian(
     t: f64,
     y: &[f64; NS],
 ) -> ([[f64; NS]; NS], [f64; NS]) {
+    let j = jacobian_with_inputs(sp, pp, inp, t, y);
+    (j.d_dy, j.d_dt)
+}
+
+/// The partials of `ẏ` at one point.
+#[derive(Clone, Copy, Debug)]
+pub struct SlipJacobian {
+    /// `∂ẏ/∂y`.
+    pub d_dy: [[f64; NS]; NS],
+    /// `∂ẏ/∂u`, `u = (τ, v_ref, a_ref)` ([`N_INPUTS`] columns; `v_ref` as set at `t_set`).
+    pub d_du: [[f64; N_INPUTS]; NS],
+    /// `∂ẏ/∂t` (the reference in effect moves at `a_ref`).
+    pub d_dt: [f64; NS],
+}
+
+/// [`jacobian`] with the inputs' columns: in mode 0 the torques' (slope 0 on a limited wheel),
+/// in mode 1 the reference's.
+pub fn jacobian_with_inputs(sp: &SlipParams, pp: &PreparedParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> SlipJacobian {
     let mp = &sp.base;
     let (q, qdot, e_int) = split(y);
     let ev = evaluate(sp, pp, inp, t, y);
     let (_, jac) = unconstrained::rhs_jacobian(pp, &q, &qdot, &ev.tau);
-    let mut d = [[0.0; NS]; NS];
-    let mut dt = [0.0; NS];
+    let mut out = SlipJacobian { d_dy: [[0.0; NS]; NS], d_du: [[0.0; N_INPUTS]; NS], d_dt: [0.0; NS] };
     for k in 0..N_Q {
-        d[k][I_QDOT + k] = 1.0;
+        out.d_dy[k][I_QDOT + k] = 1.0;
         for m in 0..N_Q {
-            d[I_QDOT + k][m] = jac.d_qdd_dq[k][m];
-            d[I_QDOT + k][I_QDOT + m] = jac.d_qdd_dqdot[k][m];
+            out.d_dy[I_QDOT + k][m] = jac.d_qdd_dq[k][m];
+            out.d_dy[I_QDOT + k][I_QDOT + m] = jac.d_qdd_dqdot[k][m];
         }
     }
     if mp.mode != 1 {
-        return (d, dt);
+        for k in 0..N_Q {
+            for i in 0..N {
+                out.d_du[I_QDOT + k][i] = if ev.limit.limited[i] { 0.0 } else { jac.d_qdd_dtau[k][i] };
+            }
+        }
+        return out;
     }
     // The loop's columns: how each known moves τ and d(∫e)/dt, then q̈ through ∂q̈/∂τ.
     let s = sense(mp, &q, &qdot);
-    let ctrl = controller_model(mp);
-    let lin = Linearization::at(&ctrl, inp, t, &loop_state(&q, &s.v, &e_int));
+    let lin = Linearization::at(&controller_model(mp), inp, t, &loop_state(&q, &s.v, &e_int));
     let (_, _, tj) = gen::terms_jacobian(&mp.prepared(), &q, &s.v);
-    let Some(ata) = Cholesky::new(&{
-        let mut a = gram(&s.j_inx);
-        let b = gram(&s.j_ins);
-        for (r, br) in a.iter_mut().zip(b) {
-            for (x, y) in r.iter_mut().zip(br) {
-                *x += y;
-            }
+    let mut ata = gram(&s.j_inx);
+    for (r, br) in ata.iter_mut().zip(gram(&s.j_ins)) {
+        for (x, y) in r.iter_mut().zip(br) {
+            *x += y;
         }
-        a
-    }) else {
-        return ([[f64::NAN; NS]; NS], [f64::NAN; NS]);
+    }
+    let Some(ata) = Cholesky::new(&ata) else {
+        return SlipJacobian { d_dy: [[f64::NAN; NS]; NS], d_du: [[f64::NAN; N_INPUTS]; NS], d_dt: [f64::NAN; NS] };
     };
     let v_ref = inp.v_ref_at(t);
-    // one column: the direction of the no-slip loop state (dq, dṗ_s, d∫e), the measured wheel
-    // rates' change and the reference's; its τ and d(∫e)/dt
-    let column = |dq: [f64; N_Q], dv_s: [f64; 3], de: [f64; 3], dtxd: [f64; N], dv_ref: [f64; 3]| {
+    // One column from a direction of the knowns: the no-slip loop state (dq, dṗ_s, d∫e), the
+    // measured wheel rates and the reference; its entries of the q̈ and d(∫e)/dt rows.
+    let column = |dir: &LoopDirection| -> [(usize, f64); N_Q + 3] {
         let mut y = [0.0; crate::NS];
-        y[..N_Q].copy_from_slice(&dq);
-        y[crate::I_PDOT..crate::I_PDOT + 3].copy_from_slice(&dv_s);
-        y[crate::I_EINT..crate::I_EINT + 3].copy_from_slice(&de);
-        let tg = lin.along(&Direction { y, v_ref: dv_ref, ..Direction::default() });
-        let djx = along(&tj.d_j_inx_dq, &dq);
+        y[..N_Q].copy_from_slice(&dir.dq);
+        y[crate::I_PDOT..crate::I_PDOT + 3].copy_from_slice(&dir.dv_s);
+        y[crate::I_EINT..crate::I_EINT + 3].copy_from_slice(&dir.de_int);
+        let tg = lin.along(&Direction { y, v_ref: dir.dv_ref, a_ref: dir.da_ref, ..Direction::default() });
+        let djx = along(&tj.d_j_inx_dq, &dir.dq);
+        // the reference in effect moves with v_ref and, over t − t_set, with a_ref
+        let dv_eff: [f64; 3] = std::array::from_fn(|k| dir.dv_ref[k] + dir.da_ref[k] * (t - inp.t_set[k]));
         let dtau_cmd: [f64; N] = std::array::from_fn(|i| {
-            tg.outputs.tau_applied[i] + mp.k_ax * (dot(&djx[i], &v_ref) + dot(&s.j_inx[i], &dv_ref) - dtxd[i])
+            tg.outputs.tau_applied[i] + mp.k_ax * (dot(&djx[i], &v_ref) + dot(&s.j_inx[i], &dv_eff) - dir.dtxd[i])
         });
-        (ev.limit.d_tau(&dtau_cmd), tg.dy[crate::I_EINT..crate::I_EINT + 3].try_into().expect("3"))
+        let dtau = ev.limit.d_tau(&dtau_cmd);
+        std::array::from_fn(|r| match r {
+            r if r < N_Q => (I_QDOT + r, (0..N).map(|i| jac.d_qdd_dtau[r][i] * dtau[i]).sum()),
+            r => (I_EINT + r - N_Q, tg.dy[crate::I_EINT + r - N_Q]),
+        })
     };
-    let mut put = |col: usize, (dtau, dde): ([f64; N], [f64; 3]), d: &mut [[f64; NS]; NS]| {
-        for k in 0..N_Q {
-            let v: f64 = (0..N).map(|i| jac.d_qdd_dtau[k][i] * dtau[i]).sum();
-            if col == NS {
-                dt[I_QDOT + k] += v;
-            } else {
-                d[I_QDOT + k][col] += v;
-            }
-        }
-        for k in 0..3 {
-            if col == NS {
-                dt[I_EINT + k] = dde[k];
-            } else {
-                d[I_EINT + k][col] = dde[k];
-            }
-        }
-    };
-    // ṗ_s's slopes: A⁺ on the rates, (AᵀA)⁻¹ (dAᵀ r − Aᵀ dA ṗ_s) on q
+    let unit = |k: usize| -> [f64; 3] { std::array::from_fn(|j| if j == k { 1.0 } else { 0.0 }) };
+    // ṗ_s's slopes: (AᵀA)⁻¹ (dAᵀ r − Aᵀ dA ṗ_s) on q, A⁺ on the rates
     let a_row = |r: usize| if r < N { s.j_inx[r] } else { s.j_ins[r - N] };
     for m in 0..N_Q {
         let dq: [f64; N_Q] = std::array::from_fn(|k| if k == m { 1.0 } else { 0.0 });
         let (djx, djs) = (along(&tj.d_j_inx_dq, &dq), along(&tj.d_j_ins_dq, &dq));
-        let da_row = |r: usize| if r < N { djx[r] } else { djs[r - N] };
         let mut b = [0.0; 3];
         for r in 0..2 * N {
-            let (a, da) = (a_row(r), da_row(r));
+            let (a, da) = (a_row(r), if r < N { djx[r] } else { djs[r - N] });
             let da_v = dot(&da, &s.v);
             for k in 0..3 {
                 b[k] += da[k] * s.residual[r] - a[k] * da_v;
             }
         }
-        put(m, column(dq, ata.solve(&b), [0.0; 3], [0.0; N], [0.0; 3]), &mut d);
+        for (row, v) in column(&LoopDirection { dq, dv_s: ata.solve(&b), ..LoopDirection::ZERO }) {
+            out.d_dy[row][m] += v;
+        }
     }
     for r in 0..2 * N {
         // the rate of row r of A: θ̇x_r (wheels) or θ̇s_(r−N) (steering)
         let col = if r < N { I_QDOT + 3 + N + r } else { I_QDOT + 3 + (r - N) };
         let dtxd: [f64; N] = std::array::from_fn(|i| if r == i { 1.0 } else { 0.0 });
-        put(col, column([0.0; N_Q], ata.solve(&a_row(r)), [0.0; 3], dtxd, [0.0; 3]), &mut d);
+        for (row, v) in column(&LoopDirection { dv_s: ata.solve(&a_row(r)), dtxd, ..LoopDirection::ZERO }) {
+            out.d_dy[row][col] += v;
+        }
     }
     for k in 0..3 {
-        let de: [f64; 3] = std::array::from_fn(|j| if j == k { 1.0 } else { 0.0 });
-        put(I_EINT + k, column([0.0; N_Q], [0.0; 3], de, [0.0; N], [0.0; 3]), &mut d);
+        for (row, v) in column(&LoopDirection { de_int: unit(k), ..LoopDirection::ZERO }) {
+            out.d_dy[row][I_EINT + k] += v;
+        }
+        for (row, v) in column(&LoopDirection { dv_ref: unit(k), ..LoopDirection::ZERO }) {
+            out.d_du[row][N + k] += v;
+        }
+        for (row, v) in column(&LoopDirection { da_ref: unit(k), ..LoopDirection::ZERO }) {
+            out.d_du[row][N + 3 + k] += v;
+        }
     }
-    put(NS, column([0.0; N_Q], [0.0; 3], [0.0; 3], [0.0; N], inp.a_ref), &mut d);
-    (d, dt)
+    // d/dt: the reference in effect moves at a_ref
+    for (row, v) in column(&LoopDirection { dv_ref: inp.a_ref, ..LoopDirection::ZERO }) {
+        out.d_dt[row] += v;
+    }
+    out
+}
+
+/// A direction of what the mode-1 loop reads.
+struct LoopDirection {
+    dq: [f64; N_Q],
+    dv_s: [f64; 3],
+    de_int: [f64; 3],
+    /// The measured wheel rates (the axes loop reads them directly).
+    dtxd: [f64; N],
+    dv_ref: [f64; 3],
+    da_ref: [f64; 3],
+}
+
+impl LoopDirection {
+    const ZERO: LoopDirection = LoopDirection {
+        dq: [0.0; N_Q],
+        dv_s: [0.0; 3],
+        de_int: [0.0; 3],
+        dtxd: [0.0; N],
+        dv_ref: [0.0; 3],
+        da_ref: [0.0; 3],
+    };
 }

@@ -36,7 +36,7 @@ pub mod params;
 pub mod simulate;
 pub mod state;
 
-pub use dynamics::{derivative, evaluate, jacobian, SlipEval};
+pub use dynamics::{derivative, evaluate, jacobian, jacobian_with_inputs, SlipEval, SlipJacobian, N_INPUTS};
 pub use outputs::{outputs, SlipOutputs};
 pub use params::SlipParams;
 pub use simulate::{simulate, SlipTrajectory};
