@@ -10,6 +10,14 @@ with damped inverse dynamics, the adaptive Dormand-Prince solver) without FMI:
 * ``rhs``, ``jacobian``, ``linearize`` — the Model Exchange right-hand side and its exact
   Jacobians (from the symbolic derivation), over a leading batch axis.
 
+Two models from the same robot (``models()``): ``"c3p"``, the no-slip C3P of C3P.fmu, and
+``"c3p-slip"`` (c3p-model.md §11), its wheels held by regularised Coulomb friction instead of
+the no-slip constraints (9 free coordinates, parameters ``mu`` and ``v_c`` besides C3P.fmu's),
+integrated by Rodas4 on its exact Jacobian; in mode 1 its loop sees the velocity of eq. (5)
+from the wheel and steering rates, as a real robot does. ``c3p.Params(model="c3p-slip",
+mu=0.2)`` selects it; ``simulate``, ``simulate_many``, ``rhs`` and ``jacobian`` follow the
+model of their parameters.
+
 Units are SI throughout: m, rad, s, kg, kg.m2, N.m; platform vectors (x, y, phi) are in the
 world frame unless named ``_body``. The names are those of C3P.fmu (``theta_s[1]``, ``v[2]``);
 ``output_names()``, ``state_names()`` and ``input_names(mode)`` list them with their units.
@@ -37,31 +45,38 @@ __all__ = [
     "__version__",
 ]
 
-#: The models in this wheel (only the no-slip C3P so far; the slip model is not yet in the
-#: runtime crate).
-_MODELS = ("c3p",)
+#: The models in this wheel: the no-slip C3P and the slip model (c3p-model.md §11).
+_MODELS = tuple(_native.MODELS)
 
-_OUTPUTS = [n for n, _ in _native.output_names()]
-_OUTPUT_INDEX = {n: j for j, n in enumerate(_OUTPUTS)}
+_NAMES = {"c3p": [n for n, _ in _native.output_names()],
+          "c3p-slip": [n for n, _ in _native.slip_output_names()]}
+_INDEX = {m: {n: j for j, n in enumerate(names)} for m, names in _NAMES.items()}
 
 
 def models() -> List[str]:
-    """Names of the generated models in this wheel (``"c3p"``: the no-slip C3P)."""
+    """Names of the generated models in this wheel: ``"c3p"`` (the no-slip C3P) and
+    ``"c3p-slip"`` (its wheels on friction contacts, c3p-model.md §11)."""
     return list(_MODELS)
 
 
 def output_names(model: str = "c3p") -> List[Tuple[str, str]]:
-    """``[(name, unit)]`` of every output, FMI 2.0 names, in the order of C3P.fmu's variable
-    table: its outputs, then the locals ``v_ref_eff[k]``, ``e_int[k]``, ``der(e_int[k])``."""
+    """``[(name, unit)]`` of every output, FMI 2.0 names. ``"c3p"``: the order of C3P.fmu's
+    variable table (its outputs, then the locals ``v_ref_eff[k]``, ``e_int[k]``,
+    ``der(e_int[k])``); ``"c3p-slip"``: those that apply, and ``v_sensed`` (eq. 5),
+    ``slip_residual[1..6]`` (its residual, wheels first) and ``slip_indicator`` (its norm, rad/s),
+    ``slip_long``/``slip_lat`` (m/s), ``friction_force_long``/``friction_force_lat`` (N),
+    ``power_slip`` (W)."""
     _check_model(model)
-    return list(_native.output_names())
+    return list(_native.slip_output_names() if model == "c3p-slip" else _native.output_names())
 
 
 def state_names(model: str = "c3p") -> List[Tuple[str, str]]:
-    """``[(name, unit)]`` of the continuous states, in C3P.fmu's Model Exchange order:
-    X, Y, phi, theta_s[1..3], theta_x[1..3], v[1..3], e_int[1..3]."""
+    """``[(name, unit)]`` of the continuous states in Model Exchange order: ``"c3p"``: X, Y, phi,
+    theta_s[1..3], theta_x[1..3], v[1..3], e_int[1..3]; ``"c3p-slip"``: X, Y, phi,
+    theta_s[1..3], theta_x[1..3], v[1..3] (the true velocity), theta_s_dot[1..3],
+    theta_x_dot[1..3], e_int[1..3]."""
     _check_model(model)
-    return list(_native.state_names())
+    return list(_native.slip_state_names() if model == "c3p-slip" else _native.state_names())
 
 
 def input_names(mode: int = 0, model: str = "c3p") -> List[Tuple[str, str]]:
@@ -88,6 +103,16 @@ def _check_mode(mode: Any) -> Optional[int]:
 def _check_params(p: Any, what: str = "p") -> None:
     if not isinstance(p, Params):
         raise TypeError(f"{what} must be a c3p.Params, got {type(p).__name__}")
+
+
+def _model_of(p: Params, model: Optional[str], what: str = "p") -> str:
+    """The model of a call: p's; ``model``, when given, must be it."""
+    if model is not None:
+        _check_model(model)
+        if model != p.model:
+            raise ValueError(f"model={model!r} but {what} are parameters of {p.model!r}: "
+                             f"c3p.Params(model={model!r}, ...)")
+    return p.model
 
 
 class SimulationError(RuntimeError):
@@ -127,11 +152,16 @@ class Result:
     (``steps``: accepted internal steps, ``rejected_steps``, ``rhs_evaluations``);
     ``res.to_pandas()`` a DataFrame indexed by time (needs pandas)."""
 
-    __slots__ = ("_time", "_data", "stats")
+    __slots__ = ("_time", "_data", "stats", "model", "_names", "_index")
 
-    def __init__(self, time: np.ndarray, data: np.ndarray, stats: Tuple[int, int, int]):
+    def __init__(self, time: np.ndarray, data: np.ndarray, stats: Tuple[int, int, int],
+                 model: str = "c3p"):
         self._time = time
         self._data = data
+        #: The model that ran (``"c3p"`` or ``"c3p-slip"``).
+        self.model = model
+        self._names = _NAMES[model]
+        self._index = _INDEX[model]
         for a in (time, data):
             a.flags.writeable = False
         steps, rejected, evaluations = stats
@@ -140,28 +170,28 @@ class Result:
 
     @property
     def names(self) -> List[str]:
-        """The output names (FMI 2.0), in the order of ``output_names()``."""
-        return list(_OUTPUTS)
+        """The output names (FMI 2.0), in the order of ``output_names(model)``."""
+        return list(self._names)
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name == "time":
             return self._time
-        j = _OUTPUT_INDEX.get(name)
+        j = self._index.get(name)
         if j is not None:
             return self._data[j]
-        rows = [_OUTPUT_INDEX[f"{name}[{i}]"] for i in range(1, 10) if f"{name}[{i}]" in _OUTPUT_INDEX]
+        rows = [self._index[f"{name}[{i}]"] for i in range(1, 10) if f"{name}[{i}]" in self._index]
         if rows:
             return self._data[rows].T
-        raise KeyError(f"no output {name!r}; the outputs are time, {', '.join(_OUTPUTS)}")
+        raise KeyError(f"no output {name!r}; the outputs are time, {', '.join(self._names)}")
 
     def __contains__(self, name: object) -> bool:
-        return name == "time" or name in _OUTPUT_INDEX
+        return name == "time" or name in self._index
 
     def __len__(self) -> int:
         return len(self._time)
 
     def keys(self) -> List[str]:
-        return ["time"] + list(_OUTPUTS)
+        return ["time"] + list(self._names)
 
     def as_dict(self) -> Dict[str, np.ndarray]:
         """``{name: array}`` of the time and every output."""
@@ -173,28 +203,28 @@ class Result:
             import pandas as pd
         except ImportError as e:  # pragma: no cover - depends on the environment
             raise ImportError("Result.to_pandas() needs pandas: pip install pandas") from e
-        df = pd.DataFrame(self._data.T.copy(), columns=_OUTPUTS)
+        df = pd.DataFrame(self._data.T.copy(), columns=self._names)
         df.index = pd.Index(self._time.copy(), name="time")
         return df
 
     def __repr__(self) -> str:
         t = self._time
         span = f"{t[0]:g}..{t[-1]:g} s" if len(t) else "empty"
-        return f"<c3p.Result: {len(t)} points, {span}, {len(_OUTPUTS)} outputs, {self.stats}>"
+        return f"<c3p.Result ({self.model}): {len(t)} points, {span}, {len(self._names)} outputs, {self.stats}>"
 
 
 Torques = Union[Sequence[float], np.ndarray, Callable[[float, Dict[str, float]], Sequence[float]]]
 Reference = Union[Mapping[str, Sequence[float]], Callable[[float], Optional[Mapping[str, Sequence[float]]]]]
 
 
-def _outcome(item: tuple) -> Union[Result, Tuple[str, Optional[Result]]]:
+def _outcome(item: tuple, model: str = "c3p") -> Union[Result, Tuple[str, Optional[Result]]]:
     if len(item) == 3:
-        return Result(*item)
+        return Result(*item, model=model)
     reason, partial = item
-    return reason, (Result(*partial) if partial is not None else None)
+    return reason, (Result(*partial, model=model) if partial is not None else None)
 
 
-def simulate(p: Params, t_end: float, *, model: str = "c3p", mode: Optional[int] = None,
+def simulate(p: Params, t_end: float, *, model: Optional[str] = None, mode: Optional[int] = None,
              tau: Optional[Torques] = None, reference: Optional[Reference] = None,
              output_interval: float = 0.005, t_start: float = 0.0,
              rel_tol: Optional[float] = None, abs_tol: Optional[float] = None,
@@ -205,6 +235,8 @@ def simulate(p: Params, t_end: float, *, model: str = "c3p", mode: Optional[int]
 
     p: the parameters (``c3p.Params``); ``mode`` (0 torque input, 1 velocity loop), ``rel_tol``,
         ``abs_tol`` (1) and ``max_step`` (s) override p's when given.
+    model: the model of p (``p.model``; given, it must be that). The slip model
+        (``Params(model="c3p-slip")``) runs on the same grid with Rodas4 on its exact Jacobian.
     tau: mode 0, the wheel torques (N.m): a sequence of 3 set at ``t_start`` and held, or a
         callable ``tau(t, outputs) -> 3 torques`` called at every grid point with the outputs
         there before the new inputs (``{name: float}``); None: zero torques.
@@ -220,10 +252,10 @@ def simulate(p: Params, t_end: float, *, model: str = "c3p", mode: Optional[int]
     exception if it raises, and ``SimulationError`` if the solver cannot go on (with the samples
     up to there in ``.result``)."""
     _check_params(p)
-    _check_model(model)
+    model = _model_of(p, model)
     item = _native.simulate(p, float(t_end), float(t_start), float(output_interval),
                             _check_mode(mode), tau, reference, rel_tol, abs_tol, max_step)
-    out = _outcome(item)
+    out = _outcome(item, model)
     if isinstance(out, Result):
         return out
     raise SimulationError(*out)
@@ -232,7 +264,7 @@ def simulate(p: Params, t_end: float, *, model: str = "c3p", mode: Optional[int]
 def simulate_many(params: Sequence[Params], t_end: float, *,
                   initial: Optional[Sequence[Mapping[str, Any]]] = None,
                   threads: Optional[int] = None, progress: bool = True,
-                  model: str = "c3p", mode: Optional[int] = None,
+                  model: Optional[str] = None, mode: Optional[int] = None,
                   tau: Optional[Torques] = None, reference: Optional[Reference] = None,
                   output_interval: float = 0.005, t_start: float = 0.0,
                   rel_tol: Optional[float] = None, abs_tol: Optional[float] = None,
@@ -250,10 +282,10 @@ def simulate_many(params: Sequence[Params], t_end: float, *,
     Returns a list in the order of ``params``: a ``Result`` per run, or a ``RunError(index,
     reason)`` in the slot of a run that failed (the others complete). Raises ValueError at once
     for arguments that no run can use."""
-    _check_model(model)
     params = list(params)
     for i, p in enumerate(params):
         _check_params(p, f"params[{i}]")
+        _model_of(p, model, f"params[{i}]")
     if initial is not None:
         initial = list(initial)
         if len(initial) != len(params):
@@ -272,7 +304,7 @@ def simulate_many(params: Sequence[Params], t_end: float, *,
                                   None if threads is None else int(threads), bool(progress))
     out: List[Union[Result, RunError]] = []
     for i, item in enumerate(items):
-        r = _outcome(item)
+        r = _outcome(item, params[i].model)
         out.append(r if isinstance(r, Result) else RunError(i, *r))
     return out
 
@@ -286,33 +318,37 @@ def _points(x: Any, u: Any) -> Tuple[np.ndarray, np.ndarray]:
     return xa, ua
 
 
-def rhs(x: Any, u: Any, p: Params, *, model: str = "c3p", mode: Optional[int] = None) -> np.ndarray:
+def rhs(x: Any, u: Any, p: Params, *, model: Optional[str] = None, mode: Optional[int] = None) -> np.ndarray:
     """The Model Exchange right-hand side of C3P.fmu: ``dx/dt = f(x, u)``.
 
-    x: ``(..., 15)`` the continuous states in ME order (``state_names()``: m, rad, m/s, …).
+    x: ``(..., 15)`` the continuous states in ME order (``state_names()``: m, rad, m/s, …);
+        for the slip model ``(..., 21)`` (``state_names("c3p-slip")``).
     u: ``(..., 3)`` the torques tau (N.m) in mode 0; ``(..., 9)`` ``[tau, v_ref, a_ref]`` in
         mode 1 (m/s, rad/s; m/s2, rad/s2; the reference is not extrapolated, as in ME).
     x and u have the same leading (batch) shape, or one of them is a single point.
-    mode: None takes p's. Returns ``(..., 15)``: the derivatives of the states."""
+    mode: None takes p's; model: p's (given, it must be that). Returns ``(..., 15)`` (slip
+    model: ``(..., 21)``): the derivatives of the states."""
     _check_params(p)
-    _check_model(model)
+    _model_of(p, model)
     return _native.rhs(*_points(x, u), p, _check_mode(mode))
 
 
-def jacobian(x: Any, u: Any, p: Params, *, model: str = "c3p", mode: Optional[int] = None) -> np.ndarray:
-    """The exact Jacobian of ``rhs``: ``(..., 15, 15 + n_u)`` = ``[d rhs/dx | d rhs/du]``, from
-    the symbolic derivation (no finite differences); arguments as for ``rhs``."""
+def jacobian(x: Any, u: Any, p: Params, *, model: Optional[str] = None, mode: Optional[int] = None) -> np.ndarray:
+    """The exact Jacobian of ``rhs``: ``(..., n, n + n_u)`` = ``[d rhs/dx | d rhs/du]`` (n = 15,
+    or 21 for the slip model), from the symbolic derivation (no finite differences); arguments
+    as for ``rhs``."""
     _check_params(p)
-    _check_model(model)
+    _model_of(p, model)
     return _native.jacobian(*_points(x, u), p, _check_mode(mode))
 
 
-def linearize(x: Any, u: Any, p: Params, *, model: str = "c3p", mode: Optional[int] = None
+def linearize(x: Any, u: Any, p: Params, *, model: Optional[str] = None, mode: Optional[int] = None
               ) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The exact linearization at ``(x, u)``: ``A = d rhs/dx (..., 15, 15)``,
     ``B = d rhs/du (..., 15, n_u)``, ``C = d y/dx (..., n_y, 15)``, ``D = d y/du (..., n_y, n_u)``
-    with ``y`` the outputs in the order of ``output_names()``; arguments as for ``rhs``."""
+    with ``y`` the outputs in the order of ``output_names()``; arguments as for ``rhs``. The
+    no-slip model only (for the slip model, ``jacobian`` gives A and B)."""
     _check_params(p)
-    _check_model(model)
+    _model_of(p, model)
     a, b, c, d = _native.linearize(*_points(x, u), p, _check_mode(mode))
     return a, b, c, d

@@ -205,6 +205,27 @@ fn output_names() -> Vec<(String, &'static str)> {
     outputs::names_and_units()
 }
 
+/// `[(name, unit)]` of the slip model's outputs, in the order of the rows of `simulate`'s data.
+#[pyfunction]
+fn slip_output_names() -> Vec<(String, &'static str)> {
+    outputs::slip_names_and_units()
+}
+
+/// `[(name, unit)]` of the slip model's continuous states (fmu-interface.md, "Slip model"):
+/// `X, Y, phi, theta_s, theta_x, v` (true ṗ), `theta_s_dot, theta_x_dot, e_int`.
+#[pyfunction]
+fn slip_state_names() -> Vec<(String, &'static str)> {
+    let n = c3p_generated::N_CASTERS;
+    let mut v: Vec<(String, &'static str)> = vec![("X".into(), "m"), ("Y".into(), "m"), ("phi".into(), "rad")];
+    v.extend((1..=n).map(|i| (format!("theta_s[{i}]"), "rad")));
+    v.extend((1..=n).map(|i| (format!("theta_x[{i}]"), "rad")));
+    v.extend([("v[1]", "m/s"), ("v[2]", "m/s"), ("v[3]", "rad/s")].map(|(a, b)| (a.to_string(), b)));
+    v.extend((1..=n).map(|i| (format!("theta_s_dot[{i}]"), "rad/s")));
+    v.extend((1..=n).map(|i| (format!("theta_x_dot[{i}]"), "rad/s")));
+    v.extend([("e_int[1]", "m"), ("e_int[2]", "m"), ("e_int[3]", "rad")].map(|(a, b)| (a.to_string(), b)));
+    v
+}
+
 /// `[(name, unit)]` of the continuous states (Model Exchange order of C3P.fmu).
 #[pyfunction]
 fn state_names() -> Vec<(String, &'static str)> {
@@ -246,5 +267,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(output_names, m)?)?;
     m.add_function(wrap_pyfunction!(state_names, m)?)?;
     m.add_function(wrap_pyfunction!(input_names, m)?)?;
+    m.add_function(wrap_pyfunction!(slip_output_names, m)?)?;
+    m.add_function(wrap_pyfunction!(slip_state_names, m)?)?;
+    m.add("N_SLIP_STATES", c3p_model::slip::NS)?;
+    m.add("MODELS", params::MODELS.to_vec())?;
     Ok(())
 }

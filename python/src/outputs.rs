@@ -52,8 +52,56 @@ pub const N_OUT: usize = 8 + 3 * 3 + 8 * N + 3 * 3;
 
 /// `(name, unit)` of every output, FMI 2.0 names (`theta_s[1]`, `der(e_int[2])`).
 pub fn names_and_units() -> Vec<(String, &'static str)> {
-    let mut out = Vec::with_capacity(N_OUT);
-    for grp in &GROUPS {
+    expand(&GROUPS)
+}
+
+/// The outputs as one vector in the order of [`names_and_units`].
+pub fn flat(o: &Outputs) -> [f64; N_OUT] {
+    let parts = o.groups().map(|(_, v)| v);
+    let mut out = [0.0; N_OUT];
+    let mut j = 0;
+    for part in parts {
+        out[j..j + part.len()].copy_from_slice(part);
+        j += part.len();
+    }
+    debug_assert_eq!(j, N_OUT);
+    out
+}
+
+/// The slip model's outputs (fmu-interface.md, "Slip model"): those of C3P.fmu that apply, in
+/// the same order and with the same names, and those of the contact; the order of
+/// `c3p_model::slip::SlipOutputs::groups`.
+const SLIP_GROUPS: [Group; 25] = [
+    g("X", 0, |_| "m"),
+    g("Y", 0, |_| "m"),
+    g("phi", 0, |_| "rad"),
+    g("v", 3, |k| V[k]),
+    g("v_sensed", 3, |k| V[k]),
+    g("a", 3, |k| A[k]),
+    g("theta_s", N, |_| "rad"),
+    g("theta_s_dot", N, |_| "rad/s"),
+    g("theta_x", N, |_| "rad"),
+    g("theta_x_dot", N, |_| "rad/s"),
+    g("tau_applied", N, |_| "N.m"),
+    g("slip_residual", 2 * N, |_| "rad/s"),
+    g("slip_indicator", 0, |_| "rad/s"),
+    g("slip_long", N, |_| "m/s"),
+    g("slip_lat", N, |_| "m/s"),
+    g("friction_force_long", N, |_| "N"),
+    g("friction_force_lat", N, |_| "N"),
+    g("power_slip", 0, |_| "W"),
+    g("power_drive", 0, |_| "W"),
+    g("power_dissipated", 0, |_| "W"),
+    g("kinetic_energy", 0, |_| "J"),
+    g("normal_load", N, |_| "N"),
+    g("v_ref_eff", 3, |k| V[k]),
+    g("e_int", 3, |k| POSE[k]),
+    g("der(e_int)", 3, |k| V[k]),
+];
+
+fn expand(groups: &[Group]) -> Vec<(String, &'static str)> {
+    let mut out = Vec::new();
+    for grp in groups {
         if grp.len == 0 {
             out.push((grp.name.to_string(), (grp.unit)(0)));
         }
@@ -68,15 +116,12 @@ pub fn names_and_units() -> Vec<(String, &'static str)> {
     out
 }
 
-/// The outputs as one vector in the order of [`names_and_units`].
-pub fn flat(o: &Outputs) -> [f64; N_OUT] {
-    let parts = o.groups().map(|(_, v)| v);
-    let mut out = [0.0; N_OUT];
-    let mut j = 0;
-    for part in parts {
-        out[j..j + part.len()].copy_from_slice(part);
-        j += part.len();
-    }
-    debug_assert_eq!(j, N_OUT);
-    out
+/// `(name, unit)` of every output of the slip model.
+pub fn slip_names_and_units() -> Vec<(String, &'static str)> {
+    expand(&SLIP_GROUPS)
+}
+
+/// The slip model's outputs as one vector in the order of [`slip_names_and_units`].
+pub fn slip_flat(o: &c3p_model::slip::SlipOutputs) -> Vec<f64> {
+    o.groups().iter().flat_map(|(_, v)| v.iter().copied()).collect()
 }

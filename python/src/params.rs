@@ -3,6 +3,7 @@
 //! [`ModelParams`]); beside them the Integer parameters `mode` and `max_internal_steps`.
 
 use c3p_generated::{self as gen, PARAMS};
+use c3p_model::slip::params as slip_params;
 use c3p_model::{ModelParams, Param};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -162,7 +163,8 @@ fn names() -> Vec<String> {
 }
 
 /// Parameters of a C3P run: every parameter of C3P.fmu by its FMI 2.0 name, defaults from the
-/// robot description (robots/c3p.toml), checked when set.
+/// robot description (robots/c3p.toml), checked when set; with ``model="c3p-slip"`` those of the
+/// slip model (c3p-model.md §11): the same and ``mu``, ``v_c`` (robots/c3p-slip.toml).
 ///
 /// ``c3p.Params(mode=1, theta_s_0=[2.356, 2.365, 2.347], K_p=4.0)``: keyword arguments by FMI
 /// 2.0 name; a per-caster or per-axis group either as a sequence (``theta_s_0=[...]``,
@@ -174,34 +176,121 @@ fn names() -> Vec<String> {
 #[derive(Clone, PartialEq)]
 pub struct PyParams {
     pub mp: ModelParams,
+    /// The slip model's contact (`model="c3p-slip"`), or none (the no-slip C3P).
+    pub contact: Option<Contact>,
+}
+
+/// The contact parameters of the slip model (robots/c3p-slip.toml, c3p-model.md §11).
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub struct Contact {
+    pub mu: f64,
+    pub v_c: f64,
+}
+
+/// The names of the models (`c3p.models()`).
+pub const MODELS: [&str; 2] = ["c3p", "c3p-slip"];
+/// The contact parameters, in the order of robots/c3p-slip.toml.
+const CONTACT: [&str; 2] = ["mu", "v_c"];
+
+impl Contact {
+    pub const DEFAULT: Contact = Contact { mu: slip_params::DEFAULT_MU, v_c: slip_params::DEFAULT_V_C };
+
+    fn get(&self, name: &str) -> f64 {
+        if name == "mu" {
+            self.mu
+        } else {
+            self.v_c
+        }
+    }
+
+    /// Sets `name` (`mu` or `v_c`) from a Python value, checked against robots/c3p-slip.toml.
+    fn set(&mut self, name: &str, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        let info = slip_params::info(name);
+        let range = format!("[{}, {}] {}", num(info.min), num(info.max), info.unit);
+        let x: f64 = if v.is_instance_of::<PyBool>() || v.is_instance_of::<PyString>() {
+            None
+        } else {
+            v.extract().ok()
+        }
+        .ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "parameter {name} must be a real number in {range}, got {}",
+                v.repr().map(|r| r.to_string()).unwrap_or_default()
+            ))
+        })?;
+        if !(x >= info.min && x <= info.max) {
+            return Err(PyValueError::new_err(format!("parameter {name} = {} is outside its range {range}", num(x))));
+        }
+        if name == "mu" {
+            self.mu = x;
+        } else {
+            self.v_c = x;
+        }
+        Ok(())
+    }
+}
+
+/// The contact of the model called `model`: none for `"c3p"`, the defaults for `"c3p-slip"`.
+pub fn contact_of(model: &str) -> PyResult<Option<Contact>> {
+    match model {
+        "c3p" => Ok(None),
+        "c3p-slip" => Ok(Some(Contact::DEFAULT)),
+        other => Err(PyValueError::new_err(format!(
+            "unknown model {other:?}; the models are {}",
+            MODELS.map(|m| format!("{m:?}")).join(", ")
+        ))),
+    }
 }
 
 impl PyParams {
-    fn with(mut mp: ModelParams, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<PyParams> {
+    fn with(mut mp: ModelParams, mut contact: Option<Contact>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<PyParams> {
         if let Some(kw) = overrides {
             for (k, v) in kw.iter() {
                 let key: String = k.extract()?;
-                apply(&mut mp, &key, &v)?;
+                match (CONTACT.contains(&key.as_str()), contact.as_mut()) {
+                    (true, Some(c)) => c.set(&key, &v)?,
+                    (true, None) => {
+                        return Err(PyValueError::new_err(format!(
+                            "parameter {key} belongs to the slip model: c3p.Params(model=\"c3p-slip\", {key}=...)"
+                        )))
+                    }
+                    (false, _) => apply(&mut mp, &key, &v)?,
+                }
             }
         }
         mp.refresh();
         mp.validate().map_err(PyValueError::new_err)?;
-        Ok(PyParams { mp })
+        Ok(PyParams { mp, contact })
+    }
+
+    /// The model's name.
+    pub fn model_name(&self) -> &'static str {
+        if self.contact.is_some() {
+            "c3p-slip"
+        } else {
+            "c3p"
+        }
     }
 }
 
 #[pymethods]
 impl PyParams {
     #[new]
-    #[pyo3(signature = (**overrides))]
-    fn new(overrides: Option<&Bound<'_, PyDict>>) -> PyResult<PyParams> {
-        PyParams::with(ModelParams::default(), overrides)
+    #[pyo3(signature = (model = "c3p", **overrides))]
+    fn new(model: &str, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<PyParams> {
+        PyParams::with(ModelParams::default(), contact_of(model)?, overrides)
     }
 
     /// A copy with the given parameters changed (the same keywords as ``Params``).
     #[pyo3(signature = (**overrides))]
     fn replace(&self, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<PyParams> {
-        PyParams::with(self.mp, overrides)
+        PyParams::with(self.mp, self.contact, overrides)
+    }
+
+    /// The model these are parameters of: ``"c3p"`` or ``"c3p-slip"``.
+    #[getter]
+    fn model(&self) -> &'static str {
+        self.model_name()
     }
 
     /// ``{name: value}`` of every parameter, FMI 2.0 names (``theta_s_0[1]``); ``mode`` and
@@ -213,6 +302,11 @@ impl PyParams {
             d.set_item(p.name(), p.get(&self.mp))?;
         }
         d.set_item("max_internal_steps", self.mp.max_internal_steps)?;
+        if let Some(c) = self.contact {
+            for n in CONTACT {
+                d.set_item(n, c.get(n))?;
+            }
+        }
         Ok(d)
     }
 
@@ -221,6 +315,9 @@ impl PyParams {
         match name {
             "mode" => return Ok(self.mp.mode.into_pyobject(py)?.into_any()),
             "max_internal_steps" => return Ok(self.mp.max_internal_steps.into_pyobject(py)?.into_any()),
+            "mu" | "v_c" if self.contact.is_some() => {
+                return Ok(self.contact.expect("slip").get(name).into_pyobject(py)?.into_any())
+            }
             _ => {}
         }
         if let Some(p) = Param::by_name(name) {
@@ -233,10 +330,12 @@ impl PyParams {
         Ok(PyList::new(py, members.iter().map(|p| p.get(&self.mp)))?.into_any())
     }
 
-    /// Every parameter: ``{name: (unit, default, min, max, description)}``; ``mode`` and
-    /// ``max_internal_steps`` with their integer ranges.
+    /// Every parameter of ``model``: ``{name: (unit, default, min, max, description)}``;
+    /// ``mode`` and ``max_internal_steps`` with their integer ranges.
     #[staticmethod]
-    fn info(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    #[pyo3(signature = (model = "c3p"))]
+    fn info<'py>(py: Python<'py>, model: &str) -> PyResult<Bound<'py, PyDict>> {
+        let slip = contact_of(model)?.is_some();
         let d = PyDict::new(py);
         let def = ModelParams::default();
         d.set_item("mode", ("1", 0, 0, 1, "0 = torque input (plant only); 1 = velocity control loop of [P] Fig. 4"))?;
@@ -252,12 +351,24 @@ impl PyParams {
             "largest number of internal solver steps per communication step",
         );
         d.set_item("max_internal_steps", max_steps)?;
+        if slip {
+            for n in CONTACT {
+                let i = slip_params::info(n);
+                d.set_item(n, (i.unit, i.default, i.min, i.max, i.description))?;
+            }
+        }
         Ok(d)
     }
 
     fn __repr__(&self) -> String {
         let def = ModelParams::default();
         let mut parts = Vec::new();
+        if let Some(c) = self.contact {
+            parts.push("model=\"c3p-slip\"".to_string());
+            for n in CONTACT.iter().filter(|n| c.get(n).to_bits() != Contact::DEFAULT.get(n).to_bits()) {
+                parts.push(format!("{n}={}", num(c.get(n))));
+            }
+        }
         if self.mp.mode != def.mode {
             parts.push(format!("mode={}", self.mp.mode));
         }
@@ -283,8 +394,10 @@ impl PyParams {
         format!("c3p.Params({})", parts.join(", "))
     }
 
-    /// Pickling (multiprocessing, Dask): rebuilt from ``as_dict()``.
+    /// Pickling (multiprocessing, Dask): rebuilt from the model and ``as_dict()``.
     fn __getnewargs_ex__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyDict>)> {
-        Ok((PyTuple::empty(py), self.as_dict(py)?))
+        let d = self.as_dict(py)?;
+        d.set_item("model", self.model_name())?;
+        Ok((PyTuple::empty(py), d))
     }
 }

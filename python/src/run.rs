@@ -13,8 +13,9 @@
 //! transposed. `_model_simulate` runs `c3p_model::simulate` itself, for the test that both
 //! give the same bits.
 
-use crate::outputs::{flat, names_and_units, N_OUT};
-use crate::params::{apply, PyParams};
+use crate::outputs::{flat, names_and_units, slip_flat, slip_names_and_units, N_OUT};
+use crate::params::{apply, Contact, PyParams};
+use c3p_model::slip::{self, SlipOutputs, SlipParams, SlipTrajectory};
 use c3p_generated::N_CASTERS as N;
 use c3p_model::solver::Stats;
 use c3p_model::step::{advance, Integration};
@@ -44,6 +45,8 @@ enum Drive {
 /// One run: parameters (with the keyword overrides applied), grid and inputs.
 pub struct Spec {
     mp: ModelParams,
+    /// The slip model's contact, or none (the no-slip C3P).
+    contact: Option<Contact>,
     grid: Grid,
     drive: Drive,
 }
@@ -127,6 +130,7 @@ impl Spec {
         }
         mp.refresh();
         mp.validate().map_err(PyValueError::new_err)?;
+        let contact = params.contact;
         let grid = Grid::new(opt.t_start, opt.t_end, opt.output_interval)
             .map_err(|e| PyValueError::new_err(format!("{e} (t_start, t_end, output_interval)")))?;
         let tau = opt.tau.filter(|v| !v.is_none());
@@ -147,30 +151,48 @@ impl Spec {
             (_, None, Some(v)) => Drive::Constant(reference(v)?),
             (_, None, None) => Drive::Constant(InputSet::default()),
         };
-        Ok(Spec { mp, grid, drive })
+        Ok(Spec { mp, contact, grid, drive })
+    }
+
+    /// The slip model's parameters, if the run is of the slip model.
+    fn slip(&self) -> Option<SlipParams> {
+        self.contact.map(|c| SlipParams { base: self.mp, mu: c.mu, v_c: c.v_c })
     }
 }
 
-/// The samples of a run: the grid times and the outputs as the rows of an `(N_OUT, cap)` array
-/// (row `j` is output `j` of `output_names()`, sample `k` at column `k`), filled column by
-/// column; `len` columns are filled.
+/// The samples of a run: the grid times and the outputs as the rows of a `(rows, cap)` array
+/// (row `j` is output `j` of the model's `output_names()`, sample `k` at column `k`), filled
+/// column by column; `len` columns are filled.
 pub struct Samples {
     t: Vec<f64>,
     data: Vec<f64>,
     cap: usize,
+    rows: usize,
     stats: Stats,
 }
 
 impl Samples {
-    fn new(cap: usize) -> Samples {
-        Samples { t: Vec::with_capacity(cap), data: vec![0.0; N_OUT * cap], cap, stats: Stats::default() }
+    fn new(cap: usize, rows: usize) -> Samples {
+        Samples { t: Vec::with_capacity(cap), data: vec![0.0; rows * cap], cap, rows, stats: Stats::default() }
     }
 
     fn push(&mut self, t: f64, o: &Outputs) {
         self.push_flat(t, &flat(o));
     }
 
-    fn push_flat(&mut self, t: f64, f: &[f64; N_OUT]) {
+    /// The samples of a slip model trajectory.
+    fn of_slip(tr: &SlipTrajectory) -> Samples {
+        let rows = slip_names_and_units().len();
+        let mut s = Samples::new(tr.t.len(), rows);
+        for (t, o) in tr.t.iter().zip(&tr.outputs) {
+            s.push_flat(*t, &slip_flat(o));
+        }
+        s.stats = tr.stats;
+        s
+    }
+
+    fn push_flat(&mut self, t: f64, f: &[f64]) {
+        debug_assert_eq!(f.len(), self.rows);
         let k = self.t.len();
         assert!(k < self.cap, "more samples than grid points");
         for (j, v) in f.iter().enumerate() {
@@ -181,7 +203,7 @@ impl Samples {
 
     /// The samples of a `c3p_model::simulate` trajectory.
     fn of_trajectory(tr: &Trajectory) -> Samples {
-        let mut s = Samples::new(tr.t.len());
+        let mut s = Samples::new(tr.t.len(), N_OUT);
         for (t, o) in tr.t.iter().zip(&tr.outputs) {
             s.push(*t, o);
         }
@@ -189,22 +211,22 @@ impl Samples {
         s
     }
 
-    /// `(time, data, stats)` for Python: the times (s), the `(N_OUT, len)` array of the filled
+    /// `(time, data, stats)` for Python: the times (s), the `(rows, len)` array of the filled
     /// columns (moved into numpy without a copy when every grid point was reached), the
     /// solver's `(accepted steps, rejected steps, rhs evaluations)`.
     fn into_py(self, py: Python<'_>) -> PyResult<Bound<'_, PyTuple>> {
-        let Samples { t, data, cap, stats } = self;
+        let Samples { t, data, cap, rows, stats } = self;
         let n = t.len();
         let data = if n == cap {
             data
         } else {
-            let mut d = Vec::with_capacity(N_OUT * n);
-            for row in data.chunks_exact(cap.max(1)).take(N_OUT) {
+            let mut d = Vec::with_capacity(rows * n);
+            for row in data.chunks_exact(cap.max(1)).take(rows) {
                 d.extend_from_slice(&row[..n]);
             }
             d
         };
-        let data = Array2::from_shape_vec((N_OUT, n), data).expect("N_OUT x n").into_pyarray(py);
+        let data = Array2::from_shape_vec((rows, n), data).expect("rows x n").into_pyarray(py);
         let time = PyArray1::from_vec(py, t);
         let stats = (stats.accepted, stats.rejected, stats.evaluations);
         PyTuple::new(py, [time.into_any(), data.into_any(), stats.into_pyobject(py)?.into_any()])
@@ -243,11 +265,11 @@ pub fn grid_run(
 ) -> Result<Samples, Stop> {
     let mut mp = *mp;
     mp.refresh();
-    mp.validate().map_err(|m| Stop { reason: SimError::Params(m).to_string(), partial: None })?;
+    mp.validate().map_err(|m| Stop { reason: SimError::<Trajectory>::Params(m).to_string(), partial: None })?;
     let mut inp = Inputs::new(grid.t_start);
     let mut run = Integration::start(&mp, grid.t_start);
     let n = grid.steps();
-    let mut out = Samples::new(n + 1);
+    let mut out = Samples::new(n + 1, N_OUT);
     let mut o = outputs(&mp, &inp, run.t, &run.y);
     for k in 0..=n {
         let set = drive(run.t, &o);
@@ -333,35 +355,61 @@ impl Failure {
 const POISON: InputSet = InputSet { tau: Some([f64::NAN; N]), v_ref: Some([f64::NAN; 3]), a_ref: Some([f64::NAN; 3]) };
 
 /// The outputs as a dict for a `tau(t, outputs)` callable.
-fn outputs_dict<'py>(py: Python<'py>, names: &[Py<PyString>], o: &Outputs) -> PyResult<Bound<'py, PyDict>> {
+fn outputs_dict<'py>(py: Python<'py>, names: &[Py<PyString>], values: &[f64]) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    for (n, v) in names.iter().zip(flat(o)) {
-        d.set_item(n.bind(py), v)?;
+    for (n, v) in names.iter().zip(values) {
+        d.set_item(n.bind(py), *v)?;
     }
     Ok(d)
 }
 
+/// The slip model's run (`c3p_model::slip::simulate`, Rodas4) as [`Samples`].
+fn slip_run(sp: &SlipParams, grid: &Grid, drive: impl FnMut(f64, &SlipOutputs) -> InputSet) -> Result<Samples, Stop> {
+    slip::simulate(sp, grid, drive).map(|tr| Samples::of_slip(&tr)).map_err(|e| {
+        let partial = match &e {
+            SimError::Solver { done, .. } | SimError::NonFinite { done, .. } => Some(Samples::of_slip(done)),
+            _ => None,
+        };
+        Stop { reason: e.to_string(), partial }
+    })
+}
+
 /// Runs `spec` through `engine` (without the GIL; a callable input takes it per grid point).
 pub fn execute(spec: &Spec, engine: Engine) -> Result<Samples, Failure> {
-    let Spec { mp, grid, drive } = spec;
+    match spec.slip() {
+        None => drive_with(spec, names_and_units(), |o: &Outputs| flat(o).to_vec(), |d| {
+            run_grid(engine, &spec.mp, &spec.grid, d)
+        }),
+        Some(sp) => drive_with(spec, slip_names_and_units(), slip_flat, |d| slip_run(&sp, &spec.grid, d)),
+    }
+}
+
+/// `run` with the master of `spec.drive`: constant inputs set once, or a callable asked at each
+/// grid point (`tau(t, outputs)` gets the outputs by `names`, flattened by `flat`).
+fn drive_with<O>(
+    spec: &Spec,
+    names: Vec<(String, &'static str)>,
+    flat: impl Fn(&O) -> Vec<f64>,
+    run: impl FnOnce(&mut dyn FnMut(f64, &O) -> InputSet) -> Result<Samples, Stop>,
+) -> Result<Samples, Failure> {
     let mut failed: Option<PyErr> = None;
-    let result = match drive {
+    let result = match &spec.drive {
         Drive::Constant(set) => {
             let mut first = true;
-            run_grid(engine, mp, grid, |_, _| if std::mem::take(&mut first) { *set } else { InputSet::default() })
+            run(&mut |_, _| if std::mem::take(&mut first) { *set } else { InputSet::default() })
         }
         Drive::Torque(f) | Drive::Reference(f) => {
-            let torque = matches!(drive, Drive::Torque(_));
+            let torque = matches!(spec.drive, Drive::Torque(_));
             let names: Vec<Py<PyString>> =
-                Python::attach(|py| names_and_units().iter().map(|(n, _)| PyString::intern(py, n).unbind()).collect());
-            run_grid(engine, mp, grid, |t, o| {
+                Python::attach(|py| names.iter().map(|(n, _)| PyString::intern(py, n).unbind()).collect());
+            run(&mut |t, o| {
                 if failed.is_some() {
                     return POISON;
                 }
                 let set = Python::attach(|py| -> PyResult<InputSet> {
                     let f = f.bind(py);
                     if torque {
-                        torques(&f.call1((t, outputs_dict(py, &names, o)?))?)
+                        torques(&f.call1((t, outputs_dict(py, &names, &flat(o))?))?)
                     } else {
                         let r = f.call1((t,))?;
                         if r.is_none() {
@@ -478,7 +526,10 @@ pub fn run_many<'py>(
 /// Any run on this grid costs at least this, whatever drives it (fmpy or `simulate`). Only for
 /// constant inputs; the integration is checked to be the one `simulate` makes (its counts).
 pub fn integration_seconds(spec: &Spec, repeats: usize) -> Result<(f64, u64), String> {
-    let Spec { mp, grid, drive } = spec;
+    let Spec { mp, grid, drive, contact } = spec;
+    if contact.is_some() {
+        return Err("the integration floor is the no-slip model's".into());
+    }
     let Drive::Constant(set) = drive else {
         return Err("the integration floor needs constant inputs (no callable)".into());
     };

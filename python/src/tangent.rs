@@ -9,6 +9,7 @@ use crate::outputs::{flat, N_OUT};
 use crate::params::PyParams;
 use c3p_generated::N_CASTERS as N;
 use c3p_model::tangent::{Direction, Linearization, N_INPUTS};
+use c3p_model::slip::{self, SlipParams};
 use c3p_model::{derivative, Inputs, ModelParams, NS};
 use numpy::ndarray::{ArrayD, IxDyn};
 use numpy::{IntoPyArray, PyArrayDyn, PyReadonlyArrayDyn};
@@ -38,6 +39,11 @@ fn params(p: &PyParams, mode: Option<i32>) -> PyResult<ModelParams> {
     Ok(mp)
 }
 
+/// The slip model's parameters (with the mode of the call), if `p` is of the slip model.
+fn slip_of(p: &PyParams, mp: &ModelParams) -> Option<SlipParams> {
+    p.contact.map(|c| SlipParams { base: *mp, mu: c.mu, v_c: c.v_c })
+}
+
 /// The points of a call: the leading (batch) shape and the states and inputs, row-major, as
 /// numpy holds them (borrowed: read only while the GIL is held, see [`Batch::point`]).
 struct Batch<'a> {
@@ -53,10 +59,10 @@ impl Batch<'_> {
     /// ValueError for a non-finite value. Called with the GIL held: Python code in another
     /// thread may write into the arrays while it is released, so the runtime only ever sees
     /// these copies.
-    fn point(&self, k: usize) -> PyResult<([f64; NS], Inputs)> {
-        let (nx_pts, nu_pts) = (self.xs.len() / NS, self.us.len() / self.nu);
-        let mut y = [0.0; NS];
-        y.copy_from_slice(&self.xs[(k % nx_pts) * NS..][..NS]);
+    fn point<const D: usize>(&self, k: usize) -> PyResult<([f64; D], Inputs)> {
+        let (nx_pts, nu_pts) = (self.xs.len() / D, self.us.len() / self.nu);
+        let mut y = [0.0; D];
+        y.copy_from_slice(&self.xs[(k % nx_pts) * D..][..D]);
         let uk = &self.us[(k % nu_pts) * self.nu..][..self.nu];
         for (which, v) in [("x", &y[..]), ("u", uk)] {
             if v.iter().any(|v| !v.is_finite()) {
@@ -73,16 +79,16 @@ impl Batch<'_> {
     }
 
     /// Every point, copied (for the Jacobians, whose cost per point dwarfs the copy).
-    fn points(&self) -> PyResult<Vec<([f64; NS], Inputs)>> {
+    fn points<const D: usize>(&self) -> PyResult<Vec<([f64; D], Inputs)>> {
         (0..self.n).map(|k| self.point(k)).collect()
     }
 
     /// `width` values per point from `f(state, inputs, out)`, row-major over the batch. The
     /// points go in chunks of [`CHUNK`]: copied (GIL held) into one small buffer, then computed
     /// with the GIL released; so a large batch makes no state-sized copy of its inputs.
-    fn map<F>(&self, py: Python<'_>, width: usize, f: F) -> PyResult<Vec<f64>>
+    fn map<const D: usize, F>(&self, py: Python<'_>, width: usize, f: F) -> PyResult<Vec<f64>>
     where
-        F: Fn(&[f64; NS], &Inputs, &mut [f64]) + Sync,
+        F: Fn(&[f64; D], &Inputs, &mut [f64]) + Sync,
     {
         let mut out = vec![0.0; self.n * width];
         let mut pts = Vec::with_capacity(CHUNK.min(self.n));
@@ -121,14 +127,20 @@ fn values<'a>(a: &'a PyReadonlyArrayDyn<'_, f64>) -> Cow<'a, [f64]> {
     }
 }
 
-/// `x` `(..., NS)` and `u` `(..., n_u)` as points; equal leading shapes, or one of them a
+/// `x` `(..., ns)` and `u` `(..., n_u)` as points; equal leading shapes, or one of them a
 /// single point (1-D), which is then used for every point of the other.
-fn batch<'a>(x: &'a PyReadonlyArrayDyn<'_, f64>, u: &'a PyReadonlyArrayDyn<'_, f64>, mode: i32) -> PyResult<Batch<'a>> {
+fn batch<'a>(
+    x: &'a PyReadonlyArrayDyn<'_, f64>,
+    u: &'a PyReadonlyArrayDyn<'_, f64>,
+    mode: i32,
+    ns: usize,
+) -> PyResult<Batch<'a>> {
     let (xv, uv) = (x.as_array(), u.as_array());
     let nu = n_u(mode);
-    if xv.ndim() == 0 || xv.shape()[xv.ndim() - 1] != NS {
+    if xv.ndim() == 0 || xv.shape()[xv.ndim() - 1] != ns {
+        let what = if ns == NS { "C3P.fmu" } else { "the slip model" };
         return Err(PyValueError::new_err(format!(
-            "x must have shape (..., {NS}) (the states of C3P.fmu in Model Exchange order), got {}",
+            "x must have shape (..., {ns}) (the states of {what} in Model Exchange order), got {}",
             shape(xv.shape())
         )));
     }
@@ -171,7 +183,13 @@ pub fn rhs<'py>(
     mode: Option<i32>,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let mp = params(p, mode)?;
-    let b = batch(&x, &u, mp.mode)?;
+    if let Some(sp) = slip_of(p, &mp) {
+        let pp = sp.prepare();
+        let b = batch(&x, &u, mp.mode, slip::NS)?;
+        let data = b.map(py, slip::NS, |y, inp, out| out.copy_from_slice(&slip::derivative(&sp, &pp, inp, 0.0, y)))?;
+        return Ok(array(py, &b.lead, &[slip::NS], data));
+    }
+    let b = batch(&x, &u, mp.mode, NS)?;
     let data = b.map(py, NS, |y, inp, out| out.copy_from_slice(&derivative(&mp, inp, 0.0, y)))?;
     Ok(array(py, &b.lead, &[NS], data))
 }
@@ -187,8 +205,11 @@ pub fn bare_rhs_seconds(
     repeats: usize,
 ) -> PyResult<f64> {
     let mp = params(p, mode)?;
-    let b = batch(&x, &u, mp.mode)?;
-    let points = b.points()?;
+    if p.contact.is_some() {
+        return Err(PyValueError::new_err("the bench's bare right-hand side is the no-slip model's"));
+    }
+    let b = batch(&x, &u, mp.mode, NS)?;
+    let points = b.points::<NS>()?;
     let n = b.n.max(1) as f64;
     Ok(py.detach(|| {
         let mut best = f64::INFINITY;
@@ -212,8 +233,21 @@ pub fn jacobian<'py>(
     mode: Option<i32>,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let mp = params(p, mode)?;
-    let b = batch(&x, &u, mp.mode)?;
     let nu = n_u(mp.mode);
+    if let Some(sp) = slip_of(p, &mp) {
+        let (pp, ns) = (sp.prepare(), slip::NS);
+        let b = batch(&x, &u, mp.mode, ns)?;
+        let data = b.map(py, ns * (ns + nu), |y: &[f64; slip::NS], inp, out| {
+            let j = slip::jacobian_with_inputs(&sp, &pp, inp, 0.0, y);
+            for (i, row) in out.chunks_exact_mut(ns + nu).enumerate() {
+                row[..ns].copy_from_slice(&j.d_dy[i]);
+                // mode 0: the torques' columns; mode 1: all three inputs
+                row[ns..].copy_from_slice(&j.d_du[i][..nu]);
+            }
+        })?;
+        return Ok(array(py, &b.lead, &[ns, ns + nu], data));
+    }
+    let b = batch(&x, &u, mp.mode, NS)?;
     let data = b.map(py, NS * (NS + nu), |y, inp, out| {
         let (a, bu) = Linearization::at(&mp, inp, 0.0, y).state_jacobian();
         for (i, row) in out.chunks_exact_mut(NS + nu).enumerate() {
@@ -237,9 +271,15 @@ pub fn linearize<'py>(
     mode: Option<i32>,
 ) -> PyResult<[Bound<'py, PyArrayDyn<f64>>; 4]> {
     let mp = params(p, mode)?;
-    let b = batch(&x, &u, mp.mode)?;
+    if p.contact.is_some() {
+        return Err(PyValueError::new_err(
+            "linearize is not available for the slip model yet (its outputs' tangents are not derived); \
+             c3p.jacobian gives A and B exactly",
+        ));
+    }
+    let b = batch(&x, &u, mp.mode, NS)?;
     let nu = n_u(mp.mode);
-    let points = b.points()?;
+    let points = b.points::<NS>()?;
     let (a, bm, c, d): Abcd = py.detach(|| {
         let m = points.len();
         let (mut av, mut bv) = (Vec::with_capacity(m * NS * NS), Vec::with_capacity(m * NS * nu));

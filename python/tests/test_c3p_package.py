@@ -380,7 +380,7 @@ def test_bad_arguments_and_shapes_raise_and_the_interpreter_stays_usable():
 
 
 def test_the_package_names_itself():
-    assert c3p.models() == ["c3p"]
+    assert c3p.models() == ["c3p", "c3p-slip"]
     assert c3p.__version__ == "0.1.0"
     assert [n for n, _ in c3p.input_names(1)][3:6] == ["v_ref[1]", "v_ref[2]", "v_ref[3]"]
     for f in (c3p.simulate, c3p.simulate_many, c3p.rhs, c3p.jacobian, c3p.linearize, c3p.Params):

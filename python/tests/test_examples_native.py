@@ -90,3 +90,26 @@ def test_the_sensitivity_map_shows_the_unstable_start_and_the_stable_end(tmp_pat
     assert max(growth[-100:]) <= 1e-9       # trailing: none left
     # a does not depend on X, Y or the wheel angles (cyclic states), exactly
     assert all(float(r["max|d a/d X|"]) == 0.0 and float(r["max|d a/d theta_x[2]|"]) == 0.0 for r in rows)
+
+
+def test_slip_detection_shows_the_slippery_floor_sliding_and_the_dry_one_not(tmp_path):
+    """examples/slip_detection.py --smoke: on the slippery floor the wheels slide (the friction
+    saturates, the eq. (5) residual rises far above its rolling level, the odometry drifts); on
+    the dry one they creep at most."""
+    need("matplotlib")
+    cmd = [sys.executable, str(EXAMPLES / "slip_detection.py"), "--smoke", "--out", str(tmp_path)]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, f"{' '.join(cmd)} failed:\n{p.stdout}\n{p.stderr}"
+    assert (tmp_path / "slip_detection.png").stat().st_size > 10_000
+    with open(tmp_path / "slip_detection.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    by = {f: [r for r in rows if r["floor"] == f] for f in ("dry", "slippery")}
+    peak = {f: max(float(r["fastest_slip"]) for r in rs) for f, rs in by.items()}
+    use = {f: max(float(r["max_friction_use"]) for r in rs) for f, rs in by.items()}
+    residual = {f: max(float(r["slip_indicator"]) for r in rs) for f, rs in by.items()}
+    drift = {f: float(rs[-1]["odometry_drift"]) for f, rs in by.items()}
+    assert peak["slippery"] > 0.1 and peak["dry"] < 0.01, peak
+    assert use["slippery"] > 0.999 and use["dry"] < 0.95, use
+    assert residual["slippery"] > 30 * residual["dry"], residual
+    assert drift["slippery"] > 50 * drift["dry"], drift
+    assert "slippery floor, mu = 0.2" in p.stdout
