@@ -207,17 +207,14 @@ impl Contact {
     fn set(&mut self, name: &str, v: &Bound<'_, PyAny>) -> PyResult<()> {
         let info = slip_params::info(name);
         let range = format!("[{}, {}] {}", num(info.min), num(info.max), info.unit);
-        let x: f64 = if v.is_instance_of::<PyBool>() || v.is_instance_of::<PyString>() {
-            None
-        } else {
-            v.extract().ok()
-        }
-        .ok_or_else(|| {
-            PyValueError::new_err(format!(
-                "parameter {name} must be a real number in {range}, got {}",
-                v.repr().map(|r| r.to_string()).unwrap_or_default()
-            ))
-        })?;
+        let x: f64 =
+            if v.is_instance_of::<PyBool>() || v.is_instance_of::<PyString>() { None } else { v.extract().ok() }
+                .ok_or_else(|| {
+                    PyValueError::new_err(format!(
+                        "parameter {name} must be a real number in {range}, got {}",
+                        v.repr().map(|r| r.to_string()).unwrap_or_default()
+                    ))
+                })?;
         if !(x >= info.min && x <= info.max) {
             return Err(PyValueError::new_err(format!("parameter {name} = {} is outside its range {range}", num(x))));
         }
@@ -243,7 +240,11 @@ pub fn contact_of(model: &str) -> PyResult<Option<Contact>> {
 }
 
 impl PyParams {
-    fn with(mut mp: ModelParams, mut contact: Option<Contact>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<PyParams> {
+    fn with(
+        mut mp: ModelParams,
+        mut contact: Option<Contact>,
+        overrides: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<PyParams> {
         if let Some(kw) = overrides {
             for (k, v) in kw.iter() {
                 let key: String = k.extract()?;

@@ -15,8 +15,8 @@
 
 use crate::outputs::{flat, names_and_units, slip_flat, slip_names_and_units, N_OUT};
 use crate::params::{apply, Contact, PyParams};
-use c3p_model::slip::{self, SlipOutputs, SlipParams, SlipTrajectory};
 use c3p_generated::N_CASTERS as N;
+use c3p_model::slip::{self, SlipOutputs, SlipParams, SlipTrajectory};
 use c3p_model::solver::Stats;
 use c3p_model::step::{advance, Integration};
 use c3p_model::{
@@ -237,13 +237,13 @@ impl Samples {
 /// when the parameters or the grid were refused).
 pub struct Stop {
     reason: String,
-    partial: Option<Samples>,
+    partial: Option<Box<Samples>>,
 }
 
 impl Stop {
     /// A stop with `error` (whose `done` is not used: `partial` holds the samples).
     fn at(error: SimError, partial: Samples) -> Stop {
-        Stop { reason: error.to_string(), partial: Some(partial) }
+        Stop { reason: error.to_string(), partial: Some(Box::new(partial)) }
     }
 }
 
@@ -316,7 +316,9 @@ fn run_grid(
         Engine::Lean => grid_run(mp, grid, drive),
         Engine::Model => simulate(mp, grid, drive).map(|tr| Samples::of_trajectory(&tr)).map_err(|e| {
             let partial = match &e {
-                SimError::Solver { done, .. } | SimError::NonFinite { done, .. } => Some(Samples::of_trajectory(done)),
+                SimError::Solver { done, .. } | SimError::NonFinite { done, .. } => {
+                    Some(Box::new(Samples::of_trajectory(done)))
+                }
                 _ => None,
             };
             Stop { reason: e.to_string(), partial }
@@ -342,7 +344,7 @@ impl Failure {
         }
     }
 
-    fn into_partial(self) -> Option<Samples> {
+    fn into_partial(self) -> Option<Box<Samples>> {
         match self {
             Failure::Sim(s) => s.partial,
             _ => None,
@@ -367,7 +369,7 @@ fn outputs_dict<'py>(py: Python<'py>, names: &[Py<PyString>], values: &[f64]) ->
 fn slip_run(sp: &SlipParams, grid: &Grid, drive: impl FnMut(f64, &SlipOutputs) -> InputSet) -> Result<Samples, Stop> {
     slip::simulate(sp, grid, drive).map(|tr| Samples::of_slip(&tr)).map_err(|e| {
         let partial = match &e {
-            SimError::Solver { done, .. } | SimError::NonFinite { done, .. } => Some(Samples::of_slip(done)),
+            SimError::Solver { done, .. } | SimError::NonFinite { done, .. } => Some(Box::new(Samples::of_slip(done))),
             _ => None,
         };
         Stop { reason: e.to_string(), partial }
@@ -377,9 +379,12 @@ fn slip_run(sp: &SlipParams, grid: &Grid, drive: impl FnMut(f64, &SlipOutputs) -
 /// Runs `spec` through `engine` (without the GIL; a callable input takes it per grid point).
 pub fn execute(spec: &Spec, engine: Engine) -> Result<Samples, Failure> {
     match spec.slip() {
-        None => drive_with(spec, names_and_units(), |o: &Outputs| flat(o).to_vec(), |d| {
-            run_grid(engine, &spec.mp, &spec.grid, d)
-        }),
+        None => drive_with(
+            spec,
+            names_and_units(),
+            |o: &Outputs| flat(o).to_vec(),
+            |d| run_grid(engine, &spec.mp, &spec.grid, d),
+        ),
         Some(sp) => drive_with(spec, slip_names_and_units(), slip_flat, |d| slip_run(&sp, &spec.grid, d)),
     }
 }

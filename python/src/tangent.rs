@@ -8,8 +8,8 @@
 use crate::outputs::{flat, N_OUT};
 use crate::params::PyParams;
 use c3p_generated::N_CASTERS as N;
-use c3p_model::tangent::{Direction, Linearization, N_INPUTS};
 use c3p_model::slip::{self, SlipParams};
+use c3p_model::tangent::{Direction, Linearization, N_INPUTS};
 use c3p_model::{derivative, Inputs, ModelParams, NS};
 use numpy::ndarray::{ArrayD, IxDyn};
 use numpy::{IntoPyArray, PyArrayDyn, PyReadonlyArrayDyn};

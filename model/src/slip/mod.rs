@@ -8,7 +8,7 @@
 //! * [`dynamics`]: both modes; in mode 1 the loop senses what the robot senses (eq. (5): the
 //!   platform velocity from the wheel and steering rates) and its inverse dynamics is the
 //!   no-slip model's at the sensed velocity; the exact Jacobian of `ẏ`;
-//! * [`outputs`]: true and sensed velocity, the eq. (5) residual, slips, friction forces, powers;
+//! * [`outputs`](mod@outputs): true and sensed velocity, the eq. (5) residual, slips, friction forces, powers;
 //! * [`simulate()`]: a run on a communication grid, as for the no-slip model.
 //!
 //! fig9p on the slippery floor of the slip example (μ = 0.2), mode 1, one second:
