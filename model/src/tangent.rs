@@ -190,7 +190,7 @@ impl Linearization {
     /// The directional derivative of `ẏ` and of the outputs along `dir`. `t − t_set` enters
     /// through the reference in effect (zero in Model Exchange).
     pub fn along(&self, dir: &Direction) -> Tangent {
-        let (dy, outputs) = self.parts(dir, true);
+        let (dy, _, outputs) = self.parts(dir, true);
         Tangent { dy, outputs: outputs.expect("asked for") }
     }
 
@@ -199,7 +199,19 @@ impl Linearization {
         self.parts(dir, false).0
     }
 
-    fn parts(&self, dir: &Direction, with_outputs: bool) -> ([f64; NS], Option<Outputs>) {
+    /// The tangents of `ẏ` and of the applied torques, without the other outputs (what a
+    /// Jacobian chained through the torques needs, as the slip model's loop).
+    pub fn along_dy_tau(&self, dir: &Direction) -> ([f64; NS], [f64; N]) {
+        let (dy, dtau, _) = self.parts(dir, false);
+        (dy, dtau)
+    }
+
+    /// The partials of the model terms at the point (`J_inx`, `J_ins`, `M_r`, `h_r`, `g_cs`).
+    pub fn terms_jacobian(&self) -> &gen::TermsJacobian {
+        &self.tj
+    }
+
+    fn parts(&self, dir: &Direction, with_outputs: bool) -> ([f64; NS], [f64; N], Option<Outputs>) {
         let (tj, pdot, ev) = (&self.tj, &self.pdot, &self.ev);
         let gen::Terms { j_inx: jx, j_ins: js, m_r: m, h_r: _ } = self.terms;
         let mut dq = [0.0; N_Q];
@@ -238,7 +250,7 @@ impl Linearization {
         dy[I_PDOT..I_PDOT + 3].copy_from_slice(&dpdd);
         dy[I_EINT..I_EINT + 3].copy_from_slice(&de);
         if !with_outputs {
-            return (dy, None);
+            return (dy, dtau, None);
         }
 
         let dg = add(&along_rows(&tj.d_g_cs_dq, &dq), &mat_vec(&tj.d_g_cs_dpdot, &dv));
@@ -287,7 +299,7 @@ impl Linearization {
             e_int: de_int,
             der_e_int: de,
         };
-        (dy, Some(outputs))
+        (dy, dtau, Some(outputs))
     }
 
     /// Mode 1: `p̈_d = a_ref + K_p e + K_i ∫e`, `τ_DLS = G⁻¹ J (p̈_d + M⁻¹h)` with

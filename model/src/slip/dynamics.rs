@@ -120,7 +120,7 @@ pub fn jacobian(
     t: f64,
     y: &[f64; NS],
 ) -> ([[f64; NS]; NS], [f64; NS]) {
-    let j = jacobian_with_inputs(sp, pp, inp, t, y);
+    let j = partials(sp, pp, inp, t, y, false);
     (j.d_dy, j.d_dt)
 }
 
@@ -138,6 +138,11 @@ pub struct SlipJacobian {
 /// [`jacobian`] with the inputs' columns: in mode 0 the torques' (slope 0 on a limited wheel),
 /// in mode 1 the reference's.
 pub fn jacobian_with_inputs(sp: &SlipParams, pp: &PreparedParams, inp: &Inputs, t: f64, y: &[f64; NS]) -> SlipJacobian {
+    partials(sp, pp, inp, t, y, true)
+}
+
+/// The partials, with the inputs' columns or without (left zero: what the integrator needs).
+fn partials(sp: &SlipParams, pp: &PreparedParams, inp: &Inputs, t: f64, y: &[f64; NS], inputs: bool) -> SlipJacobian {
     let mp = &sp.base;
     let (q, qdot, e_int) = split(y);
     let ev = evaluate(sp, pp, inp, t, y);
@@ -151,7 +156,7 @@ pub fn jacobian_with_inputs(sp: &SlipParams, pp: &PreparedParams, inp: &Inputs, 
         }
     }
     if mp.mode != 1 {
-        for k in 0..N_Q {
+        for k in (0..N_Q).filter(|_| inputs) {
             for i in 0..N {
                 out.d_du[I_QDOT + k][i] = if ev.limit.limited[i] { 0.0 } else { jac.d_qdd_dtau[k][i] };
             }
@@ -161,7 +166,7 @@ pub fn jacobian_with_inputs(sp: &SlipParams, pp: &PreparedParams, inp: &Inputs, 
     // The loop's columns: how each known moves τ and d(∫e)/dt, then q̈ through ∂q̈/∂τ.
     let s = sense(mp, &q, &qdot);
     let lin = Linearization::at(&controller_model(mp), inp, t, &loop_state(&q, &s.v, &e_int));
-    let (_, _, tj) = gen::terms_jacobian(&mp.prepared(), &q, &s.v);
+    let tj = lin.terms_jacobian();
     let mut ata = gram(&s.j_inx);
     for (r, br) in ata.iter_mut().zip(gram(&s.j_ins)) {
         for (x, y) in r.iter_mut().zip(br) {
@@ -179,23 +184,31 @@ pub fn jacobian_with_inputs(sp: &SlipParams, pp: &PreparedParams, inp: &Inputs, 
         y[..N_Q].copy_from_slice(&dir.dq);
         y[crate::I_PDOT..crate::I_PDOT + 3].copy_from_slice(&dir.dv_s);
         y[crate::I_EINT..crate::I_EINT + 3].copy_from_slice(&dir.de_int);
-        let tg = lin.along(&Direction { y, v_ref: dir.dv_ref, a_ref: dir.da_ref, ..Direction::default() });
+        let (dy, dtau_dls) =
+            lin.along_dy_tau(&Direction { y, v_ref: dir.dv_ref, a_ref: dir.da_ref, ..Direction::default() });
         let djx = along(&tj.d_j_inx_dq, &dir.dq);
         // the reference in effect moves with v_ref and, over t − t_set, with a_ref
         let dv_eff: [f64; 3] = std::array::from_fn(|k| dir.dv_ref[k] + dir.da_ref[k] * (t - inp.t_set[k]));
         let dtau_cmd: [f64; N] = std::array::from_fn(|i| {
-            tg.outputs.tau_applied[i] + mp.k_ax * (dot(&djx[i], &v_ref) + dot(&s.j_inx[i], &dv_eff) - dir.dtxd[i])
+            dtau_dls[i] + mp.k_ax * (dot(&djx[i], &v_ref) + dot(&s.j_inx[i], &dv_eff) - dir.dtxd[i])
         });
         let dtau = ev.limit.d_tau(&dtau_cmd);
         std::array::from_fn(|r| match r {
             r if r < N_Q => (I_QDOT + r, (0..N).map(|i| jac.d_qdd_dtau[r][i] * dtau[i]).sum()),
-            r => (I_EINT + r - N_Q, tg.dy[crate::I_EINT + r - N_Q]),
+            r => (I_EINT + r - N_Q, dy[crate::I_EINT + r - N_Q]),
         })
     };
     let unit = |k: usize| -> [f64; 3] { std::array::from_fn(|j| if j == k { 1.0 } else { 0.0 }) };
     // ṗ_s's slopes: (AᵀA)⁻¹ (dAᵀ r − Aᵀ dA ṗ_s) on q, A⁺ on the rates
     let a_row = |r: usize| if r < N { s.j_inx[r] } else { s.j_ins[r - N] };
-    for m in 0..N_Q {
+    // the loop's model reads q only where its terms' partials are not zero (φ and the steering
+    // angles: the pose and the wheel angles do not enter J_inx, J_ins, M_r, h_r)
+    let reads = |m: usize| {
+        let nz = |x: &f64| *x != 0.0;
+        tj.d_j_inx_dq.iter().chain(&tj.d_j_ins_dq).chain(&tj.d_m_r_dq).flatten().any(|c| nz(&c[m]))
+            || tj.d_h_r_dq.iter().any(|r| nz(&r[m]))
+    };
+    for m in (0..N_Q).filter(|&m| reads(m)) {
         let dq: [f64; N_Q] = std::array::from_fn(|k| if k == m { 1.0 } else { 0.0 });
         let (djx, djs) = (along(&tj.d_j_inx_dq, &dq), along(&tj.d_j_ins_dq, &dq));
         let mut b = [0.0; 3];
@@ -221,6 +234,9 @@ pub fn jacobian_with_inputs(sp: &SlipParams, pp: &PreparedParams, inp: &Inputs, 
     for k in 0..3 {
         for (row, v) in column(&LoopDirection { de_int: unit(k), ..LoopDirection::ZERO }) {
             out.d_dy[row][I_EINT + k] += v;
+        }
+        if !inputs {
+            continue;
         }
         for (row, v) in column(&LoopDirection { dv_ref: unit(k), ..LoopDirection::ZERO }) {
             out.d_du[row][N + k] += v;
