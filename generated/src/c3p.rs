@@ -447,6 +447,18 @@ pub const fn runtime_param(name: &str) -> &'static ParamInfo {
     }
     panic!("no such parameter in [parameters.runtime] of the robot description")
 }
+/// The entry of [`PARAMS`] called `name` (its FMU name); in a const context, a name the
+/// description lacks is a compile error.
+pub const fn param(name: &str) -> &'static ParamInfo {
+    let mut i = 0;
+    while i < N_PARAMS {
+        if str_eq(PARAMS[i].name, name) {
+            return &PARAMS[i];
+        }
+        i += 1;
+    }
+    panic!("no such parameter in [parameters.physical] of the robot description")
+}
 const fn str_eq(a: &str, b: &str) -> bool {
     let (a, b) = (a.as_bytes(), b.as_bytes());
     if a.len() != b.len() {

@@ -11,32 +11,9 @@ use c3p_generated::{self as gen, N_CASTERS as N};
 pub const DEFAULT_MU: f64 = info("mu").default;
 pub const DEFAULT_V_C: f64 = info("v_c").default;
 
-/// The entry of the slip description's `PARAMS` called `name` (a compile error in a const
-/// context when it has none).
+/// The entry of the slip description's `PARAMS` called `name`.
 pub const fn info(name: &str) -> &'static slip_gen::ParamInfo {
-    let mut i = 0;
-    while i < slip_gen::N_PARAMS {
-        if eq(slip_gen::PARAMS[i].name, name) {
-            return &slip_gen::PARAMS[i];
-        }
-        i += 1;
-    }
-    panic!("no such parameter in robots/c3p-slip.toml")
-}
-
-const fn eq(a: &str, b: &str) -> bool {
-    let (a, b) = (a.as_bytes(), b.as_bytes());
-    if a.len() != b.len() {
-        return false;
-    }
-    let mut i = 0;
-    while i < a.len() {
-        if a[i] != b[i] {
-            return false;
-        }
-        i += 1;
-    }
-    true
+    slip_gen::param(name)
 }
 
 // The two descriptions are one robot: the controller's no-slip model must have the same hips.
