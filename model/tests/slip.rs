@@ -185,3 +185,57 @@ fn the_start_rolls_without_slip() {
     assert!(o.v_sensed.iter().zip(&o.v).all(|(a, b)| (a - b).abs() < 1e-12));
     let _ = N_Q;
 }
+
+/// `linearize` against central differences of `derivative` and of `outputs` (the knowns one by
+/// one: every state, the torques, the reference), both modes, §10 friction and the axes loop on.
+#[test]
+fn the_linearization_is_that_of_the_derivative_and_the_outputs() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/slip_reference.json");
+    let data: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    for (k, case) in data["loop_cases"].as_array().unwrap().iter().take(3).enumerate() {
+        for mode in [0, 1] {
+            let (mut sp, mut inp, y) = loop_case(case);
+            sp.base.mode = mode;
+            inp.tau = [0.3, -0.2, 0.25];
+            let t = 0.4;
+            inp.t_set = [t; 3];
+            let pp = sp.prepare();
+            let lin = slip::linearize(&sp, &pp, &inp, t, &y);
+            let flat = |inp: &Inputs, y: &[f64; NS]| -> Vec<f64> {
+                let o = slip::outputs(&sp, &pp, inp, t, y);
+                let mut v: Vec<f64> = o.groups().iter().flat_map(|(_, v)| v.iter().copied()).collect();
+                v.extend(slip::derivative(&sp, &pp, inp, t, y));
+                v
+            };
+            let n_out = lin.c.len();
+            for col in 0..NS + slip::N_INPUTS {
+                let h = 1e-6 * if col < NS { 1.0 + y[col].abs() } else { 1.0 };
+                let at = |e: f64| {
+                    let (mut yy, mut ii) = (y, inp);
+                    match col {
+                        c if c < NS => yy[c] += e,
+                        c if c < NS + N => ii.tau[c - NS] += e,
+                        c if c < NS + N + 3 => ii.v_ref[c - NS - N] += e,
+                        c => ii.a_ref[c - NS - N - 3] += e,
+                    }
+                    flat(&ii, &yy)
+                };
+                let (plus, minus) = (at(h), at(-h));
+                for r in 0..plus.len() {
+                    let fd = (plus[r] - minus[r]) / (2.0 * h);
+                    let exact = match (r < n_out, col < NS) {
+                        (true, true) => lin.c[r][col],
+                        (true, false) => lin.d[r][col - NS],
+                        (false, true) => lin.a[r - n_out][col],
+                        (false, false) => lin.b[r - n_out][col - NS],
+                    };
+                    let scale = 1.0 + fd.abs().max(exact.abs());
+                    assert!(
+                        (exact - fd).abs() <= 2e-5 * scale,
+                        "case {k}, mode {mode}: row {r} col {col}: {exact} vs {fd}"
+                    );
+                }
+            }
+        }
+    }
+}

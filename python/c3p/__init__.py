@@ -15,7 +15,7 @@ Two models from the same robot (``models()``): ``"c3p"``, the no-slip C3P of C3P
 the no-slip constraints (9 free coordinates, parameters ``mu`` and ``v_c`` besides C3P.fmu's),
 integrated by Rodas4 on its exact Jacobian; in mode 1 its loop sees the velocity of eq. (5)
 from the wheel and steering rates, as a real robot does. ``c3p.Params(model="c3p-slip",
-mu=0.2)`` selects it; ``simulate``, ``simulate_many``, ``rhs`` and ``jacobian`` follow the
+mu=0.2)`` selects it; ``simulate``, ``simulate_many``, ``rhs``, ``jacobian`` and ``linearize`` follow the
 model of their parameters.
 
 Units are SI throughout: m, rad, s, kg, kg.m2, N.m; platform vectors (x, y, phi) are in the
@@ -346,8 +346,8 @@ def linearize(x: Any, u: Any, p: Params, *, model: Optional[str] = None, mode: O
               ) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The exact linearization at ``(x, u)``: ``A = d rhs/dx (..., 15, 15)``,
     ``B = d rhs/du (..., 15, n_u)``, ``C = d y/dx (..., n_y, 15)``, ``D = d y/du (..., n_y, n_u)``
-    with ``y`` the outputs in the order of ``output_names()``; arguments as for ``rhs``. The
-    no-slip model only (for the slip model, ``jacobian`` gives A and B)."""
+    with ``y`` the outputs in the order of ``output_names()``; arguments as for ``rhs``. For the
+    slip model the states and outputs are its own (21 and ``output_names("c3p-slip")``)."""
     _check_params(p)
     _model_of(p, model)
     a, b, c, d = _native.linearize(*_points(x, u), p, _check_mode(mode))

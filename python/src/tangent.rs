@@ -271,11 +271,8 @@ pub fn linearize<'py>(
     mode: Option<i32>,
 ) -> PyResult<[Bound<'py, PyArrayDyn<f64>>; 4]> {
     let mp = params(p, mode)?;
-    if p.contact.is_some() {
-        return Err(PyValueError::new_err(
-            "linearize is not available for the slip model yet (its outputs' tangents are not derived); \
-             c3p.jacobian gives A and B exactly",
-        ));
+    if let Some(sp) = slip_of(p, &mp) {
+        return linearize_slip(py, &x, &u, &sp);
     }
     let b = batch(&x, &u, mp.mode, NS)?;
     let nu = n_u(mp.mode);
@@ -318,5 +315,39 @@ pub fn linearize<'py>(
         array(py, lead, &[NS, nu], bm),
         array(py, lead, &[N_OUT, NS], c),
         array(py, lead, &[N_OUT, nu], d),
+    ])
+}
+
+/// [`linearize`] of the slip model: `C`, `D` over its outputs (`slip_output_names()`).
+fn linearize_slip<'py>(
+    py: Python<'py>,
+    x: &PyReadonlyArrayDyn<'py, f64>,
+    u: &PyReadonlyArrayDyn<'py, f64>,
+    sp: &SlipParams,
+) -> PyResult<[Bound<'py, PyArrayDyn<f64>>; 4]> {
+    let (ns, no) = (slip::NS, slip::linearize::N_OUT);
+    let b = batch(x, u, sp.base.mode, ns)?;
+    let nu = b.nu;
+    let points = b.points::<{ slip::NS }>()?;
+    let pp = sp.prepare();
+    let (a, bm, c, d): Abcd = py.detach(|| {
+        let m = points.len();
+        let (mut av, mut bv) = (Vec::with_capacity(m * ns * ns), Vec::with_capacity(m * ns * nu));
+        let (mut cv, mut dv) = (Vec::with_capacity(m * no * ns), Vec::with_capacity(m * no * nu));
+        for (y, inp) in &points {
+            let l = slip::linearize(sp, &pp, inp, 0.0, y);
+            l.a.iter().for_each(|r| av.extend_from_slice(r));
+            l.b.iter().for_each(|r| bv.extend_from_slice(&r[..nu]));
+            l.c.iter().for_each(|r| cv.extend_from_slice(r));
+            l.d.iter().for_each(|r| dv.extend_from_slice(&r[..nu]));
+        }
+        (av, bv, cv, dv)
+    });
+    let lead = &b.lead;
+    Ok([
+        array(py, lead, &[ns, ns], a),
+        array(py, lead, &[ns, nu], bm),
+        array(py, lead, &[no, ns], c),
+        array(py, lead, &[no, nu], d),
     ])
 }

@@ -113,8 +113,54 @@ def test_bad_input_is_refused_by_name():
     p = c3p.Params(model="c3p-slip", mu=0.3)
     with pytest.raises(ValueError, match=r"x must have shape \(\.\.\., 21\)"):
         c3p.rhs(np.zeros(15), np.zeros(3), p)
-    with pytest.raises(ValueError, match="linearize is not available for the slip model"):
-        c3p.linearize(np.zeros(21), np.zeros(3), p)
     assert pickle.loads(pickle.dumps(p)) == p and p.replace(mu=0.4)["mu"] == 0.4
     assert c3p.Params(model="c3p-slip", **p.as_dict()) == p
     assert "mu" not in c3p.Params().as_dict()
+
+
+@pytest.mark.parametrize("mode", [0, 1])
+def test_linearize_is_the_references_complex_step(mode):
+    """C and D of the slip model's outputs against the complex step of the sympy reference's
+    outputs (rhs_outputs), A and B against its Jacobian; one state that slides."""
+    rng = np.random.default_rng(70 + mode)
+    P = S.slip_params(E.random_xparams(rng, k_ax=False), mu=0.4, v_c=0.02)
+    q = np.concatenate([rng.uniform(-2, 2, 3), rng.uniform(-3, 3, 3), rng.uniform(-5, 5, 3)])
+    x = np.concatenate([q, rng.normal(0, 0.4, 3), rng.normal(0, 1, 6), rng.normal(0, 0.2, 3)])
+    u = np.concatenate([rng.uniform(-1, 1, 3), rng.normal(0, 0.4, 3), rng.normal(0, 0.2, 3)])
+    p = package_params(P, mode=mode, K_p=2.0, K_i=3.0)
+    nu = 9 if mode == 1 else 3
+    a, b, c, d = c3p.linearize(x, u[:nu], p)
+    names = [n for n, _ in c3p.output_names("c3p-slip")]
+    assert c.shape == (len(names), 21) and d.shape == (len(names), nu) and a.shape == (21, 21)
+    np.testing.assert_array_equal(np.hstack([a, b]), c3p.jacobian(x, u[:nu], p))
+    ctrl = dict(K_p=2.0, K_i=3.0, lambda2=p["lambda2"])
+    uu = u if mode == 1 else np.concatenate([u[:3], np.zeros(6)])
+
+    # the reference's outputs (all but v_ref_eff, the reference in effect: u itself in ME)
+    have = set(S.rhs_outputs(x, uu, mode, P, **ctrl)[1])
+    missing = [n for n in names if n not in have]
+    assert all(n.startswith("v_ref_eff") for n in missing), missing
+    for k, n in enumerate(names):
+        if n.startswith("v_ref_eff"):
+            i = int(n[-2]) - 1
+            assert not c[k].any() and list(d[k]) == [1.0 if mode == 1 and j == 3 + i else 0.0 for j in range(nu)]
+    names = [n for n in names if n in have]
+    rows = [k for k, n in enumerate(c3p.output_names("c3p-slip")) if n[0] in have]
+    c, d = c[rows], d[rows]
+
+    def outputs(z):
+        _, y = S.rhs_outputs(z[:21], z[21:], mode, P, **ctrl)
+        return np.array([y[n] for n in names])
+
+    z = np.concatenate([x, uu]).astype(complex)
+    base = outputs(z.real)
+    cols = list(range(21)) + [21 + k for k in range(nu)]
+    for j, col in enumerate(cols):
+        zz = z.copy()
+        zz[col] += 1e-30j
+        ref = np.imag(outputs(zz)) / 1e-30
+        ours = c[:, j] if j < 21 else d[:, j - 21]
+        scale = 1.0 + np.abs(ref)
+        bad = np.abs(ours - ref) > 1e-8 * scale
+        assert not bad.any(), (col, [(names[i], ours[i], ref[i]) for i in np.flatnonzero(bad)][:5])
+    assert np.isfinite(base).all()

@@ -133,6 +133,57 @@ pub struct SlipJacobian {
     pub d_du: [[f64; N_INPUTS]; NS],
     /// `∂ẏ/∂t` (the reference in effect moves at `a_ref`).
     pub d_dt: [f64; NS],
+    /// With the inputs' columns only: `∂τ/∂y`, `∂τ/∂u` of the applied torques and `∂ṗ_s/∂y` of
+    /// the sensed velocity (what the outputs' tangents chain; zero otherwise).
+    pub d_tau_dy: [[f64; NS]; N],
+    pub d_tau_du: [[f64; N_INPUTS]; N],
+    pub d_v_sensed_dy: [[f64; NS]; 3],
+}
+
+impl SlipJacobian {
+    const fn filled(x: f64) -> SlipJacobian {
+        SlipJacobian {
+            d_dy: [[x; NS]; NS],
+            d_du: [[x; N_INPUTS]; NS],
+            d_dt: [x; NS],
+            d_tau_dy: [[x; NS]; N],
+            d_tau_du: [[x; N_INPUTS]; N],
+            d_v_sensed_dy: [[x; NS]; 3],
+        }
+    }
+}
+
+/// The sensed velocity's slopes `∂ṗ_s/∂y` (rows: its three components): `(AᵀA)⁻¹ (dAᵀ r − Aᵀ dA
+/// ṗ_s)` along `q`, `A⁺` along the wheel and steering rates; `None` where `AᵀA` is singular.
+fn sensed_partials(s: &Sensed, tj: &gen::TermsJacobian) -> Option<[[f64; NS]; 3]> {
+    let mut ata = gram(&s.j_inx);
+    for (r, br) in ata.iter_mut().zip(gram(&s.j_ins)) {
+        for (x, y) in r.iter_mut().zip(br) {
+            *x += y;
+        }
+    }
+    let ata = Cholesky::new(&ata)?;
+    let a_row = |r: usize| if r < N { s.j_inx[r] } else { s.j_ins[r - N] };
+    let mut d = [[0.0; NS]; 3];
+    let mut put = |col: usize, v: [f64; 3]| (0..3).for_each(|k| d[k][col] = v[k]);
+    for m in 0..N_Q {
+        let dq: [f64; N_Q] = std::array::from_fn(|k| if k == m { 1.0 } else { 0.0 });
+        let (djx, djs) = (along(&tj.d_j_inx_dq, &dq), along(&tj.d_j_ins_dq, &dq));
+        let mut b = [0.0; 3];
+        for r in 0..2 * N {
+            let (a, da) = (a_row(r), if r < N { djx[r] } else { djs[r - N] });
+            let da_v = dot(&da, &s.v);
+            for k in 0..3 {
+                b[k] += da[k] * s.residual[r] - a[k] * da_v;
+            }
+        }
+        put(m, ata.solve(&b));
+    }
+    for r in 0..2 * N {
+        // the rate of row r of A: θ̇x_r (wheels) or θ̇s_(r−N) (steering)
+        put(if r < N { I_QDOT + 3 + N + r } else { I_QDOT + 3 + (r - N) }, ata.solve(&a_row(r)));
+    }
+    Some(d)
 }
 
 /// [`jacobian`] with the inputs' columns: in mode 0 the torques' (slope 0 on a limited wheel),
@@ -147,7 +198,7 @@ fn partials(sp: &SlipParams, pp: &PreparedParams, inp: &Inputs, t: f64, y: &[f64
     let (q, qdot, e_int) = split(y);
     let ev = evaluate(sp, pp, inp, t, y);
     let (_, jac) = unconstrained::rhs_jacobian(pp, &q, &qdot, &ev.tau);
-    let mut out = SlipJacobian { d_dy: [[0.0; NS]; NS], d_du: [[0.0; N_INPUTS]; NS], d_dt: [0.0; NS] };
+    let mut out = SlipJacobian::filled(0.0);
     for k in 0..N_Q {
         out.d_dy[k][I_QDOT + k] = 1.0;
         for m in 0..N_Q {
@@ -156,9 +207,18 @@ fn partials(sp: &SlipParams, pp: &PreparedParams, inp: &Inputs, t: f64, y: &[f64
         }
     }
     if mp.mode != 1 {
-        for k in (0..N_Q).filter(|_| inputs) {
-            for i in 0..N {
-                out.d_du[I_QDOT + k][i] = if ev.limit.limited[i] { 0.0 } else { jac.d_qdd_dtau[k][i] };
+        if inputs {
+            for i in (0..N).filter(|&i| !ev.limit.limited[i]) {
+                out.d_tau_du[i][i] = 1.0;
+                for k in 0..N_Q {
+                    out.d_du[I_QDOT + k][i] = jac.d_qdd_dtau[k][i];
+                }
+            }
+            let s = sense(mp, &q, &qdot);
+            let (_, _, tj) = gen::terms_jacobian(&mp.prepared(), &q, &s.v);
+            match sensed_partials(&s, &tj) {
+                Some(d) => out.d_v_sensed_dy = d,
+                None => out.d_v_sensed_dy = [[f64::NAN; NS]; 3],
             }
         }
         return out;
@@ -167,19 +227,16 @@ fn partials(sp: &SlipParams, pp: &PreparedParams, inp: &Inputs, t: f64, y: &[f64
     let s = sense(mp, &q, &qdot);
     let lin = Linearization::at(&controller_model(mp), inp, t, &loop_state(&q, &s.v, &e_int));
     let tj = lin.terms_jacobian();
-    let mut ata = gram(&s.j_inx);
-    for (r, br) in ata.iter_mut().zip(gram(&s.j_ins)) {
-        for (x, y) in r.iter_mut().zip(br) {
-            *x += y;
-        }
-    }
-    let Some(ata) = Cholesky::new(&ata) else {
-        return SlipJacobian { d_dy: [[f64::NAN; NS]; NS], d_du: [[f64::NAN; N_INPUTS]; NS], d_dt: [f64::NAN; NS] };
+    let Some(dvs) = sensed_partials(&s, tj) else {
+        return SlipJacobian::filled(f64::NAN);
     };
+    if inputs {
+        out.d_v_sensed_dy = dvs;
+    }
     let v_ref = inp.v_ref_at(t);
     // One column from a direction of the knowns: the no-slip loop state (dq, dṗ_s, d∫e), the
     // measured wheel rates and the reference; its entries of the q̈ and d(∫e)/dt rows.
-    let column = |dir: &LoopDirection| -> [(usize, f64); N_Q + 3] {
+    let column = |dir: &LoopDirection| -> ([(usize, f64); N_Q + 3], [f64; N]) {
         let mut y = [0.0; crate::NS];
         y[..N_Q].copy_from_slice(&dir.dq);
         y[crate::I_PDOT..crate::I_PDOT + 3].copy_from_slice(&dir.dv_s);
@@ -193,14 +250,13 @@ fn partials(sp: &SlipParams, pp: &PreparedParams, inp: &Inputs, t: f64, y: &[f64
             dtau_dls[i] + mp.k_ax * (dot(&djx[i], &v_ref) + dot(&s.j_inx[i], &dv_eff) - dir.dtxd[i])
         });
         let dtau = ev.limit.d_tau(&dtau_cmd);
-        std::array::from_fn(|r| match r {
+        let entries = std::array::from_fn(|r| match r {
             r if r < N_Q => (I_QDOT + r, (0..N).map(|i| jac.d_qdd_dtau[r][i] * dtau[i]).sum()),
             r => (I_EINT + r - N_Q, dy[crate::I_EINT + r - N_Q]),
-        })
+        });
+        (entries, dtau)
     };
     let unit = |k: usize| -> [f64; 3] { std::array::from_fn(|j| if j == k { 1.0 } else { 0.0 }) };
-    // ṗ_s's slopes: (AᵀA)⁻¹ (dAᵀ r − Aᵀ dA ṗ_s) on q, A⁺ on the rates
-    let a_row = |r: usize| if r < N { s.j_inx[r] } else { s.j_ins[r - N] };
     // the loop's model reads q only where its terms' partials are not zero (φ and the steering
     // angles: the pose and the wheel angles do not enter J_inx, J_ins, M_r, h_r)
     let reads = |m: usize| {
@@ -208,45 +264,44 @@ fn partials(sp: &SlipParams, pp: &PreparedParams, inp: &Inputs, t: f64, y: &[f64
         tj.d_j_inx_dq.iter().chain(&tj.d_j_ins_dq).chain(&tj.d_m_r_dq).flatten().any(|c| nz(&c[m]))
             || tj.d_h_r_dq.iter().any(|r| nz(&r[m]))
     };
-    for m in (0..N_Q).filter(|&m| reads(m)) {
-        let dq: [f64; N_Q] = std::array::from_fn(|k| if k == m { 1.0 } else { 0.0 });
-        let (djx, djs) = (along(&tj.d_j_inx_dq, &dq), along(&tj.d_j_ins_dq, &dq));
-        let mut b = [0.0; 3];
-        for r in 0..2 * N {
-            let (a, da) = (a_row(r), if r < N { djx[r] } else { djs[r - N] });
-            let da_v = dot(&da, &s.v);
-            for k in 0..3 {
-                b[k] += da[k] * s.residual[r] - a[k] * da_v;
-            }
+    let dv_s_of = |col: usize| -> [f64; 3] { std::array::from_fn(|k| dvs[k][col]) };
+    // the q columns, then the wheel and steering rates' (what eq. (5) reads)
+    let rate_cols = (0..2 * N).map(|r| if r < N { I_QDOT + 3 + N + r } else { I_QDOT + 3 + (r - N) });
+    for col in (0..N_Q).filter(|&m| reads(m)).chain(rate_cols) {
+        let mut dir = LoopDirection { dv_s: dv_s_of(col), ..LoopDirection::ZERO };
+        if col < N_Q {
+            dir.dq[col] = 1.0;
+        } else if col >= I_QDOT + 3 + N {
+            dir.dtxd[col - I_QDOT - 3 - N] = 1.0;
         }
-        for (row, v) in column(&LoopDirection { dq, dv_s: ata.solve(&b), ..LoopDirection::ZERO }) {
-            out.d_dy[row][m] += v;
-        }
-    }
-    for r in 0..2 * N {
-        // the rate of row r of A: θ̇x_r (wheels) or θ̇s_(r−N) (steering)
-        let col = if r < N { I_QDOT + 3 + N + r } else { I_QDOT + 3 + (r - N) };
-        let dtxd: [f64; N] = std::array::from_fn(|i| if r == i { 1.0 } else { 0.0 });
-        for (row, v) in column(&LoopDirection { dv_s: ata.solve(&a_row(r)), dtxd, ..LoopDirection::ZERO }) {
+        let (entries, dtau) = column(&dir);
+        for (row, v) in entries {
             out.d_dy[row][col] += v;
         }
+        (0..N).filter(|_| inputs).for_each(|i| out.d_tau_dy[i][col] = dtau[i]);
     }
     for k in 0..3 {
-        for (row, v) in column(&LoopDirection { de_int: unit(k), ..LoopDirection::ZERO }) {
+        let (entries, dtau) = column(&LoopDirection { de_int: unit(k), ..LoopDirection::ZERO });
+        for (row, v) in entries {
             out.d_dy[row][I_EINT + k] += v;
         }
         if !inputs {
             continue;
         }
-        for (row, v) in column(&LoopDirection { dv_ref: unit(k), ..LoopDirection::ZERO }) {
-            out.d_du[row][N + k] += v;
-        }
-        for (row, v) in column(&LoopDirection { da_ref: unit(k), ..LoopDirection::ZERO }) {
-            out.d_du[row][N + 3 + k] += v;
+        (0..N).for_each(|i| out.d_tau_dy[i][I_EINT + k] = dtau[i]);
+        for (col, dir) in [
+            (N + k, LoopDirection { dv_ref: unit(k), ..LoopDirection::ZERO }),
+            (N + 3 + k, LoopDirection { da_ref: unit(k), ..LoopDirection::ZERO }),
+        ] {
+            let (entries, dtau) = column(&dir);
+            for (row, v) in entries {
+                out.d_du[row][col] += v;
+            }
+            (0..N).for_each(|i| out.d_tau_du[i][col] = dtau[i]);
         }
     }
     // d/dt: the reference in effect moves at a_ref
-    for (row, v) in column(&LoopDirection { dv_ref: inp.a_ref, ..LoopDirection::ZERO }) {
+    for (row, v) in column(&LoopDirection { dv_ref: inp.a_ref, ..LoopDirection::ZERO }).0 {
         out.d_dt[row] += v;
     }
     out

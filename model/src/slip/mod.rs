@@ -9,6 +9,7 @@
 //!   platform velocity from the wheel and steering rates) and its inverse dynamics is the
 //!   no-slip model's at the sensed velocity; the exact Jacobian of `ẏ`;
 //! * [`outputs`](mod@outputs): true and sensed velocity, the eq. (5) residual, slips, friction forces, powers;
+//! * [`linearize`](mod@linearize): `A`, `B`, `C`, `D` at a point, exact;
 //! * [`simulate()`]: a run on a communication grid, as for the no-slip model.
 //!
 //! fig9p on the slippery floor of the slip example (μ = 0.2), mode 1, one second:
@@ -31,12 +32,14 @@
 //! ```
 
 pub mod dynamics;
+pub mod linearize;
 pub mod outputs;
 pub mod params;
 pub mod simulate;
 pub mod state;
 
 pub use dynamics::{derivative, evaluate, jacobian, jacobian_with_inputs, SlipEval, SlipJacobian, N_INPUTS};
+pub use linearize::{linearize, SlipLinearization};
 pub use outputs::{outputs, SlipOutputs};
 pub use params::SlipParams;
 pub use simulate::{simulate, SlipTrajectory};

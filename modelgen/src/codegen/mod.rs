@@ -164,6 +164,7 @@ fn unconstrained_module(desc: &Description, real: &mut Model) -> (TokenStream, O
         ("contact", unconstrained::contact(real, prep)),
         ("kinetic_energy", kinetic),
         ("dissipated_power", dissipated),
+        ("output_partials", unconstrained::output_partials(real, &eq, prep)),
     ];
     let ops = op_counts(&funcs, prep, 0);
     let lit = |name: &str| usize_literal(ops.get(name));

@@ -28,6 +28,13 @@ pub(crate) struct Equations {
     df_dqdot: Vec<Vec<ExprId>>,
     /// `∂M_kj/∂q_m` `[k][j][m]`.
     dm_dq: Vec<Vec<Vec<ExprId>>>,
+    /// The partials of the outputs that are not states (for the tangents of the outputs):
+    /// `[quantity][caster][m]` over `q` and over `q̇` of slip_long, slip_lat, force_long,
+    /// force_lat; `[m]` of `T` and of `P_diss`.
+    contact_dq: Vec<Vec<Vec<ExprId>>>,
+    contact_dqdot: Vec<Vec<Vec<ExprId>>>,
+    energy_dq: [Vec<ExprId>; 2],
+    energy_dqdot: [Vec<ExprId>; 2],
 }
 
 impl Equations {
@@ -51,7 +58,17 @@ impl Equations {
         let df_dq = f.iter().map(|&e| partials(ctx, e, &q)).collect();
         let df_dqdot = f.iter().map(|&e| partials(ctx, e, &qdot)).collect();
         let dm_dq = model.m.iter().map(|row| row.iter().map(|&e| partials(ctx, e, &q)).collect()).collect();
-        Equations { f, df_dq, df_dqdot, dm_dq }
+        let quantities: Vec<Vec<ExprId>> = (0..4)
+            .map(|k| model.robot.contacts.iter().map(|c| if k < 2 { c.slip[k] } else { c.force[k - 2] }).collect())
+            .collect();
+        let by = |ctx: &mut crate::expr::Ctx, v: &[crate::expr::SymId]| -> Vec<Vec<Vec<ExprId>>> {
+            quantities.iter().map(|qs| qs.iter().map(|&e| partials(ctx, e, v)).collect()).collect()
+        };
+        let (contact_dq, contact_dqdot) = (by(ctx, &q), by(ctx, &qdot));
+        let energies = [model.t, model.robot.dissipated_power];
+        let energy_dq = energies.map(|e| partials(ctx, e, &q));
+        let energy_dqdot = energies.map(|e| partials(ctx, e, &qdot));
+        Equations { f, df_dq, df_dqdot, dm_dq, contact_dq, contact_dqdot, energy_dq, energy_dqdot }
     }
 }
 
@@ -209,6 +226,40 @@ pub(crate) fn energy(model: &Model, prep: &mut Prepared) -> [Func; 2] {
     [kinetic, dissipated]
 }
 
+/// `output_partials(p, q, q̇) -> OutputPartials`: the partials of the contact quantities and of
+/// `T` and `P_diss` in `q` and `q̇` (what the outputs' tangents chain).
+pub(crate) fn output_partials(model: &Model, eq: &Equations, prep: &mut Prepared) -> Func {
+    let mut lw = setup(model, Rates::Full);
+    let mut mat =
+        |m: &Vec<Vec<ExprId>>| m.iter().map(|r| r.iter().map(|&e| lw.poly(e)).collect()).collect::<Vec<Vec<Node>>>();
+    let dq: Vec<Vec<Vec<Node>>> = eq.contact_dq.iter().map(&mut mat).collect();
+    let dv: Vec<Vec<Vec<Node>>> = eq.contact_dqdot.iter().map(&mut mat).collect();
+    let energy: Vec<Vec<Node>> =
+        eq.energy_dq.iter().chain(&eq.energy_dqdot).map(|v| v.iter().map(|&e| lw.poly(e)).collect()).collect();
+    let mut outs: Vec<Node> = dq.iter().chain(&dv).flatten().flatten().copied().collect();
+    outs.extend(energy.iter().flatten());
+    let (stmts, ret, ops) = finish(&lw, prep, &outs, |r| {
+        let m = |x: &Vec<Vec<Node>>| matrix_tokens(r, x);
+        let [a, b, c, d] = [0, 1, 2, 3].map(|k| m(&dq[k]));
+        let [e, f, g, h] = [0, 1, 2, 3].map(|k| m(&dv[k]));
+        let [t_q, p_q, t_v, p_v] = [0, 1, 2, 3].map(|k| vector_tokens(r, &energy[k]));
+        quote!(OutputPartials {
+            d_slip_long_dq: #a, d_slip_lat_dq: #b, d_force_long_dq: #c, d_force_lat_dq: #d,
+            d_slip_long_dqdot: #e, d_slip_lat_dqdot: #f, d_force_long_dqdot: #g, d_force_lat_dqdot: #h,
+            d_kinetic_energy_dq: #t_q, d_power_dissipated_dq: #p_q,
+            d_kinetic_energy_dqdot: #t_v, d_power_dissipated_dqdot: #p_v,
+        })
+    });
+    Func {
+        tokens: quote! {
+            /// The partials in `q` and `q̇` of the contact quantities of [`contact`], of `T` and of
+            /// `P_diss` (the tangents of the slip model's outputs chain them).
+            pub fn output_partials(p: &PreparedParams, q: &[f64; N_Q], qdot: &[f64; N_Q]) -> OutputPartials { #(#stmts)* #ret }
+        },
+        ops,
+    }
+}
+
 /// The output types of the module.
 pub(crate) fn types() -> TokenStream {
     quote! {
@@ -221,6 +272,23 @@ pub(crate) fn types() -> TokenStream {
             pub d_qdd_dqdot: [[T; N_Q]; N_Q],
             /// `∂q̈/∂τ = M⁻¹ B`.
             pub d_qdd_dtau: [[T; N_CASTERS]; N_Q],
+        }
+
+        /// The partials of [`output_partials`], `[caster][coordinate]` and `[coordinate]`.
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct OutputPartials {
+            pub d_slip_long_dq: [[f64; N_Q]; N_CASTERS],
+            pub d_slip_lat_dq: [[f64; N_Q]; N_CASTERS],
+            pub d_force_long_dq: [[f64; N_Q]; N_CASTERS],
+            pub d_force_lat_dq: [[f64; N_Q]; N_CASTERS],
+            pub d_slip_long_dqdot: [[f64; N_Q]; N_CASTERS],
+            pub d_slip_lat_dqdot: [[f64; N_Q]; N_CASTERS],
+            pub d_force_long_dqdot: [[f64; N_Q]; N_CASTERS],
+            pub d_force_lat_dqdot: [[f64; N_Q]; N_CASTERS],
+            pub d_kinetic_energy_dq: [f64; N_Q],
+            pub d_power_dissipated_dq: [f64; N_Q],
+            pub d_kinetic_energy_dqdot: [f64; N_Q],
+            pub d_power_dissipated_dqdot: [f64; N_Q],
         }
 
         /// The contact of every wheel (c3p-model.md §11), in the rolling direction `w_i` and
