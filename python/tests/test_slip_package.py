@@ -54,7 +54,7 @@ def test_a_mode1_run_is_the_references():
         err = np.max(np.abs(v - theirs)) / max(np.max(np.abs(theirs)), 1e-3)
         assert err < 1e-7, (n, err)
     rates = [f"theta_{k}_dot[{i}]" for k in ("s", "x") for i in (1, 2, 3)]
-    x_ours = np.stack([res[n] if n in res else None for n in rates]).T
+    x_ours = np.stack([res[n] for n in rates]).T
     x_ref = ref["x"][:, [names.index(n) for n in rates]]
     assert np.max(np.abs(x_ours - x_ref)) < 1e-6 * np.max(np.abs(x_ref))
     # the loop saw the sensed velocity; the wheels slip a little while the casters swing
