@@ -27,6 +27,7 @@ pub mod fmi;
 pub mod description;
 pub mod fmi2;
 pub mod fmi3;
+pub mod model;
 pub mod variables;
 
 pub use description::documentation::{documentation_html, documentation_html_for};

@@ -1,5 +1,7 @@
 //! Runtime tests through the safe Rust API: spec §8 reference values, mode-1 tracking, the §7
 //! fig6a scenario, energy balance, FMU state round trips, many instances on several threads.
+// The no-slip model (C3P.fmu); the slip model's FMU is checked in `slip_instance.rs`.
+#![cfg(not(feature = "slip"))]
 
 use c3p_fmu::fmi::func::Status;
 use c3p_fmu::fmi::instance::{Instance, StatusKind};

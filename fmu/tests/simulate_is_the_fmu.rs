@@ -2,6 +2,8 @@
 //! on the same communication grid with the same inputs, every output at every grid point equals
 //! what the FMU's Co-Simulation instance reports, bit for bit, with and without the anti-windup
 //! acting, in both modes.
+// The no-slip model (C3P.fmu); the slip model's FMU is checked in `slip_instance.rs`.
+#![cfg(not(feature = "slip"))]
 
 use c3p_fmu::fmi::func::Status;
 use c3p_fmu::fmi::instance::Instance;

@@ -82,7 +82,7 @@ fn d_det3(a: &[[f64; 3]; 3], da: &[[f64; 3]; 3]) -> f64 {
 }
 
 /// Derivative of [`det_j_inx`] along `dj`.
-fn d_det_j_inx(j: &[[f64; 3]; N], dj: &[[f64; 3]; N]) -> f64 {
+pub fn d_det_j_inx(j: &[[f64; 3]; N], dj: &[[f64; 3]; N]) -> f64 {
     if N == 3 {
         let mut a = [[0.0; 3]; 3];
         let mut da = [[0.0; 3]; 3];

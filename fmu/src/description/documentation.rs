@@ -2,11 +2,12 @@
 //! variable table, and the table of FMI 2.0 and FMI 3.0 names.
 
 use crate::description::fmi2::guid;
+use crate::description::xml::MODEL_HASH;
 use crate::description::xml::{esc, num, MODEL_IDENTIFIER, VERSION};
 use crate::fmi::func::Version;
 use crate::fmi::logger::LOG_CATEGORIES;
 use crate::variables::{table, Type};
-use c3p_generated::{DESCRIPTION_HASH, MODEL_HASH, N_CASTERS};
+use c3p_generated::{DESCRIPTION_HASH, N_CASTERS};
 use std::fmt::Write;
 
 // The prose of `documentation/index.html`: HTML fragments in `doc/` (beside this file), part of this crate.
@@ -78,11 +79,12 @@ pub fn documentation_html() -> String {
 /// title and identification of that FMU, and in both the table of FMI 2.0 and FMI 3.0 names.
 pub fn documentation_html_for(version: Version) -> String {
     let (title, id) = match version {
-        Version::Fmi2 => {
-            ("C3P.fmu &mdash; FMI 2.0 Co-Simulation and Model Exchange", format!("guid <code>{}</code>", guid()))
-        }
+        Version::Fmi2 => (
+            format!("{MODEL_IDENTIFIER}.fmu &mdash; FMI 2.0 Co-Simulation and Model Exchange"),
+            format!("guid <code>{}</code>", guid()),
+        ),
         Version::Fmi3 => (
-            "C3P3.fmu &mdash; FMI 3.0 Co-Simulation and Model Exchange",
+            format!("{MODEL_IDENTIFIER}3.fmu &mdash; FMI 3.0 Co-Simulation and Model Exchange"),
             format!("instantiationToken <code>{}</code>", crate::description::fmi3::instantiation_token()),
         ),
     };

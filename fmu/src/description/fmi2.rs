@@ -1,12 +1,13 @@
 //! The FMI 2.0 `modelDescription.xml`, from the variable table, and the GUID
 //! (a hash of the table and of the generated equations).
 
+use super::xml::MODEL_HASH;
 use crate::description::structure;
 use crate::description::xml::{
     description_attributes, esc, log_categories_and_experiment_xml, num, units_xml, MODEL_IDENTIFIER,
 };
 use crate::variables::{index_in, states, table, Causality, Field, Type, Variable};
-use c3p_generated::{MODEL_HASH, N_CASTERS};
+use c3p_generated::N_CASTERS;
 use sha2::{Digest, Sha256};
 use std::fmt::Write;
 use std::sync::OnceLock;
@@ -234,9 +235,9 @@ mod tests {
         let n_out = table().iter().filter(|v| v.causality == Causality::Output).count();
         // Outputs, Derivatives (one per state), InitialUnknowns (outputs, and e_int and
         // der(e_int), the states and derivatives that are not outputs)
-        let ns = c3p_model::NS;
+        let ns = crate::model::NS;
         assert_eq!(xml.matches("<Unknown ").count(), n_out + ns + n_out + 6);
-        assert!(xml.contains("<ModelExchange modelIdentifier=\"C3P\""));
+        assert!(xml.contains(&format!("<ModelExchange modelIdentifier=\"{MODEL_IDENTIFIER}\"")));
         assert!(xml.contains("canGetAndSetFMUstate=\"true\""));
         assert!(xml.contains("variableNamingConvention=\"structured\""));
     }

@@ -3,13 +3,14 @@
 //! ([`crate::description::structure`]) as FMI 2.0. Units, log categories and the documentation are those of
 //! [`crate::description::fmi2`].
 
+use super::xml::MODEL_HASH;
 use crate::description::structure::{self, Kind};
 use crate::description::xml::{
     description_attributes, esc, log_categories_and_experiment_xml, num, units_xml, MODEL_IDENTIFIER,
 };
 use crate::variables::fmi3::{self as variables3, Table3, Var3};
 use crate::variables::{states, Causality, Field, Type};
-use c3p_generated::{MODEL_HASH, N_CASTERS};
+use c3p_generated::N_CASTERS;
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -294,8 +295,10 @@ mod tests {
         assert!(x.contains("<Dimension start=\"3\"/>"));
         assert!(x.contains("<Int32 name=\"mode\""));
         // one ContinuousStateDerivative per state variable: X, Y, phi, theta_s, theta_x,
-        // X_dot, Y_dot, phi_dot, e_int_X, e_int_Y, e_int_phi
-        assert_eq!(x.matches("<ContinuousStateDerivative ").count(), 11);
+        // X_dot, Y_dot, phi_dot, e_int_X, e_int_Y, e_int_phi; the slip model's also theta_s_dot
+        // and theta_x_dot
+        let n_states = if cfg!(feature = "slip") { 13 } else { 11 };
+        assert_eq!(x.matches("<ContinuousStateDerivative ").count(), n_states);
         let t = variables3::build();
         let vr = |n: &str| t.by_name(n).unwrap().vr;
         let der = format!("derivative=\"{}\"", vr("theta_s"));

@@ -138,8 +138,18 @@ fn acceleration(dj: &[[bool; N_Q]; 3], row: usize) -> Deps {
 use crate::variables::not_unknowns;
 
 /// Runtime dependencies of an output or state derivative on states and inputs, with kinds;
-/// `None` for a field that is neither.
+/// `None` for a field that is neither. C3Pslip.fmu: from its exact linearization
+/// ([`sampled`]).
 pub fn runtime(f: Field) -> Option<Vec<(Field, Kind)>> {
+    #[cfg(feature = "slip")]
+    return sampled::runtime(f);
+    #[cfg(not(feature = "slip"))]
+    derived(f)
+}
+
+/// [`runtime`] of the no-slip model, from the generated structural zeros.
+#[cfg_attr(feature = "slip", allow(dead_code))]
+fn derived(f: Field) -> Option<Vec<(Field, Kind)>> {
     let r = &RHS_JACOBIAN_NZ;
     let t = &TERMS_JACOBIAN_NZ;
     let constant = |g: Field| {
@@ -173,7 +183,7 @@ pub fn runtime(f: Field) -> Option<Vec<(Field, Kind)>> {
                 .into_iter()
                 .map(|(f, _)| f),
         ),
-        Field::PowerDrive => runtime(Field::Power)?.into_iter().fold(Deps::default(), |mut d, (g, k)| {
+        Field::PowerDrive => derived(Field::Power)?.into_iter().fold(Deps::default(), |mut d, (g, k)| {
             d.add(g, k);
             d
         }),
@@ -199,7 +209,17 @@ pub fn runtime(f: Field) -> Option<Vec<(Field, Kind)>> {
             d.add(Field::VRef(k), Kind::Fixed);
             d
         }
-        Field::VRefEff(_) | not_unknowns!() => return None,
+        // the slip model's
+        Field::VSensed(_)
+        | Field::SlipResidual(_)
+        | Field::SlipIndicator
+        | Field::SlipLong(_)
+        | Field::SlipLat(_)
+        | Field::FrictionLong(_)
+        | Field::FrictionLat(_)
+        | Field::PowerSlip
+        | Field::VRefEff(_)
+        | not_unknowns!() => return None,
     };
     Some(d.0)
 }
@@ -229,6 +249,14 @@ fn start_parameter(state: Field) -> Option<Field> {
         | Field::NormalLoad(_)
         | Field::VRefEff(_)
         | Field::DerEInt(_)
+        | Field::VSensed(_)
+        | Field::SlipResidual(_)
+        | Field::SlipIndicator
+        | Field::SlipLong(_)
+        | Field::SlipLat(_)
+        | Field::FrictionLong(_)
+        | Field::FrictionLat(_)
+        | Field::PowerSlip
         | not_unknowns!() => return None,
     })
 }
@@ -270,6 +298,14 @@ fn physical_deps(f: Field) -> Vec<Field> {
         | Field::EInt(_)
         | Field::DerEInt(_)
         | Field::VRefEff(_)
+        | Field::VSensed(_)
+        | Field::SlipResidual(_)
+        | Field::SlipIndicator
+        | Field::SlipLong(_)
+        | Field::SlipLat(_)
+        | Field::FrictionLong(_)
+        | Field::FrictionLat(_)
+        | Field::PowerSlip
         | not_unknowns!() => Vec::new(),
     }
 }
@@ -283,6 +319,14 @@ pub fn initial(f: Field) -> Vec<(Field, Kind)> {
     if matches!(f, Field::EInt(_)) {
         return Vec::new(); // the integrator starts at zero
     }
+    #[cfg(feature = "slip")]
+    return sampled::initial(f);
+    #[cfg(not(feature = "slip"))]
+    derived_initial(f)
+}
+
+#[cfg_attr(feature = "slip", allow(dead_code))]
+fn derived_initial(f: Field) -> Vec<(Field, Kind)> {
     let Some(rt) = runtime(f) else { return Vec::new() };
     let mut out = Deps::default();
     let mut loop_enters = false;
@@ -321,10 +365,159 @@ pub fn initial(f: Field) -> Vec<(Field, Kind)> {
     out.0
 }
 
+/// The structure of C3Pslip.fmu from its exact linearization: a known is a dependency of an
+/// unknown where the tangent along it is not zero at one of [`SAMPLES`] points (random states,
+/// inputs and parameters with every §10 term and the contact on, both modes, no torque limit or
+/// anti-windup acting, so no slope is zero by saturation). A structural zero is zero at every
+/// point; a dependency that vanished at all of them by chance is of probability zero.
+#[cfg(feature = "slip")]
+mod sampled {
+    use super::{Deps, Kind};
+    use crate::model::{self, Direction, Linearization};
+    use crate::variables::{self, states, Causality, Field};
+    use c3p_generated::N_CASTERS as N;
+    use c3p_model::{Inputs, ModelParams, Param};
+    use std::collections::BTreeMap;
+    use std::sync::OnceLock;
+
+    const SAMPLES: usize = 8;
+
+    /// The runtime knowns: the states, then the inputs.
+    fn knowns() -> Vec<Field> {
+        let inputs = (0..N).map(Field::Tau).chain((0..3).map(Field::VRef)).chain((0..3).map(Field::ARef));
+        states().into_iter().map(|(x, _)| x).chain(inputs).collect()
+    }
+
+    fn seed(f: Field) -> Direction {
+        let mut d = Direction::default();
+        match f {
+            Field::Tau(i) => d.tau[i] = 1.0,
+            Field::VRef(k) => d.v_ref[k] = 1.0,
+            Field::ARef(k) => d.a_ref[k] = 1.0,
+            s => d.y[states().iter().position(|&(x, _)| x == s).expect("a state")] = 1.0,
+        }
+        d
+    }
+
+    /// A point of the sampling: parameters, inputs, time and state.
+    fn sample(k: usize) -> (model::Params, Inputs, f64, [f64; model::NS]) {
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64 ^ (k as u64).wrapping_mul(0x2545_f491_4f6c_dd1d);
+        let mut rnd = move |lo: f64, hi: f64| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        let mut mp = ModelParams { mode: (k % 2) as i32, ..ModelParams::default() };
+        for (name, lo, hi) in [
+            ("x_G", -0.03, 0.03),
+            ("y_G", -0.03, 0.03),
+            ("b_s", 0.005, 0.02),
+            ("f_s", 0.01, 0.05),
+            ("b_x", 0.005, 0.02),
+            ("f_x", 0.01, 0.05),
+            ("c_rr", 0.005, 0.02),
+            ("k_ax", 0.1, 1.0),
+        ] {
+            let p = Param::by_name(name).unwrap_or_else(|| panic!("parameter {name}"));
+            p.set(&mut mp, rnd(lo, hi));
+        }
+        let mut p = model::params_of(mp);
+        model::set_extra_param(&mut p, Field::Mu, rnd(0.3, 1.0));
+        model::set_extra_param(&mut p, Field::VC, rnd(1e-3, 1e-2));
+        p.refresh();
+        let mut y = p.initial_state();
+        y.iter_mut().for_each(|x| *x += rnd(-0.5, 0.5));
+        let inp = Inputs {
+            tau: std::array::from_fn(|_| rnd(-0.5, 0.5)),
+            v_ref: std::array::from_fn(|_| rnd(-0.3, 0.3)),
+            a_ref: std::array::from_fn(|_| rnd(-0.2, 0.2)),
+            t_set: [0.0; 3],
+        };
+        (p, inp, 0.3, y)
+    }
+
+    /// The dependencies of every unknown (outputs and derivatives), computed once.
+    fn table() -> &'static BTreeMap<String, Deps> {
+        static DEPS: OnceLock<BTreeMap<String, Deps>> = OnceLock::new();
+        DEPS.get_or_init(|| {
+            let vars = variables::build();
+            let unknowns: Vec<Field> = vars
+                .iter()
+                .filter(|v| v.causality == Causality::Output || v.derivative_of.is_some())
+                .map(|v| v.field)
+                .collect();
+            let mut deps: BTreeMap<String, Deps> = BTreeMap::new();
+            let known = knowns();
+            for k in 0..SAMPLES {
+                let (p, inp, t, y) = sample(k);
+                let lin = Linearization::at(&p, &inp, t, &y);
+                for &g in &known {
+                    let tg = lin.along(&seed(g));
+                    for &u in &unknowns {
+                        let d = model::output_value(&tg.outputs, u).unwrap_or(f64::NAN);
+                        let e = deps.entry(format!("{u:?}")).or_default();
+                        if d != 0.0 {
+                            e.add(g, Kind::Dependent);
+                        }
+                    }
+                }
+            }
+            deps
+        })
+    }
+
+    /// What a state itself is, as an unknown (the derivative of another state): itself.
+    fn is_state(f: Field) -> bool {
+        states().iter().any(|&(x, _)| x == f)
+    }
+
+    pub fn runtime(f: Field) -> Option<Vec<(Field, Kind)>> {
+        if is_state(f) {
+            return Some(vec![(f, Kind::Constant)]);
+        }
+        table().get(&format!("{f:?}")).map(|d| d.0.clone())
+    }
+
+    /// Every parameter and input (the slip model's initial state and outputs depend on nearly
+    /// all of them; a superset is what the standard allows).
+    pub fn initial(f: Field) -> Vec<(Field, Kind)> {
+        if runtime(f).is_none() {
+            return Vec::new();
+        }
+        let inputs = (0..N).map(Field::Tau).chain((0..3).map(Field::VRef)).chain((0..3).map(Field::ARef));
+        std::iter::once(Field::Mode)
+            .chain(variables::real_param_fields())
+            .chain(inputs)
+            .map(|g| (g, Kind::Dependent))
+            .collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    #[cfg(feature = "slip")]
+    #[test]
+    fn the_slip_structure_reads_as_the_physics() {
+        let has = |f: Field, g: Field| runtime(f).unwrap().iter().any(|(h, _)| *h == g);
+        for k in 0..3 {
+            // the torques act on the wheels; the platform follows through the contact forces
+            assert!((0..N).all(|i| !has(Field::A(k), Field::Tau(i))));
+            // translation and wheel-angle invariance
+            assert!(!has(Field::A(k), Field::X) && !has(Field::A(k), Field::Y));
+            assert!((0..N).all(|i| !has(Field::A(k), Field::ThetaX(i))));
+            assert!(has(Field::A(k), Field::Phi) && has(Field::A(k), Field::V(k)));
+        }
+        assert!(has(Field::ThetaXDdot(0), Field::Tau(0)) && !has(Field::ThetaXDdot(0), Field::Tau(1)));
+        assert!(has(Field::ThetaXDdot(1), Field::VRef(0)), "mode 1: the loop's torque");
+        assert_eq!(runtime(Field::ThetaSDot(1)).unwrap(), vec![(Field::ThetaSDot(1), Kind::Constant)]);
+        assert!(has(Field::SlipIndicator, Field::ThetaXDot(2)) && !has(Field::SlipIndicator, Field::Tau(0)));
+        assert!(initial(Field::A(0)).contains(&(Field::Mu, Kind::Dependent)));
+    }
+
+    #[cfg(not(feature = "slip"))]
     #[test]
     fn the_structure_reads_as_the_physics() {
         let has = |f: Field, g: Field| runtime(f).unwrap().iter().any(|(h, _)| *h == g);

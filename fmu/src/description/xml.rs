@@ -3,11 +3,12 @@
 //! `<DefaultExperiment>`; and, for the tests of both, a scanner of the root's children.
 
 use crate::fmi::logger::LOG_CATEGORIES;
+use crate::model::SUMMARY;
+pub use crate::model::{MODEL_HASH, MODEL_IDENTIFIER};
 use crate::variables::UNITS;
-use c3p_generated::{MODEL_HASH, N_CASTERS};
+use c3p_generated::N_CASTERS;
 use std::fmt::Write;
 
-pub const MODEL_IDENTIFIER: &str = "C3P";
 pub(crate) const VERSION: &str = env!("CARGO_PKG_VERSION");
 
 pub(crate) fn esc(s: &str) -> String {
@@ -66,8 +67,7 @@ pub(crate) fn log_categories_and_experiment_xml() -> String {
 pub(crate) fn description_attributes() -> String {
     format!(
         "description=\"C3P holonomic platform with {N_CASTERS} actively driven off-centred caster wheels \
-(El-Shenawy, Wagner, Badreddin, ICINCO 2007): constrained Lagrangian dynamics, mode 0 torque input, mode 1 \
-PI velocity loop with damped inverse dynamics\" \
+(El-Shenawy, Wagner, Badreddin, ICINCO 2007): {SUMMARY}\" \
 version=\"{VERSION}\" generationTool=\"c3p-fmu {VERSION} (modelgen equations {MODEL_HASH})\" \
 variableNamingConvention=\"structured\""
     )

@@ -7,8 +7,9 @@
 use crate::description::fmi2::guid;
 use crate::fmi::func::Phase;
 use crate::fmi::instance::Core;
+use crate::model::{self, Params, EXTRA_PARAMS, NS};
 use c3p_generated::N_CASTERS as N;
-use c3p_model::{Inputs, ModelParams, Param, Prepared, NS};
+use c3p_model::{Inputs, ModelParams, Param, Prepared};
 use crc32fast::hash as crc32;
 
 const MAGIC: &[u8; 8] = b"C3PFMUST";
@@ -71,9 +72,11 @@ impl<'a> R<'a> {
     }
 }
 
-fn params_fields(p: &ModelParams) -> Vec<f64> {
-    // every Real parameter, in the order of the one list (the physical ones first)
-    Param::all().map(|q| q.get(p)).collect()
+fn params_fields(p: &Params) -> Vec<f64> {
+    // every Real parameter, in the order of the one list (the physical ones first), then the
+    // model's own (the slip model's contact)
+    let extra = EXTRA_PARAMS.iter().map(|&f| model::extra_param(p, f).unwrap_or(f64::NAN));
+    Param::all().map(|q| q.get(p)).chain(extra).collect()
 }
 
 pub fn serialize(c: &Core) -> Vec<u8> {
@@ -149,6 +152,11 @@ pub fn deserialize(b: &[u8]) -> Result<Core, String> {
     }
     // derived from the parameters, not part of the bytes
     params.prepared = Prepared::of(&params.phys);
+    let mut params = model::params_of(params);
+    for &f in EXTRA_PARAMS {
+        model::set_extra_param(&mut params, f, r.f64()?);
+    }
+    params.refresh();
     let inputs = Inputs { tau: r.f64s::<N>()?, v_ref: r.f64s::<3>()?, a_ref: r.f64s::<3>()?, t_set: r.f64s::<3>()? };
     let t = r.f64()?;
     let y = r.f64s::<NS>()?;
@@ -162,7 +170,7 @@ pub fn deserialize(b: &[u8]) -> Result<Core, String> {
     }
     let core = Core {
         phase,
-        params: params.into(),
+        params,
         inputs,
         t,
         y,
@@ -220,6 +228,10 @@ pub fn check_contents(c: &Core) -> Result<(), String> {
     let (single, elements): (Vec<Param>, Vec<Param>) = Param::all().partition(|q| !q.name().ends_with(']'));
     for q in single.into_iter().chain(elements) {
         finite(&format!("parameter {}", q.name()), &[q.get(p)])?;
+    }
+    for &f in EXTRA_PARAMS {
+        let v = model::extra_param(p, f).unwrap_or(f64::NAN);
+        finite(&format!("parameter {}", crate::variables::param_name(f)), &[v])?;
     }
     if c.phase.initialized() {
         p.validate().map_err(|e| format!("{e} (state of an initialized instance)"))?;

@@ -151,7 +151,7 @@ pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(c: fmi3Instance, n: *mu
     guard(c, Func::GetNumberOfContinuousStates, |i| match i.require(Func::GetNumberOfContinuousStates) {
         Ok(()) if n.is_null() => null_arg(i, "fmi3GetNumberOfContinuousStates", "nContinuousStates"),
         Ok(()) => {
-            *n = c3p_model::NS;
+            *n = crate::model::NS;
             Status::Ok
         }
         Err(s) => s,

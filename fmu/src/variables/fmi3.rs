@@ -19,6 +19,7 @@ use std::ops::Range;
 pub const AXES: &[(&str, [&str; 3])] = &[
     ("v", ["X_dot", "Y_dot", "phi_dot"]),
     ("v_body", ["v_body_x", "v_body_y", ""]),
+    ("v_sensed", ["X_dot_sensed", "Y_dot_sensed", "phi_dot_sensed"]),
     ("a", ["X_ddot", "Y_ddot", "phi_ddot"]),
     ("v_ref", ["X_dot_ref", "Y_dot_ref", "phi_dot_ref"]),
     ("a_ref", ["X_ddot_ref", "Y_ddot_ref", "phi_ddot_ref"]),

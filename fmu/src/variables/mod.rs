@@ -9,7 +9,7 @@
 //! solver settings take their unit, description, default and range from its `RUNTIME_PARAMS`.
 
 use c3p_generated::{ALPHA, N_CASTERS as N};
-use c3p_model::{ModelParams, Outputs, Param};
+use c3p_model::{ModelParams, Param};
 use std::sync::OnceLock;
 
 pub mod fmi3;
@@ -28,20 +28,40 @@ pub use c3p_model::E_INT_NO_LIMIT;
 pub const fn param_range(f: Field) -> Option<(f64, f64)> {
     match f.param() {
         Some(p) => Some(p.range()),
-        None => None,
+        None => match contact_param(f) {
+            Some(p) => Some((p.min, p.max)),
+            None => None,
+        },
     }
 }
 
-/// Every Real parameter field, in table order ([`Param::all`]).
+/// The slip description's entry of a contact parameter (`mu`, `v_c`; C3Pslip.fmu only).
+#[cfg(feature = "slip")]
+pub const fn contact_param(f: Field) -> Option<&'static c3p_generated::c3p_slip::ParamInfo> {
+    match f {
+        Field::Mu => Some(c3p_generated::c3p_slip::param("mu")),
+        Field::VC => Some(c3p_generated::c3p_slip::param("v_c")),
+        _ => None,
+    }
+}
+
+/// No contact parameters in C3P.fmu.
+#[cfg(not(feature = "slip"))]
+pub const fn contact_param(_f: Field) -> Option<&'static c3p_generated::ParamInfo> {
+    None
+}
+
+/// Every Real parameter field, in table order ([`Param::all`], then the contact's).
 pub fn real_param_fields() -> impl Iterator<Item = Field> {
-    Param::all().map(Field::from)
+    Param::all().map(Field::from).chain([Field::Mu, Field::VC].into_iter().filter(|&f| contact_param(f).is_some()))
 }
 
 /// The name of a Real parameter ([`Param::name`]; a test checks that it agrees with the table).
 pub fn param_name(f: Field) -> String {
-    match f.param() {
-        Some(p) => p.name(),
-        None => format!("{f:?}"),
+    match (f.param(), contact_param(f)) {
+        (Some(p), _) => p.name(),
+        (None, Some(c)) => c.name.to_string(),
+        (None, None) => format!("{f:?}"),
     }
 }
 
@@ -147,6 +167,21 @@ pub enum Field {
     PowerDrive,
     PowerDissipated,
     NormalLoad(usize),
+    // the slip model's (C3Pslip.fmu): parameters, then outputs
+    /// Wheel–floor friction coefficient.
+    Mu,
+    /// Regularisation speed of the contact friction.
+    VC,
+    /// The platform velocity of eq. (5) from the wheel and steering rates.
+    VSensed(usize),
+    /// Element `j` of the eq. (5) residual (wheels first).
+    SlipResidual(usize),
+    SlipIndicator,
+    SlipLong(usize),
+    SlipLat(usize),
+    FrictionLong(usize),
+    FrictionLat(usize),
+    PowerSlip,
     // locals
     VRefEff(usize),
     EInt(usize),
@@ -231,12 +266,17 @@ pub struct Variable {
 }
 
 /// The continuous states (Model Exchange, in state-vector order) and their derivatives:
-/// `X, Y, phi, theta_s, theta_x, v, e_int`.
+/// `X, Y, phi, theta_s, theta_x, v, e_int`; the slip model (C3Pslip.fmu) has the steering and
+/// wheel rates as states too, after `v`.
 pub fn states() -> Vec<(Field, Field)> {
     let mut s = vec![(Field::X, Field::V(0)), (Field::Y, Field::V(1)), (Field::Phi, Field::V(2))];
     s.extend((0..N).map(|i| (Field::ThetaS(i), Field::ThetaSDot(i))));
     s.extend((0..N).map(|i| (Field::ThetaX(i), Field::ThetaXDot(i))));
     s.extend((0..3).map(|k| (Field::V(k), Field::A(k))));
+    if cfg!(feature = "slip") {
+        s.extend((0..N).map(|i| (Field::ThetaSDot(i), Field::ThetaSDdot(i))));
+        s.extend((0..N).map(|i| (Field::ThetaXDot(i), Field::ThetaXDdot(i))));
+    }
     s.extend((0..3).map(|k| (Field::EInt(k), Field::DerEInt(k))));
     s
 }
@@ -310,6 +350,8 @@ macro_rules! not_unknowns {
             | Field::KAx
             | Field::TauMax
             | Field::EIntMax(_)
+            | Field::Mu
+            | Field::VC
             | Field::Alpha(_)
             | Field::Tau(_)
             | Field::VRef(_)
@@ -317,35 +359,6 @@ macro_rules! not_unknowns {
     };
 }
 pub(crate) use not_unknowns;
-
-/// Value of an output or local continuous variable.
-pub fn output_value(o: &Outputs, f: Field) -> Option<f64> {
-    Some(match f {
-        Field::X => o.pose[0],
-        Field::Y => o.pose[1],
-        Field::Phi => o.pose[2],
-        Field::V(k) => o.v[k],
-        Field::VBody(k) => o.v_body[k],
-        Field::A(k) => o.a[k],
-        Field::ThetaS(i) => o.theta_s[i],
-        Field::ThetaSDot(i) => o.theta_s_dot[i],
-        Field::ThetaSDdot(i) => o.theta_s_ddot[i],
-        Field::ThetaX(i) => o.theta_x[i],
-        Field::ThetaXDot(i) => o.theta_x_dot[i],
-        Field::ThetaXDdot(i) => o.theta_x_ddot[i],
-        Field::TauApplied(i) => o.tau_applied[i],
-        Field::DetJInx => o.det_j_inx,
-        Field::KineticEnergy => o.kinetic_energy,
-        Field::Power => o.power,
-        Field::PowerDrive => o.power_drive,
-        Field::PowerDissipated => o.power_dissipated,
-        Field::NormalLoad(i) => o.normal_load[i],
-        Field::VRefEff(k) => o.v_ref_eff[k],
-        Field::EInt(k) => o.e_int[k],
-        Field::DerEInt(k) => o.der_e_int[k],
-        not_unknowns!() => return None,
-    })
-}
 
 #[cfg(test)]
 mod tests {
@@ -403,7 +416,7 @@ mod tests {
     #[test]
     fn states_and_derivatives() {
         let st = states();
-        assert_eq!(st.len(), c3p_model::NS);
+        assert_eq!(st.len(), crate::model::NS);
         for (x, d) in st {
             let dv = &table()[index_of(d) - 1];
             assert_eq!(dv.derivative_of, Some(x), "{}", dv.name);

@@ -16,6 +16,9 @@ enum Shape {
     One(Field),
     PerCaster(fn(usize) -> Field),
     PerAxis(fn(usize) -> Field),
+    /// One per joint of the casters: the wheels, then the steering (2N).
+    #[cfg_attr(not(feature = "slip"), allow(dead_code))]
+    PerJoint(fn(usize) -> Field),
     /// The physical parameters of the robot description.
     Physical,
 }
@@ -73,6 +76,12 @@ impl Row {
     const fn runtime(name: &'static str, shape: Shape) -> Row {
         let p = c3p_generated::runtime_param(name);
         Row::param(p.name, Unit::All(p.unit), shape, p.description)
+    }
+    /// A contact parameter of the slip description.
+    #[cfg(feature = "slip")]
+    const fn contact(name: &'static str, field: Field) -> Row {
+        let p = c3p_generated::c3p_slip::param(name);
+        Row::param(p.name, Unit::All(p.unit), One(field), p.description)
     }
     const fn int_param(name: &'static str, field: Field, description: &'static str) -> Row {
         let r = Row::new(name, Causality::Parameter, Unit::None, Shape::One(field), description);
@@ -150,6 +159,26 @@ const ROWS: &[Row] = &[
     Row::param("e_int_max", POSE, PerAxis(Field::EIntMax), "anti-windup bound of the PI integrator e_int[{k}] (mode 1): |e_int| <= e_int_max; the default (the largest double) means no limit, as in [P]"),
 ];
 
+/// The slip model's rows (C3Pslip.fmu, fmu-interface.md "Slip model"), after those of C3P.fmu:
+/// the contact's parameters (name, unit, description and range from robots/c3p-slip.toml), then
+/// what the contact adds to the outputs.
+#[cfg(feature = "slip")]
+#[rustfmt::skip]
+const SLIP_ROWS: &[Row] = &[
+    Row::contact("mu", Field::Mu),
+    Row::contact("v_c", Field::VC),
+    Row::output("v_sensed", V, PerAxis(Field::VSensed), "platform velocity d{axis}/dt of eq. (5) from the wheel and steering rates, world frame: what the mode-1 loop sees"),
+    Row::output("slip_residual", u("rad/s"), Shape::PerJoint(Field::SlipResidual), "element {i} of the eq. (5) residual (I - A A+)[theta_x_dot; theta_s_dot] (wheels 1..N, then steering 1..N); zero while no wheel slips"),
+    Row::output("slip_indicator", u("rad/s"), One(Field::SlipIndicator), "norm of slip_residual: the paper's eq. (5) slip detection"),
+    Row::output("slip_long", u("m/s"), PerCaster(Field::SlipLong), "slip velocity of wheel {i} along its rolling direction"),
+    Row::output("slip_lat", u("m/s"), PerCaster(Field::SlipLat), "slip velocity of wheel {i} along its axle"),
+    Row::output("friction_force_long", u("N"), PerCaster(Field::FrictionLong), "friction force of the floor on wheel {i} along its rolling direction"),
+    Row::output("friction_force_lat", u("N"), PerCaster(Field::FrictionLat), "friction force of the floor on wheel {i} along its axle"),
+    Row::output("power_slip", u("W"), One(Field::PowerSlip), "-sum F . v_slip >= 0, the power the sliding contacts take out (c3p-model.md section 11)"),
+];
+#[cfg(not(feature = "slip"))]
+const SLIP_ROWS: &[Row] = &[];
+
 const AXIS: [&str; 3] = ["X", "Y", "phi"];
 const BODY: [&str; 3] = ["x", "y", "phi"];
 
@@ -174,7 +203,7 @@ pub fn build() -> Vec<Variable> {
             Start::Default => match field {
                 Field::Mode => Some(defaults.mode as f64),
                 Field::MaxInternalSteps => Some(defaults.max_internal_steps as f64),
-                f => real_param(&defaults, f),
+                f => real_param(&defaults, f).or(super::contact_param(f).map(|p| p.default)),
             },
         };
         let (min, max) = match field {
@@ -203,7 +232,7 @@ pub fn build() -> Vec<Variable> {
             derivative_of: derivative_of(field),
         });
     };
-    for row in ROWS {
+    for row in ROWS.iter().chain(SLIP_ROWS) {
         let unit = |k: usize| match row.unit {
             Unit::None => None,
             Unit::All(u) => Some(u),
@@ -220,6 +249,9 @@ pub fn build() -> Vec<Variable> {
             Shape::One(f) => push(row.name.into(), row, unit(0), f, row.description.into()),
             Shape::PerCaster(f) => (0..N).for_each(|i| push(indexed(i), row, unit(0), f(i), fill(row.description, i))),
             Shape::PerAxis(f) => (0..3).for_each(|k| push(indexed(k), row, unit(k), f(k), fill(row.description, k))),
+            Shape::PerJoint(f) => {
+                (0..2 * N).for_each(|j| push(indexed(j), row, unit(0), f(j), fill(row.description, j)))
+            }
             Shape::Physical => {
                 for (i, p) in PARAMS.iter().enumerate() {
                     push(p.name.into(), row, Some(p.unit), Field::Phys(i), p.description.into());

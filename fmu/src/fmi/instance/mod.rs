@@ -10,9 +10,9 @@
 
 use crate::fmi::func::{Func, Interface, Phase, Status, Version};
 use crate::fmi::logger::{Category, Logger};
+use crate::model::{outputs, Outputs, Params, SolverError, Stats, NS};
 use crate::variables::{self, Variable};
-use c3p_model::solver::Stats;
-use c3p_model::{outputs, FreshParams, Inputs, ModelParams, Outputs, NS};
+use c3p_model::{Inputs, ModelParams};
 use std::sync::Arc;
 
 pub mod model_exchange;
@@ -33,8 +33,8 @@ pub const MAX_PROBLEMS_LOGGED: usize = 8;
 pub struct Core {
     pub phase: Phase,
     /// Read as a [`ModelParams`]; its prepared parameters are those of `phys` by construction
-    /// (see [`FreshParams`]), which the Model Exchange right-hand side relies on.
-    pub params: FreshParams,
+    /// (see [`crate::model::Params`]), which the Model Exchange right-hand side relies on.
+    pub params: Params,
     pub inputs: Inputs,
     pub t: f64,
     pub y: [f64; NS],
@@ -47,10 +47,10 @@ pub struct Core {
 
 impl Core {
     pub fn new() -> Self {
-        let params = ModelParams::default();
+        let params = crate::model::params_of(ModelParams::default());
         Self {
             phase: Phase::Instantiated,
-            params: FreshParams::new(params),
+            params,
             inputs: Inputs::new(0.0),
             t: 0.0,
             y: params.initial_state(),
@@ -102,11 +102,10 @@ pub struct Instance {
 
 pub use windup::{SINGULAR_CONDITIONING, TRACKING_TOLERANCE, WINDUP_PERSISTENCE};
 
-pub(crate) fn c_t_of(r: &Result<(), c3p_model::solver::SolverError>, t_end: f64) -> f64 {
+pub(crate) fn c_t_of(r: &Result<(), SolverError>, t_end: f64) -> f64 {
     match r {
         Ok(()) => t_end,
-        Err(c3p_model::solver::SolverError::StepSizeUnderflow { t, .. })
-        | Err(c3p_model::solver::SolverError::TooManySteps { t, .. }) => *t,
+        Err(SolverError::StepSizeUnderflow { t, .. }) | Err(SolverError::TooManySteps { t, .. }) => *t,
     }
 }
 

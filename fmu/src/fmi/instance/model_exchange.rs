@@ -9,10 +9,8 @@
 
 use crate::fmi::func::{Func, Interface, Phase, Status};
 use crate::fmi::instance::{Instance, Row};
-use crate::variables::{self, output_value, Causality, Field, Type};
-use c3p_generated::N_CASTERS as N;
-use c3p_model::tangent::{tangent, Direction};
-use c3p_model::{all_finite, derivative, finite_derivative_into, I_EINT, I_PDOT, NS};
+use crate::model::{all_finite, derivative, finite_derivative_into, output_value, tangent, Direction, NS};
+use crate::variables::{self, Causality, Field, Type};
 
 /// What fmi2NewDiscreteStates reports (the FMU has no events).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -246,7 +244,7 @@ impl Instance {
         }
         let vars = std::sync::Arc::clone(&self.vars);
         let c = &self.core;
-        let lin = c3p_model::tangent::Linearization::at(&c.params, &c.inputs, c.t, &c.y);
+        let lin = crate::model::Linearization::at(&c.params, &c.inputs, c.t, &c.y);
         for (out, row) in sensitivity.iter_mut().zip(krows) {
             let mut dir = Direction::default();
             if let Some(slot) = row.ok().and_then(|r| seed_slot(&mut dir, vars[r as usize].field)) {
@@ -352,14 +350,13 @@ impl Instance {
     }
 }
 
-// The state vector and the Field order of `variables::states()` are the same thing.
-const _: () = assert!(I_PDOT == 3 + 2 * N && I_EINT == I_PDOT + 3 && NS == I_EINT + 3);
-
-#[cfg(test)]
+#[cfg(all(test, not(feature = "slip")))]
 mod tests {
     use super::*;
     use crate::fmi::logger::{Logger, Sink};
     use crate::variables::table;
+    use c3p_generated::N_CASTERS as N;
+    use c3p_model::I_PDOT;
 
     fn vr(name: &str) -> u32 {
         table().iter().find(|v| v.name == name).unwrap_or_else(|| panic!("{name}")).vr

@@ -10,9 +10,7 @@
 use super::{c_t_of, past_stop_time, Core, Instance};
 use crate::fmi::func::{Func, Status};
 use crate::fmi::logger::Category;
-use c3p_model::solver::{SolverError, Stats};
-use c3p_model::step::{advance, Integration};
-use c3p_model::NS;
+use crate::model::{advance, Integration, SolverError, Stats, NS};
 
 /// The result of the solver over one communication step.
 type StepResult = Result<(), SolverError>;

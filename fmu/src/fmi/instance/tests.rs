@@ -107,6 +107,8 @@ fn mode_refused_when_set_and_params_checked_at_exit() {
     assert_eq!(i.exit_initialization_mode(), Status::Ok);
 }
 
+// The no-slip model's feedthrough (the slip model's platform does not feel the torque at once).
+#[cfg(not(feature = "slip"))]
 #[test]
 fn outputs_consistent_at_start_and_feedthrough() {
     let mut i = inst();

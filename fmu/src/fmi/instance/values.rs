@@ -5,6 +5,7 @@
 
 use super::{fmt_vr, Instance, Phase, MAX_PROBLEMS_LOGGED};
 use crate::fmi::func::{Func, Status, Version};
+use crate::model;
 use crate::variables::{self, Causality, Field, Type, Variable};
 use std::ops::Range;
 use std::sync::Arc;
@@ -74,7 +75,9 @@ impl Instance {
         self.get_values(Func::GetReal, Type::Real, vrs, values, |inst, f, v| {
             let x = match v.causality {
                 Causality::Independent => inst.core.t,
-                Causality::Parameter => variables::real_param(&inst.core.params, v.field).unwrap_or(f64::NAN),
+                Causality::Parameter => model::extra_param(&inst.core.params, v.field)
+                    .or_else(|| variables::real_param(&inst.core.params, v.field))
+                    .unwrap_or(f64::NAN),
                 Causality::Input => match v.field {
                     Field::Tau(i) => inst.core.inputs.tau[i],
                     Field::VRef(k) => inst.core.inputs.v_ref[k],
@@ -83,7 +86,7 @@ impl Instance {
                 },
                 Causality::Output | Causality::Local => match v.field {
                     Field::Alpha(_) => variables::real_param(&inst.core.params, v.field).unwrap_or(f64::NAN),
-                    field => variables::output_value(&inst.outputs(), field).unwrap_or(f64::NAN),
+                    field => model::output_value(&inst.outputs(), field).unwrap_or(f64::NAN),
                 },
             };
             let problem = (!x.is_finite()).then(|| {
@@ -272,7 +275,9 @@ impl Instance {
                 }
                 Field::ARef(k) => self.core.inputs.a_ref[k] = val,
                 f => {
-                    if variables::set_real_param(&mut self.core.params, f, val) {
+                    if model::set_extra_param(&mut self.core.params, f, val)
+                        || variables::set_real_param(&mut self.core.params, f, val)
+                    {
                         params_changed = true;
                     }
                 }
@@ -295,7 +300,7 @@ impl Instance {
         let vars = Arc::clone(&self.vars);
         vars.iter()
             .filter(|v| matches!(v.causality, Causality::Output | Causality::Local))
-            .filter_map(|v| variables::output_value(&o, v.field).map(|x| (v, x)))
+            .filter_map(|v| model::output_value(&o, v.field).map(|x| (v, x)))
             .find(|(_, x)| !x.is_finite())
             .map(|(v, x)| (v.name.clone(), x))
     }

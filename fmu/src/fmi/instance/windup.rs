@@ -15,7 +15,9 @@
 
 use super::Instance;
 use crate::fmi::func::{Func, Status, Version};
-use c3p_model::dynamics::unactuated_direction;
+use crate::model::{conditioning, output_value, unactuated_direction};
+use crate::variables::Field;
+use c3p_generated::N_CASTERS as N;
 
 /// Below this normalised |det J_inx| ([`c3p_model::conditioning`]) a configuration counts as
 /// singular for the mode-1 wind-up warning.
@@ -58,13 +60,16 @@ impl Instance {
             return;
         }
         let o = self.outputs();
-        let cond = c3p_model::conditioning(&self.core.params, &self.core.y);
+        let val = |f: Field| output_value(&o, f).unwrap_or(f64::NAN);
+        let (v, v_ref_eff): ([f64; 3], [f64; 3]) =
+            (std::array::from_fn(|k| val(Field::V(k))), std::array::from_fn(|k| val(Field::VRefEff(k))));
+        let cond = conditioning(&self.core.params, &self.core.y);
         let singular = cond < SINGULAR_CONDITIONING;
         // the error along the un-actuated direction n, and its largest component
         let n = if singular { unactuated_direction(&self.core.params, &self.core.y) } else { [0.0; 3] };
         let along = |v: &[f64; 3]| (0..3).map(|k| n[k] * v[k]).sum::<f64>();
-        let err: [f64; 3] = std::array::from_fn(|k| o.v_ref_eff[k] - o.v[k]);
-        let (e_n, ref_n) = (along(&err), along(&o.v_ref_eff));
+        let err: [f64; 3] = std::array::from_fn(|k| v_ref_eff[k] - v[k]);
+        let (e_n, ref_n) = (along(&err), along(&v_ref_eff));
         let err: [f64; 3] = std::array::from_fn(|k| e_n * n[k]);
         let worst = (0..3).max_by(|&a, &b| err[a].abs().total_cmp(&err[b].abs())).unwrap_or(0);
         let stuck = singular && e_n.abs() > TRACKING_TOLERANCE * (1.0 + ref_n.abs());
@@ -84,11 +89,11 @@ platform along {axis}: velocity error {:.3e} on {axis} for {WINDUP_PERSISTENCE} 
 {e_int} = {:?}. The integrator winds up unless {e_int_max} bounds it ({e_int_max} = {:?}). Logged once per episode.",
             self.name(func),
             self.core.t,
-            o.det_j_inx,
+            val(Field::DetJInx),
             cond,
-            o.theta_s,
+            (0..N).map(|i| val(Field::ThetaS(i))).collect::<Vec<_>>(),
             err[worst],
-            o.e_int,
+            [0, 1, 2].map(|k| val(Field::EInt(k))),
             self.core.params.e_int_max
         );
         self.logger.status(Status::Warning, &msg);
