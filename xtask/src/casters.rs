@@ -59,7 +59,8 @@ fn build(root: &Path, robot: &str, n: usize) -> Result<Built, String> {
         html3: read(&texts_dir.join("index3.html"))?,
     };
     let bytes = std::fs::read(&so).map_err(|e| format!("cannot read {}: {e}", so.display()))?;
-    let (fmu, _, fmu3, _) = crate::package_both(&ws.join("fmu"), &texts, &[(Platform::Linux64, bytes)])?;
+    let (fmu, _, fmu3, _) =
+        crate::package_both(&ws.join("fmu"), crate::Model::NoSlip, &texts, &[(Platform::Linux64, bytes)])?;
     for f in [&fmu, &fmu3] {
         println!("    {}", crate::validate(root, f)?);
     }

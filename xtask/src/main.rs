@@ -24,6 +24,7 @@
 
 mod casters;
 mod load;
+mod model;
 mod package;
 mod platforms;
 mod progress;
@@ -33,6 +34,7 @@ mod setup;
 mod variant;
 mod wheel;
 
+use model::Model;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 use std::time::Instant;
@@ -111,12 +113,44 @@ fn validate(root: &Path, fmu: &Path) -> Result<String, String> {
     }
 }
 
-/// Builds the binaries and packages `C3P.fmu` (FMI 2.0) and `C3P3.fmu` (FMI 3.0) around them
-/// (linux64, or all platforms); returns the path of C3P.fmu and the binaries.
-fn task_fmu(all_platforms: bool) -> Result<(PathBuf, Vec<platforms::Binary>), String> {
+/// The FMUs of one model as `cargo xtask fmu` built them.
+pub struct Built {
+    pub model: Model,
+    /// FMI 2.0 and FMI 3.0.
+    pub fmu: PathBuf,
+    pub fmu3: PathBuf,
+    pub binaries: Vec<platforms::Binary>,
+    /// The identity the descriptions were written with (the binary accepts it).
+    pub guid: String,
+    pub token: String,
+}
+
+/// Builds and packages the FMUs of both models (`C3P.fmu`, `C3P3.fmu`, `C3Pslip.fmu`,
+/// `C3Pslip3.fmu`; linux64, or all platforms) into `target/fmu`.
+fn task_fmu(all_platforms: bool) -> Result<Vec<Built>, String> {
     let t0 = Instant::now();
     let root = workspace_root();
-    let built = platforms::build_all(&root, all_platforms)?;
+    let mut out = Vec::new();
+    for model in Model::ALL {
+        out.push(build_model(&root, model, all_platforms)?);
+    }
+    println!("time       {:.1} s (both models)", t0.elapsed().as_secs_f64());
+    Ok(out)
+}
+
+/// The `key=value` lines of the descriptions example's `identity.txt`.
+fn identity_value<'a>(text: &'a str, key: &str) -> Result<&'a str, String> {
+    text.lines()
+        .find_map(|l| l.strip_prefix(key).and_then(|r| r.strip_prefix('=')))
+        .ok_or_else(|| format!("identity.txt has no {key}"))
+}
+
+/// One model's binaries, its descriptions (written by the `descriptions` example of the same
+/// build, from its variable table), the checks of both against each other, and its two FMUs.
+fn build_model(root: &Path, model: Model, all_platforms: bool) -> Result<Built, String> {
+    let t0 = Instant::now();
+    let id = model.identifier();
+    let (built, descriptions) = platforms::build_all(root, all_platforms, model)?;
     let so = built[0].path.clone();
     let mut binaries = Vec::new();
     for b in &built {
@@ -124,50 +158,63 @@ fn task_fmu(all_platforms: bool) -> Result<(PathBuf, Vec<platforms::Binary>), St
         binaries.push((b.platform, bytes));
     }
 
-    stage("writing modelDescription.xml (FMI 2.0 and 3.0) and documentation/index.html from the variable table");
-    let xml = c3p_fmu::model_description_xml();
-    let xml3 = c3p_fmu::description::fmi3::model_description_xml();
-    let html = c3p_fmu::documentation_html();
-    let html3 = c3p_fmu::documentation_html_for(c3p_fmu::fmi::func::Version::Fmi3);
-    let guid = c3p_fmu::guid();
-    let token = c3p_fmu::description::fmi3::instantiation_token();
+    stage(&format!(
+        "{id}: modelDescription.xml (FMI 2.0 and 3.0) and documentation/index.html from the variable table"
+    ));
+    let texts_dir = root.join("target/fmu/descriptions").join(id);
+    run(Command::new(&descriptions).arg(&texts_dir))?;
+    let read = |name: &str| {
+        let p = texts_dir.join(name);
+        std::fs::read_to_string(&p).map_err(|e| format!("cannot read {}: {e}", p.display()))
+    };
+    let identity = read("identity.txt")?;
+    let texts = Texts {
+        xml: read("modelDescription.xml")?,
+        xml3: read("modelDescription3.xml")?,
+        html: read("index.html")?,
+        html3: read("index3.html")?,
+    };
+    let guid = identity_value(&identity, "guid")?.to_string();
+    let token = identity_value(&identity, "instantiationToken")?.to_string();
+    let count = |key: &str| -> Result<usize, String> {
+        identity_value(&identity, key)?.parse().map_err(|e| format!("identity.txt {key}: {e}"))
+    };
+    let (nvars, nvars3) = (count("variables")?, count("variables3")?);
 
-    stage("reading modelDescription.xml back with fmi-schema (typed FMI 2.0 and 3.0 parses)");
-    let nvars = c3p_fmu::variables::table().len();
-    let schema_summary = schema::read_back(&xml, nvars, guid)?;
+    stage(&format!("{id}: reading modelDescription.xml back with fmi-schema (typed FMI 2.0 and 3.0 parses)"));
+    let schema_summary = schema::read_back(&texts.xml, nvars, &guid)?;
     println!("    {schema_summary}");
-    let nvars3 = c3p_fmu::variables::fmi3::build().vars.len();
-    let schema3_summary = schema::read_back3(&xml3, nvars3, token)?;
+    let schema3_summary = schema::read_back3(&texts.xml3, nvars3, &token)?;
     println!("    {schema3_summary}");
 
-    stage("checking that the built binary accepts the description's GUID and instantiationToken");
-    load::check_binary(&so, guid, token)?;
+    stage(&format!("{id}: checking that the built binary accepts the description's GUID and instantiationToken"));
+    load::check_binary(&so, &guid, &token)?;
 
-    let texts = Texts { xml, xml3, html, html3 };
-    let (fmu, size, fmu3, size3) = package_both(&root.join("target/fmu"), &texts, &binaries)?;
+    let (fmu, size, fmu3, size3) = package_both(&root.join("target/fmu"), model, &texts, &binaries)?;
 
-    let validation = validate(&root, &fmu)?;
-    let validation3 = validate(&root, &fmu3)?;
+    let validation = validate(root, &fmu)?;
+    let validation3 = validate(root, &fmu3)?;
+    let [name2, name3] = model.fmu_names();
     println!();
-    println!("C3P.fmu    {} (FMI 2.0)", fmu.display());
-    println!("size       {size} bytes ({} KiB)", size / 1024);
-    println!("sha256     {}", sha256_file(&fmu).unwrap_or_default());
-    println!("variables  {nvars}");
-    println!("schema     {schema_summary}");
-    println!("guid       {guid}");
-    println!("validation {validation}");
-    println!("C3P3.fmu   {} (FMI 3.0)", fmu3.display());
-    println!("size       {size3} bytes ({} KiB)", size3 / 1024);
-    println!("sha256     {}", sha256_file(&fmu3).unwrap_or_default());
-    println!("variables  {nvars3}");
-    println!("schema     {schema3_summary}");
-    println!("token      {token}");
-    println!("validation {validation3}");
+    println!("{name2:<14} {} (FMI 2.0)", fmu.display());
+    println!("size           {size} bytes ({} KiB)", size / 1024);
+    println!("sha256         {}", sha256_file(&fmu).unwrap_or_default());
+    println!("variables      {nvars}");
+    println!("schema         {schema_summary}");
+    println!("guid           {guid}");
+    println!("validation     {validation}");
+    println!("{name3:<14} {} (FMI 3.0)", fmu3.display());
+    println!("size           {size3} bytes ({} KiB)", size3 / 1024);
+    println!("sha256         {}", sha256_file(&fmu3).unwrap_or_default());
+    println!("variables      {nvars3}");
+    println!("schema         {schema3_summary}");
+    println!("token          {token}");
+    println!("validation     {validation3}");
     for b in &built {
-        println!("binary     {}", platforms::describe(b));
+        println!("binary         {}", platforms::describe(b));
     }
-    println!("time       {:.1} s", t0.elapsed().as_secs_f64());
-    Ok((fmu, built))
+    println!("time           {:.1} s", t0.elapsed().as_secs_f64());
+    Ok(Built { model, fmu, fmu3, binaries: built, guid, token })
 }
 
 /// What the FMUs hold beside the binaries: modelDescription.xml and documentation/index.html of
@@ -179,16 +226,18 @@ struct Texts {
     html3: String,
 }
 
-/// Packages `C3P.fmu` and `C3P3.fmu` into `out_dir` around `binaries`, with unpacked copies of
-/// the descriptions beside them (for reading); returns both paths and sizes.
+/// Packages `model`'s two FMUs (`C3P.fmu` and `C3P3.fmu`, or the slip model's) into `out_dir`
+/// around `binaries`, with unpacked copies of the descriptions beside them (for reading);
+/// returns both paths and sizes.
 fn package_both(
     out_dir: &Path,
+    model: Model,
     t: &Texts,
     binaries: &[(platforms::Platform, Vec<u8>)],
 ) -> Result<(PathBuf, usize, PathBuf, usize), String> {
     std::fs::create_dir_all(out_dir).map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
-    let paths2: Vec<String> = binaries.iter().map(|(p, _)| p.zip_path()).collect();
-    let paths3: Vec<String> = binaries.iter().map(|(p, _)| p.zip_path3()).collect();
+    let paths2: Vec<String> = binaries.iter().map(|(p, _)| p.zip_path(model)).collect();
+    let paths3: Vec<String> = binaries.iter().map(|(p, _)| p.zip_path3(model)).collect();
     let entries = |xml: &'static str, html: &'static str, paths: &'static [String]| {
         let mut e: Vec<(&str, &[u8])> = vec![("modelDescription.xml", xml.as_bytes())];
         e.extend(paths.iter().zip(binaries).map(|(p, (_, b))| (p.as_str(), b.as_slice())));
@@ -198,12 +247,18 @@ fn package_both(
     // The strings live until the process ends (xtask is a short-lived tool).
     let [xml, xml3, html, html3] = [&t.xml, &t.xml3, &t.html, &t.html3].map(|s| &*s.clone().leak());
     let (paths2, paths3): (&'static [String], &'static [String]) = (paths2.leak(), paths3.leak());
-    let (fmu, size) = package_fmu(out_dir, "C3P.fmu", &entries(xml, html, paths2))?;
-    let (fmu3, size3) = package_fmu(out_dir, "C3P3.fmu", &entries(xml3, html3, paths3))?;
-    for (name, text) in
-        [("modelDescription.xml", xml), ("modelDescription3.xml", xml3), ("index.html", html), ("index3.html", html3)]
-    {
-        let _ = std::fs::write(out_dir.join(name), text);
+    let [name2, name3] = model.fmu_names();
+    let (fmu, size) = package_fmu(out_dir, &name2, &entries(xml, html, paths2))?;
+    let (fmu3, size3) = package_fmu(out_dir, &name3, &entries(xml3, html3, paths3))?;
+    if model == Model::NoSlip {
+        for (name, text) in [
+            ("modelDescription.xml", xml),
+            ("modelDescription3.xml", xml3),
+            ("index.html", html),
+            ("index3.html", html3),
+        ] {
+            let _ = std::fs::write(out_dir.join(name), text);
+        }
     }
     Ok((fmu, size, fmu3, size3))
 }
@@ -221,6 +276,12 @@ fn task_test() -> Result<(), String> {
     stage("cargo test --workspace --features c3p-generated/slip");
     // with the slip model (a feature of c3p-generated, off for the no-slip FMUs) and its tests
     run(Command::new(cargo()).current_dir(&root).args(["test", "--workspace", "--features", "c3p-generated/slip"]))?;
+
+    stage("cargo test -p c3p-fmu --features slip (C3Pslip.fmu's FMI layer; target/slip)");
+    // the slip library in target directories of its own (model.rs)
+    let slip_target = Model::Slip.target_dir(&root, None).expect("a target dir");
+    let slip_test = ["test", "-p", "c3p-fmu", "--features", "slip"];
+    run(Command::new(cargo()).current_dir(&root).args(slip_test).env("CARGO_TARGET_DIR", &slip_target))?;
 
     stage("regen --check: generated/src/c3p.rs and c3p_slip.rs are what modelgen emits from robots/c3p.toml and c3p-slip.toml");
     regen::run(&["--check".to_string()])?;
@@ -264,12 +325,15 @@ fn task_test() -> Result<(), String> {
     // The glibc-2.17 linker (PyPI) for linux64; all platforms when the cross tools are installed.
     platforms::ensure_zig_venv(&root)?;
     let all_platforms = platforms::missing_tools().is_empty();
-    let (fmu, binaries) = task_fmu(all_platforms)?;
+    let built = task_fmu(all_platforms)?;
+    let fmu = built[0].fmu.clone();
 
     stage("python -m pytest tests -q");
     // test_n_casters.py runs in the next stage, on the FMUs it builds.
     let pytest = ["-m", "pytest", "tests", "-q", "--ignore=tests/test_n_casters.py"];
-    run(Command::new(&py).current_dir(&root).args(pytest).env("C3P_FMU", &fmu))?;
+    let mut cmd = Command::new(&py);
+    cmd.current_dir(&root).args(pytest).env("C3P_FMU", &fmu).env("C3P3_FMU", &built[0].fmu3);
+    run(cmd.env("C3PSLIP_FMU", &built[1].fmu).env("C3PSLIP3_FMU", &built[1].fmu3))?;
 
     // The Python package: wheel built (maturin), installed into tests/.venv, tested (wheel.rs).
     wheel::test_stage(&root, &py, &fmu)?;
@@ -282,7 +346,7 @@ fn task_test() -> Result<(), String> {
     task_bench(&["--smoke".to_string()])?;
 
     // win64 under wine, aarch64-linux under qemu: bit-identical to linux64 (platforms/).
-    platforms::test_stage(&root, &binaries)?;
+    platforms::test_stage(&root, &built)?;
     progress::summary("cargo xtask test: all tests passed");
     Ok(())
 }
@@ -302,7 +366,11 @@ fn task_lint() -> Result<(), String> {
         .env("RUSTDOCFLAGS", "-D warnings"))?;
     stage("cargo clippy --workspace --all-targets --features c3p-generated/slip -- -D warnings");
     let clippy = ["clippy", "--workspace", "--all-targets", "--features", "c3p-generated/slip", "--", "-D", "warnings"];
-    run(Command::new(cargo()).current_dir(&root).args(clippy))
+    run(Command::new(cargo()).current_dir(&root).args(clippy))?;
+    stage("cargo clippy -p c3p-fmu --all-targets --features slip -- -D warnings (C3Pslip.fmu; target/slip)");
+    let clippy_slip = ["clippy", "-p", "c3p-fmu", "--all-targets", "--features", "slip", "--", "-D", "warnings"];
+    let slip_target = Model::Slip.target_dir(&root, None).expect("a target dir");
+    run(Command::new(cargo()).current_dir(&root).args(clippy_slip).env("CARGO_TARGET_DIR", slip_target))
 }
 
 /// `cargo xtask bench [--smoke]`: the c3p-bench binary (table + target/bench/summary.json), then
@@ -372,7 +440,7 @@ fn main() -> ExitCode {
             println!("{}", platforms::PLATFORM_PACKAGES.join(" "));
             Ok(())
         }
-        Some("platforms") => task_fmu(true).and_then(|(_, b)| platforms::test_stage(&workspace_root(), &b)),
+        Some("platforms") => task_fmu(true).and_then(|b| platforms::test_stage(&workspace_root(), &b)),
         Some("bench") => task_bench(&args[1..]),
         Some("casters") => task_casters(),
         Some("wheel") if args.get(1).map(String::as_str) == Some("--test") => wheel::task_test(&workspace_root()),

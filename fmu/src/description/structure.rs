@@ -139,7 +139,7 @@ use crate::variables::not_unknowns;
 
 /// Runtime dependencies of an output or state derivative on states and inputs, with kinds;
 /// `None` for a field that is neither. C3Pslip.fmu: from its exact linearization
-/// ([`sampled`]).
+/// (the `sampled` module, feature `slip`).
 pub fn runtime(f: Field) -> Option<Vec<(Field, Kind)>> {
     #[cfg(feature = "slip")]
     return sampled::runtime(f);

@@ -8,6 +8,7 @@ use super::{
     missing_tools, stage, which, Binary, Platform, DEB_CARGO, DEB_RUSTC, DEB_RUSTDOC, PLATFORM_PACKAGES,
     ZIG_REQUIREMENTS,
 };
+use crate::model::Model;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Instant;
@@ -60,55 +61,82 @@ pub fn ensure_zig_venv(root: &Path) -> Result<(), String> {
 /// Runs a cargo build whose JSON messages go to stdout, and returns the artifact ending in
 /// `suffix`.
 pub fn cargo_artifact(cmd: &mut Command, suffix: &str) -> Result<PathBuf, String> {
+    Ok(cargo_artifacts(cmd, &[suffix])?.remove(0))
+}
+
+/// [`cargo_artifact`] for several artifacts of one build, in the order of `suffixes`.
+pub fn cargo_artifacts(cmd: &mut Command, suffixes: &[&str]) -> Result<Vec<PathBuf>, String> {
     let shown = format!("{cmd:?}");
     let out = cmd.stderr(Stdio::inherit()).output().map_err(|e| format!("cannot run {shown}: {e}"))?;
     if !out.status.success() {
         return Err(format!("{shown} failed ({})", out.status));
     }
     let text = String::from_utf8_lossy(&out.stdout);
-    for line in text.lines().filter(|l| l.contains("\"compiler-artifact\"")) {
-        for piece in line.split('"') {
-            if piece.ends_with(suffix) {
-                return Ok(PathBuf::from(piece));
-            }
-        }
-    }
-    Err(format!("cargo did not report a {suffix} artifact"))
+    let pieces: Vec<&str> =
+        text.lines().filter(|l| l.contains("\"compiler-artifact\"")).flat_map(|l| l.split('"')).collect();
+    suffixes
+        .iter()
+        .map(|s| {
+            let found = pieces.iter().find(|p| p.ends_with(s));
+            found.map(PathBuf::from).ok_or_else(|| format!("cargo did not report a {s} artifact"))
+        })
+        .collect()
 }
 
-/// The linux64 binary: zig-linked for glibc 2.17 when cargo-zigbuild is there, else the host
-/// linker (with a note). Workspace toolchain, `<target>/x86_64-unknown-linux-gnu/release`.
-pub fn build_linux64(root: &Path) -> Result<Binary, String> {
+/// The linux64 binary of `model`: zig-linked for glibc 2.17 when cargo-zigbuild is there, else
+/// the host linker (with a note). Workspace toolchain, `<target>/x86_64-unknown-linux-gnu/release`
+/// (the slip model: in `target/slip`). With it the `descriptions` example of the same build
+/// (what is packaged beside the binary, written from its variable table).
+pub fn build_linux64(root: &Path, model: Model) -> Result<(Binary, PathBuf), String> {
     let t0 = Instant::now();
-    let args = ["--release", "-p", "c3p-fmu", "--lib", "--message-format=json-render-diagnostics"];
-    let (path, route) = match zigbuild(root) {
+    let mut args: Vec<String> = ["--release", "-p", "c3p-fmu", "--lib", "--example", "descriptions"]
+        .into_iter()
+        .chain(model.cargo_features().iter().copied())
+        .chain(["--message-format=json-render-diagnostics"])
+        .map(String::from)
+        .collect();
+    if let Some(dir) = model.target_dir(root, None) {
+        args.extend(["--target-dir".to_string(), dir.display().to_string()]);
+    }
+    let suffixes = ["/libc3p_fmu.so", "/examples/descriptions"];
+    let id = model.identifier();
+    let (paths, route) = match zigbuild(root) {
         Some(zb) => {
-            stage("building linux64 (cargo zigbuild --target x86_64-unknown-linux-gnu.2.17: glibc 2.17 baseline)");
+            stage(&format!(
+                "building linux64 {id} (cargo zigbuild --target x86_64-unknown-linux-gnu.2.17: glibc 2.17 baseline)"
+            ));
             let mut cmd = Command::new(zb);
             cmd.current_dir(root)
                 .arg("zigbuild")
-                .args(args)
+                .args(&args)
                 .args(["--target", "x86_64-unknown-linux-gnu.2.17"])
                 .env("PATH", path_with_venv(root));
-            (cargo_artifact(&mut cmd, "/libc3p_fmu.so")?, "workspace rustc, zig linker (glibc 2.17 stubs)".to_string())
+            (cargo_artifacts(&mut cmd, &suffixes)?, "workspace rustc, zig linker (glibc 2.17 stubs)".to_string())
         }
         None => {
-            stage("building linux64 (cargo build --release -p c3p-fmu)");
+            stage(&format!("building linux64 {id} (cargo build --release -p c3p-fmu)"));
             println!(
                 "    note: cargo-zigbuild not found (neither on PATH nor in target/platforms/venv), so the \
                  linux64 binary is linked against this machine's glibc and will not load on older ones; \
                  `cargo xtask fmu --all-platforms` or `cargo xtask test` sets up the glibc-2.17 linker"
             );
             let mut cmd = Command::new(crate::cargo());
-            cmd.current_dir(root).arg("build").args(args);
-            (cargo_artifact(&mut cmd, "/libc3p_fmu.so")?, "workspace rustc, host linker (host glibc)".to_string())
+            cmd.current_dir(root).arg("build").args(&args);
+            (cargo_artifacts(&mut cmd, &suffixes)?, "workspace rustc, host linker (host glibc)".to_string())
         }
     };
-    Ok(Binary { platform: Platform::Linux64, path, route, seconds: t0.elapsed().as_secs_f64() })
+    let binary = Binary {
+        platform: Platform::Linux64,
+        model,
+        path: paths[0].clone(),
+        route,
+        seconds: t0.elapsed().as_secs_f64(),
+    };
+    Ok((binary, paths[1].clone()))
 }
 
 /// Debian's compiler with -Zbuild-std for `p` (win64 or aarch64-linux), in `target/platforms`.
-pub(super) fn cross_cargo(root: &Path, p: Platform, subcommand: &str) -> (Command, String) {
+pub(super) fn cross_cargo(root: &Path, p: Platform, subcommand: &str, model: Model) -> (Command, String) {
     let zb = if p == Platform::Aarch64Linux { zigbuild(root) } else { None };
     let mut cmd;
     let route;
@@ -133,22 +161,25 @@ pub(super) fn cross_cargo(root: &Path, p: Platform, subcommand: &str) -> (Comman
         .env("RUSTC_BOOTSTRAP", "1")
         .env_remove("RUSTUP_TOOLCHAIN")
         .args(["--release", "--target", &target, "-Zbuild-std=std,panic_unwind"])
+        .args(model.cargo_features())
         .arg("--target-dir")
-        .arg(root.join("target/platforms/cargo"));
+        .arg(model.target_dir(root, Some(&root.join("target/platforms/cargo"))).expect("a target dir"));
     (cmd, route)
 }
 
-pub fn build_cross(root: &Path, p: Platform) -> Result<Binary, String> {
+pub fn build_cross(root: &Path, p: Platform, model: Model) -> Result<Binary, String> {
     let t0 = Instant::now();
-    stage(&format!("building {} ({}, Debian rustc-web with -Zbuild-std)", p.fmi_dir(), p.triple()));
-    let (mut cmd, route) = cross_cargo(root, p, "build");
+    let id = model.identifier();
+    stage(&format!("building {} {id} ({}, Debian rustc-web with -Zbuild-std)", p.fmi_dir(), p.triple()));
+    let (mut cmd, route) = cross_cargo(root, p, "build", model);
     cmd.args(["-p", "c3p-fmu", "--lib", "--message-format=json-render-diagnostics"]);
     let path = cargo_artifact(&mut cmd, p.artifact_suffix())?;
-    Ok(Binary { platform: p, path, route, seconds: t0.elapsed().as_secs_f64() })
+    Ok(Binary { platform: p, model, path, route, seconds: t0.elapsed().as_secs_f64() })
 }
 
-/// Builds the binaries of the FMU: linux64 always, win64 and aarch64-linux with `all`.
-pub fn build_all(root: &Path, all: bool) -> Result<Vec<Binary>, String> {
+/// Builds the binaries of `model`'s FMUs: linux64 always, win64 and aarch64-linux with `all`;
+/// and the `descriptions` example of the linux64 build.
+pub fn build_all(root: &Path, all: bool, model: Model) -> Result<(Vec<Binary>, PathBuf), String> {
     if all {
         let miss = missing_tools();
         if !miss.is_empty() {
@@ -160,15 +191,16 @@ pub fn build_all(root: &Path, all: bool) -> Result<Vec<Binary>, String> {
         }
         ensure_zig_venv(root)?;
     }
-    let mut out = vec![build_linux64(root)?];
+    let (linux64, descriptions) = build_linux64(root, model)?;
+    let mut out = vec![linux64];
     if all {
-        out.push(build_cross(root, Platform::Win64)?);
-        out.push(build_cross(root, Platform::Aarch64Linux)?);
+        out.push(build_cross(root, Platform::Win64, model)?);
+        out.push(build_cross(root, Platform::Aarch64Linux, model)?);
     }
     for b in &out {
         check_binary_file(b)?;
     }
-    Ok(out)
+    Ok((out, descriptions))
 }
 
 /// One summary line per binary for `cargo xtask fmu`.
@@ -181,12 +213,5 @@ pub fn describe(b: &Binary) -> String {
             _ => String::new(),
         },
     };
-    format!(
-        "{:<32} {} bytes ({} KiB){glibc}, {:.1} s, {}",
-        b.platform.zip_path(),
-        size,
-        size / 1024,
-        b.seconds,
-        b.route
-    )
+    format!("{:<32} {} bytes ({} KiB){glibc}, {:.1} s, {}", b.zip_path(), size, size / 1024, b.seconds, b.route)
 }

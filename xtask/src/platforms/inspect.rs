@@ -112,7 +112,7 @@ pub(super) fn check_shipped(binaries: &[Binary]) -> Result<(), String> {
         match b.platform {
             Platform::Win64 => {
                 let (imports, _) = pe_imports_exports(&b.path)?;
-                println!("    {} imports: {}", b.platform.zip_path(), imports.join(", "));
+                println!("    {} imports: {}", b.zip_path(), imports.join(", "));
                 for i in &imports {
                     if !DLL_IMPORT_ALLOW.contains(&i.to_ascii_lowercase().as_str()) {
                         return Err(format!("C3P.dll imports {i}, which is not on the Windows 10 allow-list"));
@@ -121,11 +121,11 @@ pub(super) fn check_shipped(binaries: &[Binary]) -> Result<(), String> {
             }
             _ => {
                 let v = max_glibc(&b.path)?.unwrap_or((0, 0));
-                println!("    {} needs at most GLIBC_{}.{}", b.platform.zip_path(), v.0, v.1);
+                println!("    {} needs at most GLIBC_{}.{}", b.zip_path(), v.0, v.1);
                 if v > MAX_GLIBC {
                     return Err(format!(
                         "{} needs GLIBC_{}.{} > 2.17 (is cargo-zigbuild set up? {ZIG_REQUIREMENTS})",
-                        b.platform.zip_path(),
+                        b.zip_path(),
                         v.0,
                         v.1
                     ));

@@ -21,6 +21,13 @@ pub(super) struct Scenario {
     pub steps: u32,
 }
 
+impl Scenario {
+    /// The variables it sets, by name.
+    pub fn names(&self) -> impl Iterator<Item = &str> {
+        self.integers.iter().map(|(n, _)| *n).chain(self.reals.iter().map(|(n, _)| *n))
+    }
+}
+
 pub(super) fn scenarios() -> Vec<Scenario> {
     let deg = |d: f64| d.to_radians();
     vec![

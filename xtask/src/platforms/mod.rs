@@ -40,6 +40,7 @@ mod test;
 pub use build::{build_all, cargo_artifact, describe, ensure_zig_venv};
 pub use test::test_stage;
 
+use crate::model::Model;
 use std::path::{Path, PathBuf};
 
 /// Debian packages the cross builds and platform tests need (one list; `setup.rs` checks and
@@ -88,13 +89,13 @@ impl Platform {
             Platform::Aarch64Linux => "aarch64-linux",
         }
     }
-    /// Path of the binary inside the FMU (`C3P.fmu`).
-    pub fn zip_path(self) -> String {
-        format!("binaries/{}/C3P.{}", self.fmi_dir(), self.ext())
+    /// Path of the binary of `model` inside its FMI 2.0 FMU (`C3P.fmu`: `binaries/linux64/C3P.so`).
+    pub fn zip_path(self, model: Model) -> String {
+        format!("binaries/{}/{}.{}", self.fmi_dir(), model.identifier(), self.ext())
     }
-    /// Path of the same binary inside `C3P3.fmu`.
-    pub fn zip_path3(self) -> String {
-        format!("binaries/{}/C3P.{}", self.fmi3_dir(), self.ext())
+    /// Path of the same binary inside the FMI 3.0 FMU (`C3P3.fmu`).
+    pub fn zip_path3(self, model: Model) -> String {
+        format!("binaries/{}/{}.{}", self.fmi3_dir(), model.identifier(), self.ext())
     }
     fn ext(self) -> &'static str {
         if self == Platform::Win64 {
@@ -122,13 +123,21 @@ impl Platform {
     }
 }
 
-/// One built binary of the FMU.
+/// One built binary of an FMU.
 pub struct Binary {
     pub platform: Platform,
+    pub model: Model,
     pub path: PathBuf,
     /// How it was linked, for the summary (e.g. "zig, glibc 2.17 stubs").
     pub route: String,
     pub seconds: f64,
+}
+
+impl Binary {
+    /// Its path in the FMI 2.0 FMU.
+    pub fn zip_path(&self) -> String {
+        self.platform.zip_path(self.model)
+    }
 }
 
 fn stage(msg: &str) {

@@ -1,8 +1,10 @@
 //! The binaries as packaged: read back out of `C3P.fmu` (FMI 2.0 platform directories) and
-//! `C3P3.fmu` (FMI 3.0 platform tuples), each byte-identical to the built binary and no other
-//! binary in either archive; the platform stage runs these copies. fmpy validates C3P3.fmu.
+//! `C3P3.fmu` (FMI 3.0 platform tuples), or the slip model's two, each byte-identical to the
+//! built binary and no other binary in either archive; the platform stage runs these copies.
+//! fmpy validates the FMI 3.0 one.
 
 use super::{Binary, Platform};
+use crate::model::Model;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
@@ -12,10 +14,12 @@ pub(super) struct Packaged {
     pub fmi3: PathBuf,
 }
 
-/// Unpacks the binaries of `target/fmu/C3P.fmu` and `C3P3.fmu`, in the order of `binaries`.
-pub(super) fn unpack(root: &Path, binaries: &[Binary]) -> Result<Vec<Packaged>, String> {
-    let fmi2 = unpack_one(root, "C3P.fmu", binaries, Platform::zip_path)?;
-    let fmi3 = unpack_one(root, "C3P3.fmu", binaries, Platform::zip_path3)?;
+/// Unpacks the binaries of `model`'s FMUs in `target/fmu` (`C3P.fmu` and `C3P3.fmu`), in the
+/// order of `binaries`.
+pub(super) fn unpack(root: &Path, model: Model, binaries: &[Binary]) -> Result<Vec<Packaged>, String> {
+    let [name2, name3] = model.fmu_names();
+    let fmi2 = unpack_one(root, &name2, binaries, |p| p.zip_path(model))?;
+    let fmi3 = unpack_one(root, &name3, binaries, |p| p.zip_path3(model))?;
     Ok(fmi2.into_iter().zip(fmi3).map(|(fmi2, fmi3)| Packaged { fmi2, fmi3 }).collect())
 }
 
@@ -23,7 +27,7 @@ fn unpack_one(
     root: &Path,
     name: &str,
     binaries: &[Binary],
-    zip_path: fn(Platform) -> String,
+    zip_path: impl Fn(Platform) -> String,
 ) -> Result<Vec<PathBuf>, String> {
     let fmu = root.join("target/fmu").join(name);
     let file = std::fs::File::open(&fmu).map_err(|e| format!("cannot open {}: {e}", fmu.display()))?;
@@ -59,13 +63,15 @@ fn unpack_one(
     Ok(out)
 }
 
-/// fmpy's `validate_fmu` on C3P3.fmu; without a python with fmpy an error in CI, else a note.
-pub(super) fn validate3(root: &Path) -> Result<(), String> {
-    let fmu3 = root.join("target/fmu/C3P3.fmu");
+/// fmpy's `validate_fmu` on `model`'s FMI 3.0 FMU; without a python with fmpy an error in CI,
+/// else a note.
+pub(super) fn validate3(root: &Path, model: Model) -> Result<(), String> {
+    let [_, name3] = model.fmu_names();
+    let fmu3 = root.join("target/fmu").join(&name3);
     let verdict = crate::validate(root, &fmu3)?;
     if verdict.starts_with("skipped") && std::env::var_os("CI").is_some() {
-        return Err(format!("C3P3.fmu not validated: {verdict}"));
+        return Err(format!("{name3} not validated: {verdict}"));
     }
-    println!("    C3P3.fmu: {verdict}");
+    println!("    {name3}: {verdict}");
     Ok(())
 }

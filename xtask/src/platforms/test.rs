@@ -6,10 +6,10 @@
 
 use super::build::cross_cargo;
 use super::inspect::check_shipped;
-use super::master::{build_master, first_difference3, plans, run_master, scenarios};
+use super::master::{build_master, first_difference3, plans, run_master, scenarios, Plans, Scenario};
 use super::packaged::{unpack, validate3};
 use super::runners::{self, missing_runners, prepare_wine, wine_env};
-use super::{missing_tools, stage, Binary, Platform, PLATFORM_PACKAGES};
+use super::{missing_tools, stage, Platform, PLATFORM_PACKAGES};
 use std::path::Path;
 use std::time::Instant;
 
@@ -17,7 +17,7 @@ use std::time::Instant;
 fn cross_unit_tests(root: &Path, p: Platform) -> Result<(), String> {
     let runner = runners::prefix(p).join(" ");
     stage(&format!("cargo test -p c3p-fmu -p c3p-generated --target {} (runner: {runner})", p.triple()));
-    let (mut cmd, _) = cross_cargo(root, p, "test");
+    let (mut cmd, _) = cross_cargo(root, p, "test", crate::model::Model::NoSlip);
     cmd.args(["-p", "c3p-fmu", "-p", "c3p-generated", "--lib", "--tests"])
         .env(format!("CARGO_TARGET_{}_RUNNER", p.env_triple()), &runner);
     if p == Platform::Win64 {
@@ -32,14 +32,15 @@ fn cross_unit_tests(root: &Path, p: Platform) -> Result<(), String> {
     crate::run(&mut cmd)
 }
 
-/// The platform stage of `cargo xtask test`. `binaries` are the ones packaged into C3P.fmu.
-/// Returns Ok with a "skipped" note when the tools are missing outside CI; in CI (CI set) a
-/// missing tool is an error, since `cargo xtask test` installs them first (setup.rs).
-pub fn test_stage(root: &Path, binaries: &[Binary]) -> Result<(), String> {
+/// The platform stage of `cargo xtask test`: `built` are the FMUs of both models as packaged
+/// (their binaries, and the identity their descriptions carry). Returns Ok with a "skipped" note
+/// when the tools are missing outside CI; in CI (CI set) a missing tool is an error, since
+/// `cargo xtask test` installs them first (setup.rs).
+pub fn test_stage(root: &Path, built: &[crate::Built]) -> Result<(), String> {
     let t0 = Instant::now();
     let mut miss = missing_tools();
     miss.extend(missing_runners());
-    if !miss.is_empty() || binaries.len() < 3 {
+    if !miss.is_empty() || built.iter().any(|b| b.binaries.len() < 3) {
         let msg = format!(
             "platform tests (win64 under wine, aarch64-linux under qemu) SKIPPED: missing {}; \
              install with: apt-get install {}",
@@ -56,45 +57,89 @@ pub fn test_stage(root: &Path, binaries: &[Binary]) -> Result<(), String> {
     let stub = prepare_wine(root)?;
 
     // Binaries as shipped: linux glibc baseline, DLL imports within Windows 10.
-    check_shipped(binaries)?;
+    for b in built {
+        check_shipped(&b.binaries)?;
+    }
 
-    // The Rust tests of fmu/ and generated/ on both foreign targets.
+    // The Rust tests of fmu/ and generated/ on both foreign targets: the FMI layer, which both
+    // models share (the slip model's bits are compared by the master runs below).
     cross_unit_tests(root, Platform::Win64)?;
     cross_unit_tests(root, Platform::Aarch64Linux)?;
-
-    // The FMUs as packaged: the binaries the runs below use.
-    stage("C3P.fmu and C3P3.fmu as packaged; the scenarios through tests/platforms/fmi_master.c, FMI 2.0 and 3.0");
-    let packaged = unpack(root, binaries)?;
-    validate3(root)?;
 
     // The same scenarios through the C master on each platform, FMI 2.0 and FMI 3.0.
     let work = root.join("target/platforms/runs");
     std::fs::create_dir_all(&work).map_err(|e| e.to_string())?;
     let mut masters = Vec::new();
-    for b in binaries {
+    for b in &built[0].binaries {
         masters.push(build_master(root, b.platform)?);
     }
     // The win64 master loads C3P.dll, which imports bcryptprimitives.dll: the stub sits beside it.
     std::fs::copy(&stub, root.join("target/platforms/master/win64/bcryptprimitives.dll")).map_err(|e| e.to_string())?;
-    let (guid, token) = (c3p_fmu::guid(), c3p_fmu::description::fmi3::instantiation_token());
     let mut tally = Tally::default();
+    for b in built {
+        run_model(root, b, &masters, &work, &mut tally)?;
+    }
+    println!("platforms: {} passed, {} failed", tally.passed, tally.failed);
+    println!("    (platform stage {:.0} s)", t0.elapsed().as_secs_f64());
+    if tally.failed > 0 {
+        return Err(format!(
+            "{} runs differ (foreign FMI 2.0 from linux64, or FMI 3.0 from FMI 2.0; target/platforms/runs/)",
+            tally.failed
+        ));
+    }
+    Ok(())
+}
+
+/// The plans use the value references of C3P.fmu's table; the slip model's table starts with
+/// the same rows (its own are appended), which its description must show for every variable a
+/// plan names.
+fn check_plan_rows(b: &crate::Built, plans: &Plans, s: &Scenario) -> Result<(), String> {
+    let dir = b.fmu.with_file_name("descriptions").join(b.model.identifier());
+    let xml = std::fs::read_to_string(dir.join("modelDescription.xml")).map_err(|e| e.to_string())?;
+    let table = c3p_fmu::variables::table();
+    for name in plans.outputs.iter().map(String::as_str).chain(s.names()) {
+        let vr = table.iter().find(|v| v.name == name).map(|v| v.vr).ok_or_else(|| format!("no variable {name}"))?;
+        if !xml.contains(&format!("name=\"{name}\" valueReference=\"{vr}\"")) {
+            return Err(format!("{}: {name} is not value reference {vr} as in C3P.fmu", b.model.identifier()));
+        }
+    }
+    Ok(())
+}
+
+/// The scenarios through the master on every platform for one model's FMUs.
+fn run_model(
+    root: &Path,
+    b: &crate::Built,
+    masters: &[Vec<String>],
+    work: &Path,
+    tally: &mut Tally,
+) -> Result<(), String> {
+    let id = b.model.identifier();
+    let [name2, name3] = b.model.fmu_names();
+    stage(&format!(
+        "{name2} and {name3} as packaged; the scenarios through tests/platforms/fmi_master.c, FMI 2.0 and 3.0"
+    ));
+    let packaged = unpack(root, b.model, &b.binaries)?;
+    validate3(root, b.model)?;
+    let (guid, token) = (b.guid.as_str(), b.token.as_str());
     for s in scenarios() {
         let plans = plans(&s)?;
+        check_plan_rows(b, &plans, &s)?;
         let (plan2, plan3) = (work.join(format!("{}.fmi2.plan", s.name)), work.join(format!("{}.fmi3.plan", s.name)));
         std::fs::write(&plan2, &plans.fmi2).map_err(|e| e.to_string())?;
         std::fs::write(&plan3, &plans.fmi3).map_err(|e| e.to_string())?;
         let shared = plans.columns.iter().flatten().count();
         let mut reference: Option<String> = None;
-        for ((b, m), lib) in binaries.iter().zip(&masters).zip(&packaged) {
-            let p = b.platform;
-            let run = |version: u8, lib: &Path, id: &str, plan: &Path| -> Result<(String, f64), String> {
+        for ((bin, m), lib) in b.binaries.iter().zip(masters).zip(&packaged) {
+            let p = bin.platform;
+            let run = |version: u8, lib: &Path, id_: &str, plan: &Path| -> Result<(String, f64), String> {
                 let t = Instant::now();
-                let out = run_master(root, p, m, version, lib, id, plan)?;
-                let _ = std::fs::write(work.join(format!("{}.fmi{version}.{}.out", s.name, p.fmi_dir())), &out);
+                let out = run_master(root, p, m, version, lib, id_, plan)?;
+                let _ = std::fs::write(work.join(format!("{id}.{}.fmi{version}.{}.out", s.name, p.fmi_dir())), &out);
                 let lines = out.lines().count();
                 if lines != s.steps as usize + 1 {
                     return Err(format!(
-                        "{} FMI {version} on {}: {lines} lines of output, expected {}",
+                        "{id} {} FMI {version} on {}: {lines} lines of output, expected {}",
                         s.name,
                         p.fmi_dir(),
                         s.steps + 1
@@ -102,7 +147,7 @@ pub fn test_stage(root: &Path, binaries: &[Binary]) -> Result<(), String> {
                 }
                 Ok((out, t.elapsed().as_secs_f64()))
             };
-            let label = |v: &str, dir: &str| format!("    {:<6} {v} {dir:<14}", s.name);
+            let label = |v: &str, dir: &str| format!("    {id:<7} {:<6} {v} {dir:<14}", s.name);
             let (out2, dt) = run(2, &lib.fmi2, guid, &plan2)?;
             match &reference {
                 None => println!(
@@ -132,14 +177,6 @@ pub fn test_stage(root: &Path, binaries: &[Binary]) -> Result<(), String> {
                 println!("    ({name} has no FMI 3.0 variable of its own, see variables3::AXES: not compared)");
             }
         }
-    }
-    println!("platforms: {} passed, {} failed", tally.passed, tally.failed);
-    println!("    (platform stage {:.0} s)", t0.elapsed().as_secs_f64());
-    if tally.failed > 0 {
-        return Err(format!(
-            "{} runs differ (foreign FMI 2.0 from linux64, or FMI 3.0 from FMI 2.0; target/platforms/runs/)",
-            tally.failed
-        ));
     }
     Ok(())
 }
