@@ -33,6 +33,8 @@ const TARGET_NATIVE_RTF: f64 = 10_000.0;
 const SLIP_DOPRI_BUDGET_S: f64 = 30.0;
 /// Length of the scenario behind the real-time factors (s).
 const SCENARIO_S: f64 = 10.0;
+/// The slip model's fig9p (s), as `slip.rs` runs it natively.
+const SLIP_SCENARIO_S: f64 = 8.0;
 
 fn usage() -> ! {
     eprintln!("usage: c3p-bench [--smoke] [--no-sympy] [--no-growth]\n  --smoke      few repetitions, no sympy, no N-caster growth (for CI)\n  env C3P_BENCH_PYTHON  python with casadi/sympy/fmpy (else target/bench/.venv is made)\n  env C3P_MODELGEN      modelgen binary (else target/release/modelgen, built if missing)");
@@ -133,7 +135,8 @@ fn main() {
         }
     });
     let native = native::fig9p_rtf(&mut ctx, SCENARIO_S, if smoke { 1 } else { 5 });
-    let fmpy_rtf = sides::fmpy_rtf(&mut ctx, &py, SCENARIO_S);
+    let fmpy_rtf = sides::fmpy_rtf(&mut ctx, &py, "C3P.fmu", SCENARIO_S);
+    let fmpy_rtf_slip = sides::fmpy_rtf(&mut ctx, &py, "C3Pslip.fmu", SLIP_SCENARIO_S);
     eprintln!("bench: the slip model (c3p-model.md §11): generated functions, fig9p with Rodas4 and DOPRI5…");
     let slip = slip::run(&mut ctx, plan, if smoke { 2.0 } else { SLIP_DOPRI_BUDGET_S });
 
@@ -211,6 +214,7 @@ fn main() {
         "native_evaluations": native.as_ref().map(|n| n.evaluations),
         "native_final_theta_s_deg": native.as_ref().map(|n| n.final_theta_s_deg.clone()),
         "fmpy_rtf": fmpy_rtf,
+        "fmpy_rtf_slip": fmpy_rtf_slip,
         "slip": slip.as_ref().map(slip::SlipBench::to_json),
         "jacobian_ops": c3p_generated::RHS_JACOBIAN_OPS,
         "jacobian_mode1_ops": c3p_generated::LOOP_JACOBIAN_OPS,
@@ -361,6 +365,12 @@ fn print_table(s: &Value, rows: &[growth::Row]) {
     );
     line("  same, native, 1 ms communication steps", fmt_opt(f("native_rtf_1ms").map(|v| format!("{v:.0}"))), "", None);
     line("fmpy_rtf          fig9p 10 s, fmpy 1 ms", fmt_opt(f("fmpy_rtf").map(|v| format!("{v:.1}"))), "", None);
+    line(
+        "fmpy_rtf_slip     fig9p 8 s, C3Pslip.fmu, fmpy 1 ms",
+        fmt_opt(f("fmpy_rtf_slip").map(|v| format!("{v:.1}"))),
+        "",
+        None,
+    );
     let sl = &s["slip"];
     let g = |k: &str| sl[k].as_f64();
     line(

@@ -216,9 +216,10 @@ pub fn run_modelgen(bin: &Path, root: &Path, robot: &Path, out: &Path, runs: usi
     Ok(best)
 }
 
-/// Real-time factor of the fig9p scenario through fmpy, 1 ms communication steps.
-pub fn fmpy_rtf(ctx: &mut Ctx, py: &Python, stop_time: f64) -> Option<f64> {
-    let fmu = ctx.target.join("fmu/C3P.fmu");
+/// Real-time factor of the fig9p scenario through fmpy, 1 ms communication steps, of the FMU
+/// `name` in `target/fmu` (`C3P.fmu`, or the slip model's `C3Pslip.fmu`).
+pub fn fmpy_rtf(ctx: &mut Ctx, py: &Python, name: &str, stop_time: f64) -> Option<f64> {
+    let fmu = ctx.target.join("fmu").join(name);
     if !fmu.exists() {
         ctx.fail(format!("fmpy_rtf: {} not built (run `cargo xtask fmu` first)", fmu.display()));
         return None;
