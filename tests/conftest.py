@@ -2,6 +2,8 @@
 
 The FMU is taken from $C3P_FMU, else <repo>/target/fmu/C3P.fmu (repo = parent of tests/); the
 FMI 3.0 FMU from $C3P3_FMU, else <repo>/target/fmu/C3P3.fmu.
+The slip-model FMUs (test_slip_fmu.py) likewise from $C3PSLIP_FMU / $C3PSLIP3_FMU, else
+target/fmu/C3Pslip.fmu / C3Pslip3.fmu.
 If one is missing, every test using it *fails* (never skips) with a message to build it.
 
 test_n_casters.py takes the 4- and 6-caster FMUs that `cargo xtask test` builds (its N-caster
@@ -56,6 +58,51 @@ def fmu3_file() -> str:
             pytrace=False,
         )
     return str(p)
+
+
+def slip_fmu_path(version: int = 2) -> pathlib.Path:
+    """The slip-model FMU (fmu-interface.md "Slip model"): $C3PSLIP_FMU / $C3PSLIP3_FMU, else
+    target/fmu/C3Pslip.fmu / C3Pslip3.fmu."""
+    var, name = ("C3PSLIP_FMU", "C3Pslip.fmu") if version == 2 else ("C3PSLIP3_FMU", "C3Pslip3.fmu")
+    env = os.environ.get(var)
+    return pathlib.Path(env).resolve() if env else REPO_ROOT / "target" / "fmu" / name
+
+
+def _require(p: pathlib.Path, var: str) -> str:
+    if not p.is_file():
+        pytest.fail(f"{p.name} not found at {p}. Build it first with `cargo xtask fmu` "
+                    f"(or point ${var} at an FMU).", pytrace=False)
+    return str(p)
+
+
+@pytest.fixture(scope="session")
+def slip_fmu_file() -> str:
+    return _require(slip_fmu_path(2), "C3PSLIP_FMU")
+
+
+@pytest.fixture(scope="session")
+def slip_fmu3_file() -> str:
+    return _require(slip_fmu_path(3), "C3PSLIP3_FMU")
+
+
+@pytest.fixture(scope="session")
+def slip_fmu(slip_fmu_file):
+    """A session-wide unzipped C3Pslip.fmu (fmu_helpers.Fmu)."""
+    from fmu_helpers import Fmu
+
+    f = Fmu(slip_fmu_file)
+    yield f
+    f.cleanup()
+
+
+@pytest.fixture(scope="session")
+def slip_fmu3(slip_fmu3_file):
+    """A session-wide unzipped C3Pslip3.fmu (slip_fmu_helpers.SlipFmu3)."""
+    from slip_fmu_helpers import SlipFmu3
+
+    f = SlipFmu3(slip_fmu3_file)
+    yield f
+    f.cleanup()
 
 
 def n_caster_fmu(version: int, n: int) -> str:
