@@ -15,6 +15,8 @@ use std::fmt::Write;
 // cannot disagree with the defaults), `{{N}}` by the number of casters and `{{alpha_deg}}` by
 // the hip angles.
 const MODEL_HTML: &str = include_str!("doc/model.html");
+/// The slip model's section (C3Pslip.fmu only).
+const SLIP_HTML: &str = include_str!("doc/slip.html");
 const CONVENTIONS_HTML: &str = include_str!("doc/conventions.html");
 const ERRATA_HTML: &str = include_str!("doc/errata.html");
 const FMI_HTML: &str = include_str!("doc/fmi.html");
@@ -113,6 +115,9 @@ generated equations <code>{}</code>, robot description <code>{}</code>.</p>",
 </ol></nav>\n",
     );
     o.push_str(&fill(MODEL_HTML));
+    if cfg!(feature = "slip") {
+        o.push_str(&fill(SLIP_HTML));
+    }
     o.push_str(&fill(CONVENTIONS_HTML));
     o.push_str("<h2 id=\"variables\">3. Variables</h2>\n");
     o.push_str("<p>Generated from the same table as <code>modelDescription.xml</code>. vr = value reference.</p>\n");
