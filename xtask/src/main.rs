@@ -277,12 +277,6 @@ fn task_test() -> Result<(), String> {
     // with the slip model (a feature of c3p-generated, off for the no-slip FMUs) and its tests
     run(Command::new(cargo()).current_dir(&root).args(["test", "--workspace", "--features", "c3p-generated/slip"]))?;
 
-    stage("cargo test -p c3p-fmu --features slip (C3Pslip.fmu's FMI layer; target/slip)");
-    // the slip library in target directories of its own (model.rs)
-    let slip_target = Model::Slip.target_dir(&root, None).expect("a target dir");
-    let slip_test = ["test", "-p", "c3p-fmu", "--features", "slip"];
-    run(Command::new(cargo()).current_dir(&root).args(slip_test).env("CARGO_TARGET_DIR", &slip_target))?;
-
     stage("regen --check: generated/src/c3p.rs and c3p_slip.rs are what modelgen emits from robots/c3p.toml and c3p-slip.toml");
     regen::run(&["--check".to_string()])?;
 
@@ -366,11 +360,7 @@ fn task_lint() -> Result<(), String> {
         .env("RUSTDOCFLAGS", "-D warnings"))?;
     stage("cargo clippy --workspace --all-targets --features c3p-generated/slip -- -D warnings");
     let clippy = ["clippy", "--workspace", "--all-targets", "--features", "c3p-generated/slip", "--", "-D", "warnings"];
-    run(Command::new(cargo()).current_dir(&root).args(clippy))?;
-    stage("cargo clippy -p c3p-fmu --all-targets --features slip -- -D warnings (C3Pslip.fmu; target/slip)");
-    let clippy_slip = ["clippy", "-p", "c3p-fmu", "--all-targets", "--features", "slip", "--", "-D", "warnings"];
-    let slip_target = Model::Slip.target_dir(&root, None).expect("a target dir");
-    run(Command::new(cargo()).current_dir(&root).args(clippy_slip).env("CARGO_TARGET_DIR", slip_target))
+    run(Command::new(cargo()).current_dir(&root).args(clippy))
 }
 
 /// `cargo xtask bench [--smoke]`: the c3p-bench binary (table + target/bench/summary.json), then

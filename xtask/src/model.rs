@@ -1,10 +1,8 @@
-//! The two models the same commands build into FMUs: the no-slip C3P (`C3P.fmu`, `C3P3.fmu`)
-//! and the slip model of c3p-model.md §11 (`C3Pslip.fmu`, `C3Pslip3.fmu`; the `slip` feature of
-//! c3p-fmu). One library holds one model (the C symbols are the FMU's), so the slip library is
-//! built in target directories of its own: a cdylib's file name has no hash, and the two in one
-//! directory would overwrite each other.
-
-use std::path::{Path, PathBuf};
+//! The two models the same commands build into FMUs: the no-slip C3P (`C3P.fmu`, `C3P3.fmu`;
+//! package c3p-fmu) and the slip model of c3p-model.md §11 (`C3Pslip.fmu`, `C3Pslip3.fmu`;
+//! package c3p-fmu-slip, the same source with the feature `slip`). One library holds one model
+//! (its C symbols are the FMU's); the two have library names of their own, so they and their
+//! dependencies share one target directory.
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Model {
@@ -29,23 +27,27 @@ impl Model {
         [format!("{id}.fmu"), format!("{id}3.fmu")]
     }
 
-    /// The cargo arguments that select the model.
-    pub fn cargo_features(self) -> &'static [&'static str] {
+    /// The cargo package of its library.
+    pub fn package(self) -> &'static str {
         match self {
-            Model::NoSlip => &[],
-            Model::Slip => &["--features", "slip"],
+            Model::NoSlip => "c3p-fmu",
+            Model::Slip => "c3p-fmu-slip",
         }
     }
 
-    /// The target directory for a build whose no-slip one is `no_slip` (`None`: cargo's default,
-    /// `<root>/target`).
-    pub fn target_dir(self, root: &Path, no_slip: Option<&Path>) -> Option<PathBuf> {
-        match (self, no_slip) {
-            (Model::NoSlip, d) => d.map(Path::to_path_buf),
-            (Model::Slip, None) => Some(root.join("target/slip")),
-            (Model::Slip, Some(d)) => {
-                Some(d.with_file_name(format!("{}-slip", d.file_name().unwrap_or_default().to_string_lossy())))
-            }
+    /// The library's crate name (`libc3p_fmu.so`, `c3p_fmu.dll`).
+    pub fn lib_name(self) -> &'static str {
+        match self {
+            Model::NoSlip => "c3p_fmu",
+            Model::Slip => "c3p_fmu_slip",
+        }
+    }
+
+    /// The example of the same package that writes the descriptions (`description::write_all`).
+    pub fn descriptions_example(self) -> &'static str {
+        match self {
+            Model::NoSlip => "descriptions",
+            Model::Slip => "slip_descriptions",
         }
     }
 }

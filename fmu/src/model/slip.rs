@@ -282,7 +282,7 @@ pub struct Tangent {
     pub outputs: Outputs,
 }
 
-/// The exact linearization at a point (`A`, `B`, `C`, `D` of [`slip::linearize`]) and what the
+/// The exact linearization at a point (`A`, `B`, `C`, `D` of [`slip::linearize()`]) and what the
 /// extra outputs' tangents need.
 pub struct Linearization {
     lin: SlipLinearization,

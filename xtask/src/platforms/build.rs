@@ -85,20 +85,14 @@ pub fn cargo_artifacts(cmd: &mut Command, suffixes: &[&str]) -> Result<Vec<PathB
 
 /// The linux64 binary of `model`: zig-linked for glibc 2.17 when cargo-zigbuild is there, else
 /// the host linker (with a note). Workspace toolchain, `<target>/x86_64-unknown-linux-gnu/release`
-/// (the slip model: in `target/slip`). With it the `descriptions` example of the same build
-/// (what is packaged beside the binary, written from its variable table).
+/// (the slip model's library: package c3p-fmu-slip). With it the example of the same build that
+/// writes what is packaged beside the binary, from its variable table.
 pub fn build_linux64(root: &Path, model: Model) -> Result<(Binary, PathBuf), String> {
     let t0 = Instant::now();
-    let mut args: Vec<String> = ["--release", "-p", "c3p-fmu", "--lib", "--example", "descriptions"]
-        .into_iter()
-        .chain(model.cargo_features().iter().copied())
-        .chain(["--message-format=json-render-diagnostics"])
-        .map(String::from)
-        .collect();
-    if let Some(dir) = model.target_dir(root, None) {
-        args.extend(["--target-dir".to_string(), dir.display().to_string()]);
-    }
-    let suffixes = ["/libc3p_fmu.so", "/examples/descriptions"];
+    let (package, example) = (model.package(), model.descriptions_example());
+    let args = ["--release", "-p", package, "--lib", "--example", example, "--message-format=json-render-diagnostics"];
+    let (lib, exe) = (format!("/lib{}.so", model.lib_name()), format!("/examples/{example}"));
+    let suffixes = [lib.as_str(), exe.as_str()];
     let id = model.identifier();
     let (paths, route) = match zigbuild(root) {
         Some(zb) => {
@@ -108,20 +102,20 @@ pub fn build_linux64(root: &Path, model: Model) -> Result<(Binary, PathBuf), Str
             let mut cmd = Command::new(zb);
             cmd.current_dir(root)
                 .arg("zigbuild")
-                .args(&args)
+                .args(args)
                 .args(["--target", "x86_64-unknown-linux-gnu.2.17"])
                 .env("PATH", path_with_venv(root));
             (cargo_artifacts(&mut cmd, &suffixes)?, "workspace rustc, zig linker (glibc 2.17 stubs)".to_string())
         }
         None => {
-            stage(&format!("building linux64 {id} (cargo build --release -p c3p-fmu)"));
+            stage(&format!("building linux64 {id} (cargo build --release -p {package})"));
             println!(
                 "    note: cargo-zigbuild not found (neither on PATH nor in target/platforms/venv), so the \
                  linux64 binary is linked against this machine's glibc and will not load on older ones; \
                  `cargo xtask fmu --all-platforms` or `cargo xtask test` sets up the glibc-2.17 linker"
             );
             let mut cmd = Command::new(crate::cargo());
-            cmd.current_dir(root).arg("build").args(&args);
+            cmd.current_dir(root).arg("build").args(args);
             (cargo_artifacts(&mut cmd, &suffixes)?, "workspace rustc, host linker (host glibc)".to_string())
         }
     };
@@ -136,7 +130,7 @@ pub fn build_linux64(root: &Path, model: Model) -> Result<(Binary, PathBuf), Str
 }
 
 /// Debian's compiler with -Zbuild-std for `p` (win64 or aarch64-linux), in `target/platforms`.
-pub(super) fn cross_cargo(root: &Path, p: Platform, subcommand: &str, model: Model) -> (Command, String) {
+pub(super) fn cross_cargo(root: &Path, p: Platform, subcommand: &str) -> (Command, String) {
     let zb = if p == Platform::Aarch64Linux { zigbuild(root) } else { None };
     let mut cmd;
     let route;
@@ -161,9 +155,8 @@ pub(super) fn cross_cargo(root: &Path, p: Platform, subcommand: &str, model: Mod
         .env("RUSTC_BOOTSTRAP", "1")
         .env_remove("RUSTUP_TOOLCHAIN")
         .args(["--release", "--target", &target, "-Zbuild-std=std,panic_unwind"])
-        .args(model.cargo_features())
         .arg("--target-dir")
-        .arg(model.target_dir(root, Some(&root.join("target/platforms/cargo"))).expect("a target dir"));
+        .arg(root.join("target/platforms/cargo"));
     (cmd, route)
 }
 
@@ -171,9 +164,9 @@ pub fn build_cross(root: &Path, p: Platform, model: Model) -> Result<Binary, Str
     let t0 = Instant::now();
     let id = model.identifier();
     stage(&format!("building {} {id} ({}, Debian rustc-web with -Zbuild-std)", p.fmi_dir(), p.triple()));
-    let (mut cmd, route) = cross_cargo(root, p, "build", model);
-    cmd.args(["-p", "c3p-fmu", "--lib", "--message-format=json-render-diagnostics"]);
-    let path = cargo_artifact(&mut cmd, p.artifact_suffix())?;
+    let (mut cmd, route) = cross_cargo(root, p, "build");
+    cmd.args(["-p", model.package(), "--lib", "--message-format=json-render-diagnostics"]);
+    let path = cargo_artifact(&mut cmd, &p.artifact_suffix(model))?;
     Ok(Binary { platform: p, model, path, route, seconds: t0.elapsed().as_secs_f64() })
 }
 

@@ -111,11 +111,12 @@ impl Platform {
             Platform::Aarch64Linux => "aarch64-unknown-linux-gnu",
         }
     }
-    fn artifact_suffix(self) -> &'static str {
+    /// How the artifact of `model`'s library ends (`/c3p_fmu.dll`, `/libc3p_fmu_slip.so`).
+    fn artifact_suffix(self, model: Model) -> String {
         if self == Platform::Win64 {
-            "/c3p_fmu.dll"
+            format!("/{}.dll", model.lib_name())
         } else {
-            "/libc3p_fmu.so"
+            format!("/lib{}.so", model.lib_name())
         }
     }
     fn env_triple(self) -> String {

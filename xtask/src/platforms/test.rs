@@ -17,7 +17,7 @@ use std::time::Instant;
 fn cross_unit_tests(root: &Path, p: Platform) -> Result<(), String> {
     let runner = runners::prefix(p).join(" ");
     stage(&format!("cargo test -p c3p-fmu -p c3p-generated --target {} (runner: {runner})", p.triple()));
-    let (mut cmd, _) = cross_cargo(root, p, "test", crate::model::Model::NoSlip);
+    let (mut cmd, _) = cross_cargo(root, p, "test");
     cmd.args(["-p", "c3p-fmu", "-p", "c3p-generated", "--lib", "--tests"])
         .env(format!("CARGO_TARGET_{}_RUNNER", p.env_triple()), &runner);
     if p == Platform::Win64 {

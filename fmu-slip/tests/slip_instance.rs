@@ -1,16 +1,15 @@
-//! C3Pslip.fmu through the safe Rust API (`cargo test -p c3p-fmu --features slip`): the FMU is
+//! C3Pslip.fmu through the safe Rust API (`cargo test -p c3p-fmu-slip`): the FMU is
 //! the slip runtime (`c3p_model::slip::simulate` on the same grid gives every output bit for
 //! bit, in both modes), Model Exchange derivatives are the runtime's, the exact directional and
 //! adjoint derivatives agree with central differences of the FMU's own derivatives and outputs,
 //! an FMU state carries the contact's parameters, and a bad `mu` is refused by name.
-#![cfg(feature = "slip")]
 
-use c3p_fmu::fmi::func::{Interface, Status};
-use c3p_fmu::fmi::instance::Instance;
-use c3p_fmu::fmi::logger::{Logger, Sink};
-use c3p_fmu::fmi::state_bytes;
-use c3p_fmu::model::{self, NS};
-use c3p_fmu::variables::{states, table};
+use c3p_fmu_slip::fmi::func::{Interface, Status};
+use c3p_fmu_slip::fmi::instance::Instance;
+use c3p_fmu_slip::fmi::logger::{Logger, Sink};
+use c3p_fmu_slip::fmi::state_bytes;
+use c3p_fmu_slip::model::{self, NS};
+use c3p_fmu_slip::variables::{states, table};
 use c3p_model::slip::linearize::N_OUT;
 use c3p_model::slip::{simulate, SlipParams};
 use c3p_model::{Grid, InputSet, Param};
@@ -212,7 +211,7 @@ fn an_fmu_state_carries_the_contact_and_continues_bit_for_bit() {
     assert_eq!(i.do_step(0.0, 0.1), Status::Ok);
     let bytes = state_bytes::serialize(&i.get_state());
     let back = state_bytes::deserialize(&bytes).expect("round trip");
-    assert_eq!(model::extra_param(&back.params, c3p_fmu::variables::Field::Mu), Some(0.35));
+    assert_eq!(model::extra_param(&back.params, c3p_fmu_slip::variables::Field::Mu), Some(0.35));
     let mut j = instance(Interface::CoSimulation);
     assert_eq!(j.set_state(&back), Status::Ok);
     for k in 0..5 {
