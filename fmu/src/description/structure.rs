@@ -135,7 +135,7 @@ fn acceleration(dj: &[[bool; N_Q]; 3], row: usize) -> Deps {
     pdd_all().union(&own)
 }
 
-use crate::variables::not_unknowns;
+use crate::variables::{not_unknowns, slip_outputs};
 
 /// Runtime dependencies of an output or state derivative on states and inputs, with kinds;
 /// `None` for a field that is neither. C3Pslip.fmu: from its exact linearization
@@ -209,17 +209,7 @@ fn derived(f: Field) -> Option<Vec<(Field, Kind)>> {
             d.add(Field::VRef(k), Kind::Fixed);
             d
         }
-        // the slip model's
-        Field::VSensed(_)
-        | Field::SlipResidual(_)
-        | Field::SlipIndicator
-        | Field::SlipLong(_)
-        | Field::SlipLat(_)
-        | Field::FrictionLong(_)
-        | Field::FrictionLat(_)
-        | Field::PowerSlip
-        | Field::VRefEff(_)
-        | not_unknowns!() => return None,
+        slip_outputs!() | Field::VRefEff(_) | not_unknowns!() => return None,
     };
     Some(d.0)
 }
@@ -249,14 +239,7 @@ fn start_parameter(state: Field) -> Option<Field> {
         | Field::NormalLoad(_)
         | Field::VRefEff(_)
         | Field::DerEInt(_)
-        | Field::VSensed(_)
-        | Field::SlipResidual(_)
-        | Field::SlipIndicator
-        | Field::SlipLong(_)
-        | Field::SlipLat(_)
-        | Field::FrictionLong(_)
-        | Field::FrictionLat(_)
-        | Field::PowerSlip
+        | slip_outputs!()
         | not_unknowns!() => return None,
     })
 }
@@ -298,14 +281,7 @@ fn physical_deps(f: Field) -> Vec<Field> {
         | Field::EInt(_)
         | Field::DerEInt(_)
         | Field::VRefEff(_)
-        | Field::VSensed(_)
-        | Field::SlipResidual(_)
-        | Field::SlipIndicator
-        | Field::SlipLong(_)
-        | Field::SlipLat(_)
-        | Field::FrictionLong(_)
-        | Field::FrictionLat(_)
-        | Field::PowerSlip
+        | slip_outputs!()
         | not_unknowns!() => Vec::new(),
     }
 }

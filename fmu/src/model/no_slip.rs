@@ -1,7 +1,7 @@
 //! `C3P.fmu`: the no-slip model of `c3p-model` as it is (the constrained 3-DOF dynamics, the
 //! DOPRI5 communication step, the exact tangents of `c3p_model::tangent`).
 
-use crate::variables::{not_unknowns, Field};
+use crate::variables::{not_unknowns, slip_outputs, Field};
 use c3p_generated::N_CASTERS as N;
 pub use c3p_model::dynamics::unactuated_direction;
 pub use c3p_model::step::{advance, Integration};
@@ -64,16 +64,7 @@ pub fn output_value(o: &Outputs, f: Field) -> Option<f64> {
         Field::VRefEff(k) => o.v_ref_eff[k],
         Field::EInt(k) => o.e_int[k],
         Field::DerEInt(k) => o.der_e_int[k],
-        // the slip model's
-        Field::VSensed(_)
-        | Field::SlipResidual(_)
-        | Field::SlipIndicator
-        | Field::SlipLong(_)
-        | Field::SlipLat(_)
-        | Field::FrictionLong(_)
-        | Field::FrictionLat(_)
-        | Field::PowerSlip
-        | not_unknowns!() => return None,
+        slip_outputs!() | not_unknowns!() => return None,
     })
 }
 

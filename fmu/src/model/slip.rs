@@ -347,8 +347,8 @@ pub struct Integration {
     pub fsal: Option<[f64; NS]>,
 }
 
-/// One communication step to `t_end`: Rodas4 on the exact Jacobian with the parameters'
-/// tolerances and limits, then the anti-windup's hold on `∫e` (as `c3p_model::slip::simulate`).
+/// One communication step to `t_end`: [`c3p_model::slip::step::advance`] (Rodas4 on the exact
+/// Jacobian, then the anti-windup's hold on `∫e`), the one `c3p_model::slip::simulate` takes.
 pub fn advance(
     p: &Params,
     inp: &Inputs,
@@ -356,16 +356,9 @@ pub fn advance(
     t_end: f64,
     stats: &mut Stats,
 ) -> Result<(), SolverError> {
-    let (sp, pp) = (&p.sp, p.contact_prepared());
-    let f = |tt: f64, yy: &[f64; NS]| slip::derivative(sp, &pp, inp, tt, yy);
-    let jac = |tt: f64, yy: &[f64; NS]| slip::jacobian(sp, &pp, inp, tt, yy);
-    let s = c3p_model::step::settings(&sp.base);
-    let result = c3p_model::rosenbrock::integrate(f, jac, &s, &mut run.t, &mut run.y, t_end, &mut run.h, stats);
-    for k in 0..3 {
-        let m = sp.base.e_int_max[k];
-        run.y[I_EINT + k] = run.y[I_EINT + k].max(-m).min(m);
-    }
-    run.fsal = None;
+    let mut slip_run = slip::step::Integration { t: run.t, y: run.y, h: run.h };
+    let result = slip::step::advance(&p.sp, &p.contact_prepared(), inp, &mut slip_run, t_end, stats);
+    (run.t, run.y, run.h, run.fsal) = (slip_run.t, slip_run.y, slip_run.h, None);
     result
 }
 

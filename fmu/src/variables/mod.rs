@@ -360,6 +360,22 @@ macro_rules! not_unknowns {
 }
 pub(crate) use not_unknowns;
 
+/// The outputs only the slip model has (C3Pslip.fmu), a pattern as [`not_unknowns`]: the
+/// no-slip model's matches over the computed fields name them here, once.
+macro_rules! slip_outputs {
+    () => {
+        Field::VSensed(_)
+            | Field::SlipResidual(_)
+            | Field::SlipIndicator
+            | Field::SlipLong(_)
+            | Field::SlipLat(_)
+            | Field::FrictionLong(_)
+            | Field::FrictionLat(_)
+            | Field::PowerSlip
+    };
+}
+pub(crate) use slip_outputs;
+
 #[cfg(test)]
 mod tests {
     use super::*;

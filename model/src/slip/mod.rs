@@ -37,6 +37,7 @@ pub mod outputs;
 pub mod params;
 pub mod simulate;
 pub mod state;
+pub mod step;
 
 pub use dynamics::{derivative, evaluate, jacobian, jacobian_with_inputs, SlipEval, SlipJacobian, N_INPUTS};
 pub use linearize::{linearize, SlipLinearization};
