@@ -256,14 +256,16 @@ def test_cs_rodas4_equals_me_cvode(slip_fmu):
 V_CS = (1e-3, 5e-4, 2.5e-4)
 
 
-@pytest.mark.parametrize("sc_id", ["fig6b", "torque_const"])
-def test_tends_to_the_no_slip_fmu_in_proportion_to_v_c(slip_fmu, fmu, sc_id):
+@pytest.mark.parametrize("sc_id, seconds, largest", [("fig6b", 1.0, 1e-5), ("torque_const", 1.0, 1e-5),
+                                                     ("fig9p", 3.0, 1e-4)])
+def test_tends_to_the_no_slip_fmu_in_proportion_to_v_c(slip_fmu, fmu, sc_id, seconds, largest):
     """fig6b (mode 1, open loop K_p = K_i = 0 as scenarios.py defines it) and torque_const (mode
-    0 from the same start), 1 s, mu = 5 (far from sliding): the largest pose difference to C3P.fmu
-    halves with v_c (ratio in [1.5, 2.6]; the reference shows 2.0 for both, 3.4e-7 and 2.5e-7 m
-    at v_c = 1e-3)."""
+    0 from the same start), 1 s, and fig9p (the closed loop through the caster flips), 3 s, mu = 5
+    (far from sliding): the largest pose difference to C3P.fmu halves with v_c (ratio in
+    [1.5, 2.6]; the reference shows 2.0 for fig6b and torque_const, 3.4e-7 and 2.5e-7 m at
+    v_c = 1e-3; fig9p: 1.3e-5 m, ratios 2.000, its flips amplify the contact's compliance)."""
     sc = SCENARIOS[sc_id]
-    n = int(round(1.0 / sc.dt))
+    n = int(round(seconds / sc.dt))
     ref, _ = run_scenario(fmu, sc, n_steps=n)
     devs = []
     for v_c in V_CS:
@@ -273,7 +275,7 @@ def test_tends_to_the_no_slip_fmu_in_proportion_to_v_c(slip_fmu, fmu, sc_id):
     print(f"{sc_id}: max pose difference " + ", ".join(f"v_c {v:.2e}: {d:.3e}"
                                                        for v, d in zip(V_CS, devs))
           + "; ratios " + ", ".join(f"{r:.3f}" for r in ratios))
-    assert devs[0] < 1e-5 and all(1.5 < r < 2.6 for r in ratios), (devs, ratios)
+    assert devs[0] < largest and all(1.5 < r < 2.6 for r in ratios), (devs, ratios)
 
 
 # ====================================================================== 6. energy
