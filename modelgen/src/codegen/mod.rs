@@ -93,7 +93,7 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
     let real_ops = op_counts(&real_funcs, real_prep, 0);
     let (slip_module, slip_ops) = match desc.contact {
         Contact::Friction => {
-            let (module, ops) = unconstrained_module(desc, &mut real);
+            let (module, ops) = unconstrained::module(desc, &mut real);
             (module, Some(ops))
         }
         Contact::NoSlip => (TokenStream::new(), None),
@@ -142,70 +142,13 @@ pub fn generate(desc: &Description, desc_bytes: &[u8], source_name: &str) -> Res
     let body = prettyplease::unparse(&syntax);
     let mut header = file_header(desc, source_name, &hashes.description, &ops, &real_ops, expanded);
     if let Some(slip_ops) = &slip_ops {
-        header = header.replacen("// generator wall time", &unconstrained_header(slip_ops), 1);
+        header = header.replacen("// generator wall time", &unconstrained::header(slip_ops), 1);
     }
     let file = match desc.contact {
         Contact::NoSlip => "c3p.rs",
         Contact::Friction => "c3p_slip.rs",
     };
     Ok(Generated { file, source: header + &body, ops, description_hash: hashes.description, model_hash: hashes.model })
-}
-
-/// The unconstrained model of a friction-contact description (c3p-model.md §11) as the module
-/// `unconstrained`, with its own prepared parameters; and its operation counts.
-fn unconstrained_module(desc: &Description, real: &mut Model) -> (TokenStream, OpCounts) {
-    let eq = unconstrained::Equations::derive(real);
-    let prep = &mut Prepared::new(param_inputs(desc));
-    let (jac, pattern) = unconstrained::rhs_jacobian(real, &eq, prep);
-    let [kinetic, dissipated] = unconstrained::energy(real, prep);
-    let funcs = vec![
-        ("rhs", unconstrained::rhs(real, &eq, prep)),
-        ("rhs_jacobian", jac),
-        ("contact", unconstrained::contact(real, prep)),
-        ("kinetic_energy", kinetic),
-        ("dissipated_power", dissipated),
-        ("output_partials", unconstrained::output_partials(real, &eq, prep)),
-    ];
-    let ops = op_counts(&funcs, prep, 0);
-    let lit = |name: &str| usize_literal(ops.get(name));
-    let (rhs_ops, jac_ops, contact_ops) = (lit("rhs"), lit("rhs_jacobian"), lit("contact"));
-    let prepared = prep.tokens("prepare_unconstrained");
-    let types = unconstrained::types();
-    let bodies = funcs.iter().map(|(_, f)| emit::checked_trig(f.tokens.clone()));
-    let module = quote! {
-        /// The slip model (c3p-model.md §11): every coordinate free, regularised Coulomb
-        /// friction at the contacts instead of the no-slip constraints. The functions outside
-        /// this module are the same robot's no-slip model, which the mode-1 controller uses.
-        pub mod unconstrained {
-            use super::*;
-            /// Floating-point operations of [`rhs`] per state evaluation, after CSE.
-            pub const RHS_OPS: usize = #rhs_ops;
-            /// Floating-point operations of [`rhs_jacobian`] per state evaluation, after CSE.
-            pub const RHS_JACOBIAN_OPS: usize = #jac_ops;
-            /// Floating-point operations of [`contact`] per state evaluation, after CSE.
-            pub const CONTACT_OPS: usize = #contact_ops;
-            #prepared
-            #types
-            #pattern
-            #(#bodies)*
-        }
-    };
-    (module, ops)
-}
-
-/// The header lines of the unconstrained model's operation counts.
-fn unconstrained_header(ops: &OpCounts) -> String {
-    let mut h = String::from(
-        "// the slip model (c3p-model.md §11, module `unconstrained`: no constraints, contact friction):\n",
-    );
-    for (f, k) in ops.rows.iter().filter(|r| r.0 != "mr_hr_expanded") {
-        h.push_str(&format!(
-            "// ops: unconstrained {f} = {k} per state evaluation, {} in prepare\n",
-            ops.prepare_of(f)
-        ));
-    }
-    h.push_str(&format!("// ops: unconstrained prepare = {}\n", ops.prepare));
-    h + "// generator wall time"
 }
 
 /// The cost of M_r + h_r as the plain projection SᵀMS, Sᵀ(MṠṗ + G) would evaluate it,

@@ -11,6 +11,8 @@
 
 use super::function::{finish, matrix_tokens, setup, vector_tokens, Func, Rates};
 use super::jacobian::pattern_matrix;
+use super::OpCounts;
+use crate::description::Description;
 use crate::expr::ExprId;
 use crate::ir::Node;
 use crate::lower::Lower;
@@ -19,6 +21,63 @@ use crate::model::Model;
 use crate::prepare::Prepared;
 use proc_macro2::TokenStream;
 use quote::quote;
+
+/// The unconstrained model of a friction-contact description (c3p-model.md §11) as the module
+/// `unconstrained`, with its own prepared parameters; and its operation counts.
+pub(super) fn module(desc: &Description, real: &mut Model) -> (TokenStream, OpCounts) {
+    let eq = Equations::derive(real);
+    let prep = &mut Prepared::new(super::function::param_inputs(desc));
+    let (jac, pattern) = rhs_jacobian(real, &eq, prep);
+    let [kinetic, dissipated] = energy(real, prep);
+    let funcs = vec![
+        ("rhs", rhs(real, &eq, prep)),
+        ("rhs_jacobian", jac),
+        ("contact", contact(real, prep)),
+        ("kinetic_energy", kinetic),
+        ("dissipated_power", dissipated),
+        ("output_partials", output_partials(real, &eq, prep)),
+    ];
+    let ops = super::op_counts(&funcs, prep, 0);
+    let lit = |name: &str| super::usize_literal(ops.get(name));
+    let (rhs_ops, jac_ops, contact_ops) = (lit("rhs"), lit("rhs_jacobian"), lit("contact"));
+    let prepared = prep.tokens("prepare_unconstrained");
+    let types = types();
+    let bodies = funcs.iter().map(|(_, f)| crate::emit::checked_trig(f.tokens.clone()));
+    let module = quote! {
+        /// The slip model (c3p-model.md §11): every coordinate free, regularised Coulomb
+        /// friction at the contacts instead of the no-slip constraints. The functions outside
+        /// this module are the same robot's no-slip model, which the mode-1 controller uses.
+        pub mod unconstrained {
+            use super::*;
+            /// Floating-point operations of [`rhs`] per state evaluation, after CSE.
+            pub const RHS_OPS: usize = #rhs_ops;
+            /// Floating-point operations of [`rhs_jacobian`] per state evaluation, after CSE.
+            pub const RHS_JACOBIAN_OPS: usize = #jac_ops;
+            /// Floating-point operations of [`contact`] per state evaluation, after CSE.
+            pub const CONTACT_OPS: usize = #contact_ops;
+            #prepared
+            #types
+            #pattern
+            #(#bodies)*
+        }
+    };
+    (module, ops)
+}
+
+/// The header lines of the unconstrained model's operation counts.
+pub(super) fn header(ops: &OpCounts) -> String {
+    let mut h = String::from(
+        "// the slip model (c3p-model.md §11, module `unconstrained`: no constraints, contact friction):\n",
+    );
+    for (f, k) in ops.rows.iter().filter(|r| r.0 != "mr_hr_expanded") {
+        h.push_str(&format!(
+            "// ops: unconstrained {f} = {k} per state evaluation, {} in prepare\n",
+            ops.prepare_of(f)
+        ));
+    }
+    h.push_str(&format!("// ops: unconstrained prepare = {}\n", ops.prepare));
+    h + "// generator wall time"
+}
 
 /// `f = Q_c + Q_d − G` and the symbolic partials the Jacobian needs, over the coordinates.
 pub(crate) struct Equations {
