@@ -237,3 +237,19 @@ fn a_bad_contact_parameter_is_refused_by_name_and_the_instance_stays_usable() {
     assert_eq!(i.get_real(&[vr("mu")], &mut mu), Status::Ok);
     assert_eq!(mu, [0.6]);
 }
+
+#[test]
+fn mode_1_at_a_singular_configuration_warns_on_the_sensed_velocity() {
+    // the default start: every wheel along Y, so the wheels cannot drive the platform along X
+    let mut sp = SlipParams::default();
+    sp.base.mode = 1;
+    let mut i = initialized(&sp, Interface::CoSimulation);
+    set_inputs(&mut i, &step_to([0.3, 0.0, 0.0])(0.0));
+    for k in 0..150 {
+        assert_eq!(i.do_step(0.01 * k as f64, 0.01), Status::Ok, "{}", last_msg(&i));
+    }
+    let warned: Vec<String> =
+        i.logger.messages().iter().map(|m| m.2.clone()).filter(|m| m.contains("cannot follow")).collect();
+    assert_eq!(warned.len(), 1, "one warning per episode: {warned:?}");
+    assert!(warned[0].contains("along X"), "{}", warned[0]);
+}

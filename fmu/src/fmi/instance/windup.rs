@@ -61,8 +61,11 @@ impl Instance {
         }
         let o = self.outputs();
         let val = |f: Field| output_value(&o, f).unwrap_or(f64::NAN);
+        // the velocity the loop tracks: the sensed one of eq. (5) where the model has it (the slip
+        // model), else ṗ (the no-slip model's sensed velocity is ṗ)
+        let tracked = |k: usize| output_value(&o, Field::VSensed(k)).unwrap_or_else(|| val(Field::V(k)));
         let (v, v_ref_eff): ([f64; 3], [f64; 3]) =
-            (std::array::from_fn(|k| val(Field::V(k))), std::array::from_fn(|k| val(Field::VRefEff(k))));
+            (std::array::from_fn(tracked), std::array::from_fn(|k| val(Field::VRefEff(k))));
         let cond = conditioning(&self.core.params, &self.core.y);
         let singular = cond < SINGULAR_CONDITIONING;
         // the error along the un-actuated direction n, and its largest component
