@@ -12,6 +12,7 @@
 use super::function::{finish, matrix_tokens, setup, vector_tokens, Func, Rates};
 use super::jacobian::pattern_matrix;
 use super::OpCounts;
+use crate::contact::WheelContact;
 use crate::description::Description;
 use crate::expr::ExprId;
 use crate::ir::Node;
@@ -111,8 +112,10 @@ impl Equations {
                 ctx.sub(q_k, model.g[k])
             })
             .collect();
+        // through the contacts' slip symbols (contact.rs: the law reads the slips as values)
+        let contacts = &model.robot.contacts;
         let partials = |ctx: &mut crate::expr::Ctx, e: ExprId, by: &[crate::expr::SymId]| {
-            by.iter().map(|&v| ctx.diff(e, v)).collect::<Vec<_>>()
+            by.iter().map(|&v| WheelContact::total_partial(ctx, contacts, e, v)).collect::<Vec<_>>()
         };
         let df_dq = f.iter().map(|&e| partials(ctx, e, &q)).collect();
         let df_dqdot = f.iter().map(|&e| partials(ctx, e, &qdot)).collect();
@@ -139,8 +142,18 @@ struct Lowered<'a> {
     qdd: Vec<Node>,
 }
 
-fn lowered<'a>(model: &'a Model, eq: &Equations) -> Lowered<'a> {
+/// [`setup`] over the free rates, with the contacts' slip symbols bound to their values.
+fn setup_free<'a>(model: &'a Model) -> Lower<'a> {
     let mut lw = setup(model, Rates::Full);
+    for (sigma, def) in model.robot.contacts.iter().flat_map(WheelContact::slip_definitions) {
+        let n = lw.poly(def);
+        lw.bind_node(sigma, n);
+    }
+    lw
+}
+
+fn lowered<'a>(model: &'a Model, eq: &Equations) -> Lowered<'a> {
+    let mut lw = setup_free(model);
     let m: Vec<Vec<Node>> = model.m.iter().map(|row| row.iter().map(|&e| lw.poly(e)).collect()).collect();
     let mut b: Vec<Node> = eq.f.iter().map(|&e| lw.poly(e)).collect();
     for (i, &j) in model.robot.theta_x.iter().enumerate() {
@@ -240,7 +253,7 @@ pub(crate) fn rhs_jacobian(model: &Model, eq: &Equations, prep: &mut Prepared) -
 
 /// `contact(p, q, q̇) -> Contact`: slip velocities and friction forces of every wheel.
 pub(crate) fn contact(model: &Model, prep: &mut Prepared) -> Func {
-    let mut lw = setup(model, Rates::Full);
+    let mut lw = setup_free(model);
     let contacts = &model.robot.contacts;
     let mut field = |pick: &dyn Fn(&crate::contact::WheelContact) -> ExprId| {
         contacts.iter().map(|c| lw.poly(pick(c))).collect::<Vec<Node>>()
@@ -288,7 +301,7 @@ pub(crate) fn energy(model: &Model, prep: &mut Prepared) -> [Func; 2] {
 /// `output_partials(p, q, q̇) -> OutputPartials`: the partials of the contact quantities and of
 /// `T` and `P_diss` in `q` and `q̇` (what the outputs' tangents chain).
 pub(crate) fn output_partials(model: &Model, eq: &Equations, prep: &mut Prepared) -> Func {
-    let mut lw = setup(model, Rates::Full);
+    let mut lw = setup_free(model);
     let mut mat =
         |m: &Vec<Vec<ExprId>>| m.iter().map(|r| r.iter().map(|&e| lw.poly(e)).collect()).collect::<Vec<Vec<Node>>>();
     let dq: Vec<Vec<Vec<Node>>> = eq.contact_dq.iter().map(&mut mat).collect();
