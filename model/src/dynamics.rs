@@ -158,7 +158,13 @@ pub fn conditioning(mp: &ModelParams, y: &[f64; NS]) -> f64 {
     let jx = gen::j_inx(&mp.prepared(), &q);
     let g = gram(&jx);
     let norms: f64 = (0..3).map(|j| g[j][j]).product();
-    let c = (det(&g).max(0.0) / norms).sqrt();
+    let d = det(&g);
+    // a zero column (θs = 0 leaves X undriven) makes both zero: no 0/0, which would raise the
+    // invalid-operation trap of an importer that enables floating-point exceptions
+    if !(norms > 0.0 && d > 0.0) {
+        return 0.0;
+    }
+    let c = (d / norms).sqrt();
     if c.is_finite() {
         c.min(1.0)
     } else {

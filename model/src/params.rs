@@ -19,6 +19,16 @@ pub const DEFAULT_K_AX: f64 = gen::runtime_param("k_ax").default;
 pub const DEFAULT_TAU_MAX: f64 = gen::runtime_param("tau_max").default;
 /// Not in the robot description: limit of attempted internal steps per communication step.
 pub const DEFAULT_MAX_INTERNAL_STEPS: i32 = 100_000;
+/// The accepted `max_internal_steps`: at most ten million, so that one communication step's work
+/// is bounded (a slip-model step costs about 10–25 µs here, so the largest takes minutes, the
+/// default about a second) while a user can still raise it a hundredfold on purpose.
+pub const MAX_INTERNAL_STEPS_RANGE: (i32, i32) = (1, 10_000_000);
+
+/// `None` when `n` is an accepted `max_internal_steps`, else why not (names the value).
+pub fn max_internal_steps_refusal(n: i32) -> Option<String> {
+    let (lo, hi) = MAX_INTERNAL_STEPS_RANGE;
+    (!(lo..=hi).contains(&n)).then(|| format!("max_internal_steps = {n} must be in [{lo}, {hi}]"))
+}
 /// `e_int_max` of "no limit" (the default: the paper's law, unbounded integrator).
 pub const E_INT_NO_LIMIT: f64 = f64::MAX;
 
@@ -233,8 +243,8 @@ impl ModelParams {
         if self.mode != 0 && self.mode != 1 {
             return Err(format!("parameter mode = {} must be 0 or 1", self.mode));
         }
-        if self.max_internal_steps < 1 {
-            return Err(format!("parameter max_internal_steps = {} must be >= 1", self.max_internal_steps));
+        if let Some(why) = max_internal_steps_refusal(self.max_internal_steps) {
+            return Err(format!("parameter {why}"));
         }
         let mut initial = vec![("X_0", self.x_0), ("Y_0", self.y_0), ("phi_0", self.phi_0)];
         initial.extend(self.theta_s_0.iter().map(|&v| ("theta_s_0", v)));

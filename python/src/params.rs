@@ -116,7 +116,8 @@ pub fn apply(mp: &mut ModelParams, key: &str, value: &Bound<'_, PyAny>) -> PyRes
     match key {
         "mode" => mp.mode = integer("mode", value, 0, 1, "0 (torque input) or 1 (velocity loop)")?,
         "max_internal_steps" => {
-            mp.max_internal_steps = integer(key, value, 1, i32::MAX as i64, "in [1, 2147483647]")?;
+            let (lo, hi) = c3p_model::MAX_INTERNAL_STEPS_RANGE;
+            mp.max_internal_steps = integer(key, value, lo as i64, hi as i64, &format!("in [{lo}, {hi}]"))?;
         }
         _ => {
             if let Some(p) = Param::by_name(key) {
@@ -344,11 +345,12 @@ impl PyParams {
             let (min, max) = p.range();
             d.set_item(p.name(), (unit(p), p.get(&def), min, max, description(p)))?;
         }
+        let (lo, hi) = c3p_model::MAX_INTERNAL_STEPS_RANGE;
         let max_steps = (
             "1",
             def.max_internal_steps,
-            1,
-            i32::MAX,
+            lo,
+            hi,
             "largest number of internal solver steps per communication step",
         );
         d.set_item("max_internal_steps", max_steps)?;

@@ -348,12 +348,11 @@ fn derived_initial(f: Field) -> Vec<(Field, Kind)> {
 /// point; a dependency that vanished at all of them by chance is of probability zero.
 #[cfg(feature = "slip")]
 mod sampled {
-    use super::{Deps, Kind};
+    use super::Kind;
     use crate::model::{self, Direction, Linearization};
     use crate::variables::{self, states, Causality, Field};
     use c3p_generated::N_CASTERS as N;
     use c3p_model::{Inputs, ModelParams, Param};
-    use std::collections::BTreeMap;
     use std::sync::OnceLock;
 
     const SAMPLES: usize = 8;
@@ -408,38 +407,51 @@ mod sampled {
             tau: std::array::from_fn(|_| rnd(-0.5, 0.5)),
             v_ref: std::array::from_fn(|_| rnd(-0.3, 0.3)),
             a_ref: std::array::from_fn(|_| rnd(-0.2, 0.2)),
-            t_set: [0.0; 3],
+            // at the time the reference was set: the extrapolation v_ref + a_ref (t − t_set) of
+            // Co-Simulation is not part of the model (ME has none), so a_ref reaches only p̈_d
+            t_set: [0.3; 3],
         };
         (p, inp, 0.3, y)
     }
 
-    /// The dependencies of every unknown (outputs and derivatives), computed once.
-    fn table() -> &'static BTreeMap<String, Deps> {
-        static DEPS: OnceLock<BTreeMap<String, Deps>> = OnceLock::new();
+    /// The unknowns: the outputs and the state derivatives, in table order.
+    fn unknowns() -> Vec<Field> {
+        variables::build()
+            .iter()
+            .filter(|v| v.causality == Causality::Output || v.derivative_of.is_some())
+            .map(|v| v.field)
+            .collect()
+    }
+
+    /// Bounds of the dependency table (checked when it is filled).
+    const MAX_UNKNOWNS: usize = 256;
+    const MAX_KNOWNS: usize = 64;
+
+    /// `nz[unknown][known]`: nonzero somewhere in the samples. A fixed-size table in static data:
+    /// a heap map cached here outlived every dlclose (25 KB lost per load, issue 29).
+    struct Table {
+        nz: [[bool; MAX_KNOWNS]; MAX_UNKNOWNS],
+    }
+
+    /// The dependencies of every unknown (outputs and derivatives), computed once per load.
+    fn table() -> &'static Table {
+        static DEPS: OnceLock<Table> = OnceLock::new();
         DEPS.get_or_init(|| {
-            let vars = variables::build();
-            let unknowns: Vec<Field> = vars
-                .iter()
-                .filter(|v| v.causality == Causality::Output || v.derivative_of.is_some())
-                .map(|v| v.field)
-                .collect();
-            let mut deps: BTreeMap<String, Deps> = BTreeMap::new();
-            let known = knowns();
+            let (unknowns, known) = (unknowns(), knowns());
+            assert!(unknowns.len() <= MAX_UNKNOWNS && known.len() <= MAX_KNOWNS, "dependency table too small");
+            let mut t = Table { nz: [[false; MAX_KNOWNS]; MAX_UNKNOWNS] };
             for k in 0..SAMPLES {
-                let (p, inp, t, y) = sample(k);
-                let lin = Linearization::at(&p, &inp, t, &y);
-                for &g in &known {
+                let (p, inp, time, y) = sample(k);
+                let lin = Linearization::at(&p, &inp, time, &y);
+                for (j, &g) in known.iter().enumerate() {
                     let tg = lin.along(&seed(g));
-                    for &u in &unknowns {
+                    for (i, &u) in unknowns.iter().enumerate() {
                         let d = model::output_value(&tg.outputs, u).unwrap_or(f64::NAN);
-                        let e = deps.entry(format!("{u:?}")).or_default();
-                        if d != 0.0 {
-                            e.add(g, Kind::Dependent);
-                        }
+                        t.nz[i][j] |= d != 0.0;
                     }
                 }
             }
-            deps
+            t
         })
     }
 
@@ -452,7 +464,9 @@ mod sampled {
         if is_state(f) {
             return Some(vec![(f, Kind::Constant)]);
         }
-        table().get(&format!("{f:?}")).map(|d| d.0.clone())
+        let i = unknowns().iter().position(|&u| u == f)?;
+        let nz = &table().nz[i];
+        Some(knowns().into_iter().enumerate().filter(|&(j, _)| nz[j]).map(|(_, g)| (g, Kind::Dependent)).collect())
     }
 
     /// Every parameter and input (the slip model's initial state and outputs depend on nearly

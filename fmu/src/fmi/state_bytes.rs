@@ -220,8 +220,8 @@ pub fn check_contents(c: &Core) -> Result<(), String> {
     if p.mode != 0 && p.mode != 1 {
         return Err(format!("parameter mode = {} must be 0 or 1", p.mode));
     }
-    if p.max_internal_steps < 1 {
-        return Err(format!("parameter max_internal_steps = {} must be >= 1", p.max_internal_steps));
+    if let Some(why) = c3p_model::max_internal_steps_refusal(p.max_internal_steps) {
+        return Err(format!("parameter {why}"));
     }
     // Every Real parameter, from the one list: the single values first, then the elements of the
     // per-caster and per-axis groups (so the first non-finite one named is the same as before).

@@ -6,6 +6,17 @@ use c3p_generated::N_CASTERS as N;
 pub use c3p_model::dynamics::unactuated_direction;
 pub use c3p_model::step::{advance, Integration};
 pub use c3p_model::tangent::{tangent, Direction, Linearization, Tangent};
+
+/// The tangents of `fmi2GetDirectionalDerivative`: the no-slip model's tangent along one
+/// direction costs a few µs, so nothing is kept between calls.
+#[derive(Default)]
+pub struct TangentCache;
+
+impl TangentCache {
+    pub fn tangent(&mut self, p: &Params, inp: &c3p_model::Inputs, t: f64, y: &[f64; NS], dir: &Direction) -> Tangent {
+        tangent(p, inp, t, y, dir)
+    }
+}
 pub use c3p_model::{all_finite, conditioning, derivative, finite_derivative_into, outputs, Outputs, NS};
 use c3p_model::{ModelParams, I_EINT, I_PDOT};
 

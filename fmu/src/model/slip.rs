@@ -337,6 +337,37 @@ pub fn tangent(p: &Params, inp: &Inputs, t: f64, y: &[f64; NS], dir: &Direction)
     Linearization::at(p, inp, t, y).along(dir)
 }
 
+/// The point a linearization was taken at, compared bit for bit in time and state.
+#[derive(PartialEq)]
+struct Point {
+    sp: SlipParams,
+    inp: Inputs,
+    t: u64,
+    y: [u64; NS],
+}
+
+/// The last linearization with its point: an importer asks `fmi2GetDirectionalDerivative` for
+/// one column at a time (30 calls for a whole Jacobian), and each would otherwise cost a whole
+/// linearization of the slip model (tens of µs). Any change of parameters, inputs, time or state
+/// is a new point; the values are those of [`tangent`], bit for bit.
+#[derive(Default)]
+pub struct TangentCache(Option<Box<(Point, Linearization)>>);
+
+impl TangentCache {
+    pub fn tangent(&mut self, p: &Params, inp: &Inputs, t: f64, y: &[f64; NS], dir: &Direction) -> Tangent {
+        let point = Point { sp: p.sp, inp: *inp, t: t.to_bits(), y: y.map(f64::to_bits) };
+        match &self.0 {
+            Some(kept) if kept.0 == point => kept.1.along(dir),
+            _ => {
+                let lin = Linearization::at(p, inp, t, y);
+                let tg = lin.along(dir);
+                self.0 = Some(Box::new((point, lin)));
+                tg
+            }
+        }
+    }
+}
+
 /// Where a communication step stands between calls (as `c3p_model::step::Integration`; Rodas4
 /// has no first-same-as-last derivative, so `fsal` stays `None`).
 #[derive(Clone, Copy, Debug, PartialEq)]

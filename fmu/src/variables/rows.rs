@@ -208,7 +208,10 @@ pub fn build() -> Vec<Variable> {
         };
         let (min, max) = match field {
             Field::Mode => (Some(0.0), Some(1.0)),
-            Field::MaxInternalSteps => (Some(1.0), None),
+            Field::MaxInternalSteps => {
+                let (lo, hi) = c3p_model::MAX_INTERNAL_STEPS_RANGE;
+                (Some(lo as f64), Some(hi as f64))
+            }
             f if row.causality == Causality::Parameter => {
                 let r = param_range(f);
                 debug_assert!(r.is_some(), "Real parameter {name} has no range in param_range");

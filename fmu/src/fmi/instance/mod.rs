@@ -97,6 +97,8 @@ pub struct Instance {
     /// anything that changes inputs, parameters or state). Recomputing it gives the same bits,
     /// so it is not part of the FMU state.
     pub(crate) fsal: Option<[f64; NS]>,
+    /// The directional derivatives' linearization, kept while its point stays (the model's own).
+    pub(crate) tangents: crate::model::TangentCache,
     pub stats: Stats,
 }
 
@@ -148,6 +150,7 @@ impl Instance {
             windup: windup::WindupWatch::default(),
             cache: None,
             fsal: None,
+            tangents: Default::default(),
             stats: Stats::default(),
         }
     }

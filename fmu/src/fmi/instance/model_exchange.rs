@@ -9,7 +9,7 @@
 
 use crate::fmi::func::{Func, Interface, Phase, Status};
 use crate::fmi::instance::{Instance, Row};
-use crate::model::{all_finite, derivative, finite_derivative_into, output_value, tangent, Direction, NS};
+use crate::model::{all_finite, derivative, finite_derivative_into, output_value, Direction, NS};
 use crate::variables::{self, Causality, Field, Type};
 
 /// What fmi2NewDiscreteStates reports (the FMU has no events).
@@ -218,7 +218,7 @@ impl Instance {
             }
         }
         let c = &self.core;
-        let tg = tangent(&c.params, &c.inputs, c.t, &c.y, &dir);
+        let tg = self.tangents.tangent(&c.params, &c.inputs, c.t, &c.y, &dir);
         for (out, row) in dv_unknown.iter_mut().zip(urows) {
             let f = row.ok().map(|r| vars[r as usize].field);
             *out = f.and_then(|f| output_value(&tg.outputs, f)).unwrap_or(f64::NAN);

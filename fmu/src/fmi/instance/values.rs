@@ -317,8 +317,8 @@ impl Instance {
             Field::Mode if *val != 0 && *val != 1 => {
                 Some(format!("{f}: mode = {val} refused (0 = torque input, 1 = velocity control)"))
             }
-            Field::MaxInternalSteps if *val < 1 => {
-                Some(format!("{f}: max_internal_steps = {val} refused (must be >= 1)"))
+            Field::MaxInternalSteps => {
+                c3p_model::max_internal_steps_refusal(*val).map(|why| format!("{f}: {why}, refused"))
             }
             _ => None,
         };
