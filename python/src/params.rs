@@ -346,13 +346,8 @@ impl PyParams {
             d.set_item(p.name(), (unit(p), p.get(&def), min, max, description(p)))?;
         }
         let (lo, hi) = c3p_model::MAX_INTERNAL_STEPS_RANGE;
-        let max_steps = (
-            "1",
-            def.max_internal_steps,
-            lo,
-            hi,
-            "largest number of internal solver steps per communication step",
-        );
+        let max_steps =
+            ("1", def.max_internal_steps, lo, hi, "largest number of internal solver steps per communication step");
         d.set_item("max_internal_steps", max_steps)?;
         if slip {
             for n in CONTACT {

@@ -11,4 +11,5 @@ pub mod func;
 pub mod instance;
 pub mod logger;
 pub mod registry;
+pub mod shown;
 pub mod state_bytes;

@@ -7,6 +7,7 @@
 use crate::description::fmi2::guid;
 use crate::fmi::func::Phase;
 use crate::fmi::instance::Core;
+use crate::fmi::shown::Shown;
 use crate::model::{self, Params, EXTRA_PARAMS, NS};
 use c3p_generated::N_CASTERS as N;
 use c3p_model::{Inputs, ModelParams, Param, Prepared};
@@ -186,8 +187,8 @@ pub fn deserialize(b: &[u8]) -> Result<Core, String> {
 fn finite(what: &str, v: &[f64]) -> Result<(), String> {
     match v.iter().position(|x| !x.is_finite()) {
         None => Ok(()),
-        Some(k) if v.len() == 1 => Err(format!("{what} = {:?} is not finite", v[k])),
-        Some(k) => Err(format!("{what}[{}] = {:?} is not finite", k + 1, v[k])),
+        Some(k) if v.len() == 1 => Err(format!("{what} = {:?} is not finite", Shown(v[k]))),
+        Some(k) => Err(format!("{what}[{}] = {:?} is not finite", k + 1, Shown(v[k]))),
     }
 }
 
@@ -208,6 +209,7 @@ pub fn check_contents(c: &Core) -> Result<(), String> {
     finite("startTime", &[c.start_time])?;
     if let Some(stop) = c.stop_time {
         if !(stop.is_finite() && stop >= c.start_time) {
+            let stop = Shown(stop);
             return Err(format!("stopTime = {stop:?} must be finite and >= startTime = {:?}", c.start_time));
         }
     }

@@ -10,6 +10,7 @@
 
 use crate::fmi::func::{Func, Interface, Phase, Status, Version};
 use crate::fmi::logger::{Category, Logger};
+use crate::fmi::shown::Shown;
 use crate::model::{outputs, Outputs, Params, SolverError, Stats, NS};
 use crate::variables::{self, Variable};
 use c3p_model::{Inputs, ModelParams};
@@ -236,10 +237,11 @@ impl Instance {
             return s;
         }
         if !start.is_finite() {
-            return self.error(format!("{f}: startTime = {start:?} must be finite"));
+            return self.error(format!("{f}: startTime = {:?} must be finite", Shown(start)));
         }
         if let Some(s) = stop {
             if !(s.is_finite() && s >= start) {
+                let s = Shown(s);
                 return self.error(format!("{f}: stopTime = {s:?} must be finite and >= startTime = {start:?}"));
             }
         }
@@ -279,6 +281,7 @@ impl Instance {
         self.restart_from_params();
         if let Some((name, x)) = self.non_finite_output() {
             (self.core, self.cache, self.fsal) = before;
+            let x = Shown(x);
             return self.error(format!(
                 "{f}: the output {name} is {x:?} (not finite) with these parameters and inputs; set other values"
             ));

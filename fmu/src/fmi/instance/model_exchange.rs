@@ -9,6 +9,7 @@
 
 use crate::fmi::func::{Func, Interface, Phase, Status};
 use crate::fmi::instance::{Instance, Row};
+use crate::fmi::shown::Shown;
 use crate::model::{all_finite, derivative, finite_derivative_into, output_value, Direction, NS};
 use crate::variables::{self, Causality, Field, Type};
 
@@ -64,7 +65,7 @@ impl Instance {
         }
         let f = self.name(Func::SetTime);
         if !t.is_finite() {
-            return self.error(format!("{f}: time = {t:e} must be finite"));
+            return self.error(format!("{f}: time = {:e} must be finite", Shown(t)));
         }
         self.core.t = t;
         self.core.last_successful_time = t;
@@ -98,7 +99,7 @@ impl Instance {
         let f = self.name(Func::SetContinuousStates);
         let j = x.iter().position(|v| !v.is_finite()).unwrap_or(0);
         let name = self.vars[variables::index_in(&self.vars, variables::states()[j].0) - 1].name.clone();
-        self.error(format!("{f}: x[{j}] ({name}) = {:e} is not finite; no state taken", x[j]))
+        self.error(format!("{f}: x[{j}] ({name}) = {:e} is not finite; no state taken", Shown(x[j])))
     }
 
     pub fn get_continuous_states(&mut self, x: &mut [f64]) -> Status {
@@ -290,7 +291,7 @@ impl Instance {
                 {
                     match seed.get(k) {
                         Some(dv) if seeds_of_knowns && !dv.is_finite() => {
-                            format!("{f}: seed {dv:e} for \"{}\" (vr {}) is not finite", v.name, v.vr)
+                            format!("{f}: seed {:e} for \"{}\" (vr {}) is not finite", Shown(*dv), v.name, v.vr)
                         }
                         _ => continue,
                     }
@@ -311,7 +312,7 @@ impl Instance {
                 None => format!("{f}: unknown value reference {} among the unknowns", row.unwrap_or_else(|vr| vr)),
                 Some(v) if Self::is_unknown(v, me) => match seed.get(k) {
                     Some(w) if !seeds_of_knowns && !w.is_finite() => {
-                        format!("{f}: seed {w:e} for \"{}\" (vr {}) is not finite", v.name, v.vr)
+                        format!("{f}: seed {:e} for \"{}\" (vr {}) is not finite", Shown(*w), v.name, v.vr)
                     }
                     _ => continue,
                 },

@@ -10,6 +10,7 @@
 use super::{c_t_of, past_stop_time, Core, Instance};
 use crate::fmi::func::{Func, Status};
 use crate::fmi::logger::Category;
+use crate::fmi::shown::Shown;
 use crate::model::{advance, Integration, SolverError, Stats, NS};
 
 /// The result of the solver over one communication step.
@@ -23,7 +24,10 @@ impl Instance {
         let f = self.name(Func::DoStep);
         // Floats in messages: `{:?}`, the shortest round-trip form, in exponent notation when
         // large or small (never the 300 digits of `{}` for 1e300).
-        self.trace(|| format!("{f}(currentCommunicationPoint = {current:?}, communicationStepSize = {step:?})"));
+        self.trace(|| {
+            let (current, step) = (Shown(current), Shown(step));
+            format!("{f}(currentCommunicationPoint = {current:?}, communicationStepSize = {step:?})")
+        });
         let t = self.core.t;
         let t_end = match self.step_end(f, current, step) {
             Ok(t_end) => t_end,
@@ -43,17 +47,22 @@ impl Instance {
     /// nothing changed) of a step that is not positive and finite, does not start at the FMU's
     /// time, overflows, cannot advance time, or would end past stopTime.
     fn step_end(&mut self, f: &str, current: f64, step: f64) -> Result<f64, Status> {
+        // the refused values may be NaN or infinite (shown.rs)
+        let (current_shown, step_shown) = (Shown(current), Shown(step));
         if !(step > 0.0 && step.is_finite()) {
+            let step = step_shown;
             return Err(self.error(format!("{f}: communicationStepSize = {step:?} must be > 0 and finite")));
         }
         let t = self.core.t;
         if !current.is_finite() || (current - t).abs() > 1e-9 * t.abs().max(1.0) {
+            let current = current_shown;
             return Err(self.error(format!(
                 "{f}: currentCommunicationPoint = {current:?} does not match the FMU time {t:?} (tolerance 1e-9*max(1,|t|))"
             )));
         }
         let t_end = t + step;
         if !t_end.is_finite() {
+            let t_end = Shown(t_end);
             return Err(self.error(format!(
                 "{f}: the step from t = {t:?} by communicationStepSize = {step:?} would end at {t_end:?} (overflow); \
 the state stays at t = {t:?}"
@@ -121,6 +130,7 @@ stopTime = {stop:?} set by {setup} (tolerance 1e-9*max(1,|stopTime|)); the state
         t_end: f64,
     ) -> Option<Status> {
         let (name, x) = self.non_finite_output()?;
+        let x = Shown(x);
         (self.core, self.fsal) = start;
         self.cache = None;
         self.core.h = 0.0;

@@ -5,6 +5,7 @@
 
 use super::{fmt_vr, Instance, Phase, MAX_PROBLEMS_LOGGED};
 use crate::fmi::func::{Func, Status, Version};
+use crate::fmi::shown::Shown;
 use crate::model;
 use crate::variables::{self, Causality, Field, Type, Variable};
 use std::ops::Range;
@@ -90,6 +91,7 @@ impl Instance {
                 },
             };
             let problem = (!x.is_finite()).then(|| {
+                let x = Shown(x);
                 format!(
                     "{f}: {} = {x:?} is not finite at t = {:?} (parameters or inputs out of the model's range; check them)",
                     fmt_vr(v),
@@ -257,7 +259,7 @@ impl Instance {
 
     fn set_real_rows(&mut self, rows: Rows<'_>, values: &[f64]) -> Status {
         let finite = |f: &str, v: &Variable, val: &f64| {
-            (!val.is_finite()).then(|| format!("{f}: value {val:?} for {} is not finite", fmt_vr(v)))
+            (!val.is_finite()).then(|| format!("{f}: value {:?} for {} is not finite", Shown(*val), fmt_vr(v)))
         };
         let vars = match self.check_settable(Func::SetReal, Type::Real, rows.clone(), values, finite) {
             Ok(vars) => vars,
