@@ -138,7 +138,7 @@ fn main() {
     let fmpy_rtf = sides::fmpy_rtf(&mut ctx, &py, "C3P.fmu", SCENARIO_S);
     let fmpy_rtf_slip = sides::fmpy_rtf(&mut ctx, &py, "C3Pslip.fmu", SLIP_SCENARIO_S);
     eprintln!("bench: the slip model (c3p-model.md §11): generated functions, fig9p with Rodas4 and DOPRI5…");
-    let slip = slip::run(&mut ctx, plan, if smoke { 2.0 } else { SLIP_DOPRI_BUDGET_S });
+    let slip = slip::run(&mut ctx, plan, if smoke { 2.0 } else { SLIP_DOPRI_BUDGET_S }, smoke);
 
     // ---- growth with the number of casters ---------------------------------------------------
     let mut rows = vec![growth::Row {
@@ -404,6 +404,18 @@ fn print_table(s: &Value, rows: &[growth::Row]) {
             fmt_opt(g("dopri_wall_s").map(|v| format!("{v:.1}"))),
             sl["dopri"]["accepted"],
             sl["dopri"]["evaluations"]
+        ),
+        "",
+        None,
+    );
+    line(
+        "  stiffest doStep: us per attempt / default / max limit",
+        format!(
+            "{} us x {} / {} s / {} s",
+            fmt_opt(g("stiffest_step_us").map(|v| format!("{v:.1}"))),
+            sl["stiffest_attempts"],
+            fmt_opt(g("stiffest_default_do_step_s").map(|v| format!("{v:.2}"))),
+            fmt_opt(g("stiffest_max_do_step_s").map(|v| format!("{v:.0}")))
         ),
         "",
         None,

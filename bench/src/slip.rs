@@ -27,6 +27,36 @@ pub struct SlipBench {
     pub dopri: Stats,
     /// Right-hand-side evaluations per simulated second, DOPRI5 over Rodas4.
     pub evaluations_ratio: f64,
+    /// One communication step at the stiffest accepted settings (issue 29): wall time per
+    /// attempted internal step (µs), the attempts it took, and the doStep at the default
+    /// `max_internal_steps` (s; measured in full runs, estimated from the per-step time in smoke
+    /// runs).
+    pub stiffest_step_us: f64,
+    pub stiffest_attempts: u64,
+    pub stiffest_default_do_step_s: f64,
+}
+
+/// A doStep of 1 s from a rolling start in mode 1 at `v_c` = 1e-9, `max_step` = 1e-9 and the
+/// tightest tolerances the FMU accepts, limited to `limit` attempts (as `max_internal_steps`):
+/// (wall s, attempts). It must stop on the limit.
+fn stiffest_do_step(limit: i32) -> Result<(f64, u64), String> {
+    let mut sp = fig9p();
+    sp.v_c = 1e-9;
+    sp.base.v_0 = [0.5, 0.0, 0.0];
+    (sp.base.max_step, sp.base.rel_tol, sp.base.abs_tol, sp.base.max_internal_steps) = (1e-9, 1e-15, 1e-20, limit);
+    sp.base.refresh();
+    let pp = sp.prepare();
+    let mut inp = Inputs::new(0.0);
+    step_input(0.0).apply(&mut inp, 0.0);
+    let mut run = slip::step::Integration { t: 0.0, y: sp.initial_state(), h: 0.0 };
+    let mut stats = Stats::default();
+    let t0 = Instant::now();
+    let r = slip::step::advance(&sp, &pp, &inp, &mut run, 1.0, &mut stats);
+    let wall = t0.elapsed().as_secs_f64();
+    match r {
+        Err(solver::SolverError::TooManySteps { .. }) => Ok((wall, stats.accepted + stats.rejected)),
+        other => Err(format!("the stiffest doStep did not stop on max_internal_steps = {limit}: {other:?}")),
+    }
 }
 
 const FIG9P_S: f64 = 8.0;
@@ -76,7 +106,7 @@ fn dopri_run(budget_s: f64) -> (f64, f64, Stats) {
     (t, t0.elapsed().as_secs_f64(), stats)
 }
 
-pub fn run(ctx: &mut Ctx, plan: Plan, dopri_budget_s: f64) -> Option<SlipBench> {
+pub fn run(ctx: &mut Ctx, plan: Plan, dopri_budget_s: f64, smoke: bool) -> Option<SlipBench> {
     // the generated functions at spread states of the default robot
     let pp = SlipParams::default().prepare();
     let mut rng = harness::Rng::new(7);
@@ -104,7 +134,22 @@ pub fn run(ctx: &mut Ctx, plan: Plan, dopri_budget_s: f64) -> Option<SlipBench> 
         return None;
     }
     let per_s = |evals: u64, secs: f64| evals as f64 / secs;
+    let default_limit = c3p_model::DEFAULT_MAX_INTERNAL_STEPS;
+    let stiffest = stiffest_do_step(if smoke { 2_000 } else { default_limit }).map(|(wall, attempts)| {
+        let per = wall / attempts as f64;
+        (per * 1e6, attempts, if smoke { per * default_limit as f64 } else { wall })
+    });
+    let (stiffest_step_us, stiffest_attempts, stiffest_default_do_step_s) = match stiffest {
+        Ok(r) => r,
+        Err(e) => {
+            ctx.fail(format!("slip_stiffest_do_step: {e}"));
+            return None;
+        }
+    };
     Some(SlipBench {
+        stiffest_step_us,
+        stiffest_attempts,
+        stiffest_default_do_step_s,
         rhs_ops: unconstrained::RHS_OPS,
         rhs_jacobian_ops: unconstrained::RHS_JACOBIAN_OPS,
         rhs_ns,
@@ -135,6 +180,10 @@ impl SlipBench {
             "dopri_wall_s": self.dopri_wall_s,
             "dopri": st(&self.dopri),
             "evaluations_per_s_ratio_dopri_over_rodas": self.evaluations_ratio,
+            "stiffest_step_us": self.stiffest_step_us,
+            "stiffest_attempts": self.stiffest_attempts,
+            "stiffest_default_do_step_s": self.stiffest_default_do_step_s,
+            "stiffest_max_do_step_s": self.stiffest_step_us * 1e-6 * c3p_model::MAX_INTERNAL_STEPS_RANGE.1 as f64,
         })
     }
 }
