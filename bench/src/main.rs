@@ -137,6 +137,8 @@ fn main() {
     let native = native::fig9p_rtf(&mut ctx, SCENARIO_S, if smoke { 1 } else { 5 });
     let fmpy_rtf = sides::fmpy_rtf(&mut ctx, &py, "C3P.fmu", SCENARIO_S);
     let fmpy_rtf_slip = sides::fmpy_rtf(&mut ctx, &py, "C3Pslip.fmu", SLIP_SCENARIO_S);
+    let fmpy_dd = sides::fmpy_dd(&mut ctx, &py, "C3P.fmu");
+    let fmpy_dd_slip = sides::fmpy_dd(&mut ctx, &py, "C3Pslip.fmu");
     eprintln!("bench: the slip model (c3p-model.md §11): generated functions, fig9p with Rodas4 and DOPRI5…");
     let slip = slip::run(&mut ctx, plan, if smoke { 2.0 } else { SLIP_DOPRI_BUDGET_S }, smoke);
 
@@ -215,6 +217,8 @@ fn main() {
         "native_final_theta_s_deg": native.as_ref().map(|n| n.final_theta_s_deg.clone()),
         "fmpy_rtf": fmpy_rtf,
         "fmpy_rtf_slip": fmpy_rtf_slip,
+        "fmpy_dd": fmpy_dd,
+        "fmpy_dd_slip": fmpy_dd_slip,
         "slip": slip.as_ref().map(slip::SlipBench::to_json),
         "jacobian_ops": c3p_generated::RHS_JACOBIAN_OPS,
         "jacobian_mode1_ops": c3p_generated::LOOP_JACOBIAN_OPS,
@@ -368,6 +372,18 @@ fn print_table(s: &Value, rows: &[growth::Row]) {
     line(
         "fmpy_rtf_slip     fig9p 8 s, C3Pslip.fmu, fmpy 1 ms",
         fmt_opt(f("fmpy_rtf_slip").map(|v| format!("{v:.1}"))),
+        "",
+        None,
+    );
+    let dd = |k: &str, f: &str| s[k][f].as_f64();
+    line(
+        "fmpy ME directional derivative, us per known: C3P / C3Pslip (first column after a state change)",
+        format!(
+            "{} / {} ({})",
+            fmt_opt(dd("fmpy_dd", "per_column_us").map(|v| format!("{v:.1}"))),
+            fmt_opt(dd("fmpy_dd_slip", "per_column_us").map(|v| format!("{v:.1}"))),
+            fmt_opt(dd("fmpy_dd_slip", "first_column_us").map(|v| format!("{v:.1}")))
+        ),
         "",
         None,
     );

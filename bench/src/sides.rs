@@ -218,6 +218,24 @@ pub fn run_modelgen(bin: &Path, root: &Path, robot: &Path, out: &Path, runs: usi
 
 /// Real-time factor of the fig9p scenario through fmpy, 1 ms communication steps, of the FMU
 /// `name` in `target/fmu` (`C3P.fmu`, or the slip model's `C3Pslip.fmu`).
+/// `fmi2GetDirectionalDerivative` through fmpy in ME (`bench/casadi/fmpy_dd.py`): the JSON
+/// line (`first_column_us`, `per_column_us` of a whole Jacobian one known per call).
+pub fn fmpy_dd(ctx: &mut Ctx, py: &Python, name: &str) -> Option<serde_json::Value> {
+    let fmu = ctx.target.join("fmu").join(name);
+    if !fmu.exists() || !py.has_fmpy {
+        ctx.fail(format!("fmpy_dd: {} not built or fmpy not importable", fmu.display()));
+        return None;
+    }
+    let script = ctx.root.join("bench/casadi/fmpy_dd.py");
+    match run(Command::new(&py.exe).arg(&script).arg("--fmu").arg(&fmu)).and_then(|o| last_json(&o)) {
+        Ok(v) => Some(v),
+        Err(e) => {
+            ctx.fail(format!("fmpy_dd: {name}: {e}"));
+            None
+        }
+    }
+}
+
 pub fn fmpy_rtf(ctx: &mut Ctx, py: &Python, name: &str, stop_time: f64) -> Option<f64> {
     let fmu = ctx.target.join("fmu").join(name);
     if !fmu.exists() {

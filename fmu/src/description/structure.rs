@@ -353,9 +353,12 @@ mod sampled {
     use crate::variables::{self, states, Causality, Field};
     use c3p_generated::N_CASTERS as N;
     use c3p_model::{Inputs, ModelParams, Param};
-    use std::sync::OnceLock;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Once;
 
     const SAMPLES: usize = 8;
+    /// Relative size below which a sampled entry counts as zero.
+    const ROUND_OFF: f64 = 1e-12;
 
     /// The runtime knowns: the states, then the inputs.
     fn knowns() -> Vec<Field> {
@@ -427,32 +430,41 @@ mod sampled {
     const MAX_UNKNOWNS: usize = 256;
     const MAX_KNOWNS: usize = 64;
 
-    /// `nz[unknown][known]`: nonzero somewhere in the samples. A fixed-size table in static data:
-    /// a heap map cached here outlived every dlclose (25 KB lost per load, issue 29).
-    struct Table {
-        nz: [[bool; MAX_KNOWNS]; MAX_UNKNOWNS],
-    }
+    /// `NZ[unknown][known]`: nonzero somewhere in the samples. Static data filled in place: a
+    /// heap map cached here outlived every dlclose (25 KB lost per load, issue 29), and a table
+    /// built on the stack and moved in would cost the 16 KB of thread stack the first
+    /// fmi2Instantiate runs on.
+    static NZ: [[AtomicBool; MAX_KNOWNS]; MAX_UNKNOWNS] =
+        [const { [const { AtomicBool::new(false) }; MAX_KNOWNS] }; MAX_UNKNOWNS];
+    static FILLED: Once = Once::new();
 
     /// The dependencies of every unknown (outputs and derivatives), computed once per load.
-    fn table() -> &'static Table {
-        static DEPS: OnceLock<Table> = OnceLock::new();
-        DEPS.get_or_init(|| {
+    fn table() -> &'static [[AtomicBool; MAX_KNOWNS]; MAX_UNKNOWNS] {
+        FILLED.call_once(|| {
             let (unknowns, known) = (unknowns(), knowns());
             assert!(unknowns.len() <= MAX_UNKNOWNS && known.len() <= MAX_KNOWNS, "dependency table too small");
-            let mut t = Table { nz: [[false; MAX_KNOWNS]; MAX_UNKNOWNS] };
             for k in 0..SAMPLES {
                 let (p, inp, time, y) = sample(k);
-                let lin = Linearization::at(&p, &inp, time, &y);
-                for (j, &g) in known.iter().enumerate() {
-                    let tg = lin.along(&seed(g));
-                    for (i, &u) in unknowns.iter().enumerate() {
-                        let d = model::output_value(&tg.outputs, u).unwrap_or(f64::NAN);
-                        t.nz[i][j] |= d != 0.0;
+                let lin = Box::new(Linearization::at(&p, &inp, time, &y));
+                // d[i][j], freed before this returns
+                let d: Vec<Vec<f64>> = {
+                    let cols: Vec<_> = known.iter().map(|&g| lin.along(&seed(g))).collect();
+                    let entry = |tg: &model::Tangent, u| model::output_value(&tg.outputs, u).unwrap_or(f64::NAN);
+                    unknowns.iter().map(|&u| cols.iter().map(|tg| entry(tg, u)).collect()).collect()
+                };
+                for (i, row) in d.iter().enumerate() {
+                    // an entry that vanishes mathematically can be round-off in floating point
+                    // (∂φ̇_sensed/∂φ): zero below 1e-12 of the row's largest
+                    let scale = row.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                    for (j, x) in row.iter().enumerate() {
+                        if !(x.abs() <= ROUND_OFF * scale) {
+                            NZ[i][j].store(true, Ordering::Relaxed);
+                        }
                     }
                 }
             }
-            t
-        })
+        });
+        &NZ
     }
 
     /// What a state itself is, as an unknown (the derivative of another state): itself.
@@ -465,8 +477,15 @@ mod sampled {
             return Some(vec![(f, Kind::Constant)]);
         }
         let i = unknowns().iter().position(|&u| u == f)?;
-        let nz = &table().nz[i];
-        Some(knowns().into_iter().enumerate().filter(|&(j, _)| nz[j]).map(|(_, g)| (g, Kind::Dependent)).collect())
+        let nz = &table()[i];
+        Some(
+            knowns()
+                .into_iter()
+                .enumerate()
+                .filter(|&(j, _)| nz[j].load(Ordering::Relaxed))
+                .map(|(_, g)| (g, Kind::Dependent))
+                .collect(),
+        )
     }
 
     /// Every parameter and input (the slip model's initial state and outputs depend on nearly
