@@ -10,7 +10,7 @@ use crate::fmi::instance::Core;
 use crate::fmi::shown::Shown;
 use crate::model::{self, Params, EXTRA_PARAMS, NS};
 use c3p_generated::N_CASTERS as N;
-use c3p_model::{Inputs, ModelParams, Param, Prepared};
+use c3p_model::{Inputs, ModelParams, Param};
 use crc32fast::hash as crc32;
 
 const MAGIC: &[u8; 8] = b"C3PFMUST";
@@ -147,17 +147,16 @@ pub fn deserialize(b: &[u8]) -> Result<Core, String> {
     let phase = Phase::from_u8(r.u8()?).ok_or("bad phase")?;
     let mode = r.i32()?;
     let max_internal_steps = r.i32()?;
-    let mut params = ModelParams { mode, max_internal_steps, ..ModelParams::default() };
+    // set as fmi2SetReal sets them (nothing prepared yet): a state saved before initialization
+    // may hold parameters out of their range, whose prepared values would divide by zero
+    let mut params = model::params_of(ModelParams::default());
+    (params.mode, params.max_internal_steps) = (mode, max_internal_steps);
     for p in Param::all() {
         p.set(&mut params, r.f64()?);
     }
-    // derived from the parameters, not part of the bytes
-    params.prepared = Prepared::of(&params.phys);
-    let mut params = model::params_of(params);
     for &f in EXTRA_PARAMS {
         model::set_extra_param(&mut params, f, r.f64()?);
     }
-    params.refresh();
     let inputs = Inputs { tau: r.f64s::<N>()?, v_ref: r.f64s::<3>()?, a_ref: r.f64s::<3>()?, t_set: r.f64s::<3>()? };
     let t = r.f64()?;
     let y = r.f64s::<NS>()?;
@@ -181,6 +180,11 @@ pub fn deserialize(b: &[u8]) -> Result<Core, String> {
         last_successful_time,
     };
     check_contents(&core).map_err(|e| format!("invalid contents: {e}"))?;
+    let mut core = core;
+    // derived from the parameters, not part of the bytes (and only of valid ones)
+    if core.params.validate().is_ok() {
+        core.params.refresh();
+    }
     Ok(core)
 }
 

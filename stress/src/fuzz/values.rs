@@ -1,7 +1,7 @@
 //! Values and value references: what the driver sets and reads back (fmi2Get/SetReal,
 //! fmi2Get/SetInteger), mostly sensible, sometimes hostile.
 
-use super::shadow::{allowed, err_if, name_of, Core, Expect, Ph};
+use super::shadow::{allowed, err_if, name_of, params_valid, Core, Expect, Ph};
 use super::Fuzzer;
 use c3p_fmu::fmi::func::Func;
 use c3p_fmu::fmi2::types::*;
@@ -95,6 +95,10 @@ impl Fuzzer {
         let want = if null_vr || null_val || !all_known {
             Expect::Is(FMI2_ERROR)
         } else if core.phase == Ph::Instantiated {
+            Expect::Either(FMI2_OK, FMI2_ERROR)
+        } else if real && !params_valid(core) && vrs.iter().any(|&v| is_computed(&table()[v as usize])) {
+            // outputs of parameters out of their range (a zero mass): the FMU may refuse to
+            // evaluate them (it does not, since issue 29: that division would trap)
             Expect::Either(FMI2_OK, FMI2_ERROR)
         } else {
             Expect::Is(FMI2_OK)
@@ -209,7 +213,7 @@ impl Fuzzer {
                 if v < self.n_vars && table()[v as usize].name == "mode" {
                     *self.rng.pick(&[0, 1, 1, 2, -1, i32::MAX])
                 } else {
-                    *self.rng.pick(&[100_000, 20, 3, 1, 0, -5])
+                    *self.rng.pick(&[100_000, 20, 3, 1, 0, -5, 10_000_001, i32::MAX])
                 }
             })
             .collect();
@@ -225,7 +229,9 @@ impl Fuzzer {
                 bad = true;
                 continue;
             }
-            let ok = if table()[v as usize].name == "mode" { x == 0 || x == 1 } else { x >= 1 };
+            // the declared range (mode: 0 or 1; max_internal_steps: [1, 1e7])
+            let var = &table()[v as usize];
+            let ok = var.min.is_none_or(|m| x as f64 >= m) && var.max.is_none_or(|m| x as f64 <= m);
             bad |= !ok;
         }
         if s == FMI2_OK && !bad {
@@ -239,4 +245,9 @@ impl Fuzzer {
         }
         (s, err_if(bad), format!("phase {ph:?}, vrs {vrs:?} = {vals:?}, NULL vr {null_vr}"))
     }
+}
+
+/// A value the model computes (an output or local), not one that was set.
+fn is_computed(v: &c3p_fmu::variables::Variable) -> bool {
+    matches!(v.causality, Causality::Output | Causality::Local)
 }

@@ -100,6 +100,10 @@ pub struct Instance {
     pub(crate) fsal: Option<[f64; NS]>,
     /// The directional derivatives' linearization, kept while its point stays (the model's own).
     pub(crate) tangents: crate::model::TangentCache,
+    /// Why the parameters cannot be evaluated (one out of its range), while they cannot: set by
+    /// [`Instance::restart_from_params`]; the model is then not evaluated at all before they are
+    /// corrected (fmi2ExitInitializationMode refuses them).
+    pub(crate) bad_params: Option<String>,
     pub stats: Stats,
 }
 
@@ -152,6 +156,7 @@ impl Instance {
             cache: None,
             fsal: None,
             tangents: Default::default(),
+            bad_params: None,
             stats: Stats::default(),
         }
     }
@@ -215,9 +220,13 @@ impl Instance {
     /// Parameters changed before initialization: the state follows them.
     pub(crate) fn restart_from_params(&mut self) {
         let c = &mut self.core;
-        c.params.refresh();
+        self.bad_params = c.params.validate().err();
+        // else the start state is not known (nor read: outputs are refused) until they are valid
+        if self.bad_params.is_none() {
+            c.params.refresh();
+            c.y = c.params.initial_state();
+        }
         c.t = c.start_time;
-        c.y = c.params.initial_state();
         c.h = 0.0;
         c.last_successful_time = c.start_time;
         self.cache = None;
@@ -385,6 +394,7 @@ impl Instance {
             ));
         }
         self.core = *core;
+        self.bad_params = self.core.params.validate().err();
         self.cache = None;
         self.fsal = None;
         self.windup = windup::WindupWatch::default();

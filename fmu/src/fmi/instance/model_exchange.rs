@@ -39,6 +39,15 @@ fn seed_slot(dir: &mut Direction, f: Field) -> Option<&mut f64> {
 
 impl Instance {
     /// `nx` is not the number of states: refused with a log line.
+    /// In Initialization Mode, before fmi2ExitInitializationMode refused them.
+    #[cold]
+    #[inline(never)]
+    fn derivatives_of_bad_params(&mut self) -> Status {
+        let f = self.name(Func::GetDerivatives);
+        let why = self.bad_params.clone().unwrap_or_default();
+        self.error(format!("{f}: no derivatives while {why}"))
+    }
+
     #[cold]
     #[inline(never)]
     fn wrong_nx(&mut self, func: Func, nx: usize) -> Status {
@@ -124,6 +133,9 @@ impl Instance {
         let Ok(dx) = <&mut [f64; NS]>::try_from(dx) else {
             return self.wrong_nx(Func::GetDerivatives, nx);
         };
+        if self.bad_params.is_some() {
+            return self.derivatives_of_bad_params();
+        }
         let c = &self.core;
         // dx is written only when finite (else left as it was, and the call refused)
         if !finite_derivative_into(&c.params, &c.inputs, c.t, &c.y, dx) {
@@ -277,6 +289,9 @@ impl Instance {
     ) -> Result<(), Status> {
         self.require(func)?;
         let f = self.name(func);
+        if let Some(why) = self.bad_params.clone() {
+            return Err(self.error(format!("{f}: no derivatives while {why}")));
+        }
         let me = self.interface == Interface::ModelExchange;
         let vars = std::sync::Arc::clone(&self.vars);
         let what = |row: Row| row.ok().and_then(|r| vars.get(r as usize));

@@ -87,6 +87,12 @@ impl Instance {
                 },
                 Causality::Output | Causality::Local => match v.field {
                     Field::Alpha(_) => variables::real_param(&inst.core.params, v.field).unwrap_or(f64::NAN),
+                    // not evaluated while a parameter is out of its range (a zero mass divides by
+                    // zero, which traps in an importer that enables floating-point exceptions)
+                    _ if inst.bad_params.is_some() => {
+                        let why = inst.bad_params.clone().unwrap_or_default();
+                        return (f64::NAN, Some(format!("{f}: {} cannot be computed while {why}", fmt_vr(v))));
+                    }
                     field => model::output_value(&inst.outputs(), field).unwrap_or(f64::NAN),
                 },
             };
