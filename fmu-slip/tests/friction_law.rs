@@ -31,11 +31,11 @@ fn rolling(interface: Interface, v_0: [f64; 3], v_c: f64, mu: f64) -> Instance {
     let mut i = Instance::for_interface(Logger::new(Sink::Memory(Vec::new()), "law", false), interface);
     assert_eq!(i.setup_experiment(None, 0.0, None), Status::Ok);
     let angles = [135.0f64, 135.5, 134.5].map(f64::to_radians);
-    for k in 0..N {
-        assert_eq!(i.set_real(&[vr(&format!("theta_s_0[{}]", k + 1))], &[angles[k]]), Status::Ok);
+    for (k, a) in angles.iter().enumerate().take(N) {
+        assert_eq!(i.set_real(&[vr(&format!("theta_s_0[{}]", k + 1))], &[*a]), Status::Ok);
     }
-    for k in 0..3 {
-        assert_eq!(i.set_real(&[vr(&format!("v_0[{}]", k + 1))], &[v_0[k]]), Status::Ok);
+    for (k, v) in v_0.iter().enumerate() {
+        assert_eq!(i.set_real(&[vr(&format!("v_0[{}]", k + 1))], &[*v]), Status::Ok);
     }
     assert_eq!(i.set_real(&[vr("v_c"), vr("mu")], &[v_c, mu]), Status::Ok);
     assert_eq!(i.enter_initialization_mode(), Status::Ok);

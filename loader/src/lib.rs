@@ -123,12 +123,14 @@ pub fn is_loaded(path: impl AsRef<Path>) -> bool {
     unsafe { Library::open(Some(path.as_ref()), RTLD_NOW | RTLD_NOLOAD) }.is_ok()
 }
 
-/// The cdylib cargo built next to the running executable (`target/<profile>/deps/libc3p_fmu.so`
-/// for test binaries, `target/<profile>/libc3p_fmu.so` or `deps/` for bins), if there is one.
+/// The cdylib of the linked FMI crate that cargo built next to the running executable
+/// (`target/<profile>/deps/libc3p_fmu.so` for test binaries, `target/<profile>/libc3p_fmu.so` or
+/// `deps/` for bins; `libc3p_fmu_slip.so` for the slip model's), if there is one.
 pub fn built_cdylib() -> Option<String> {
     let exe = std::env::current_exe().ok()?;
     let dir = exe.parent()?;
-    [dir.join("libc3p_fmu.so"), dir.join("deps").join("libc3p_fmu.so"), dir.parent()?.join("libc3p_fmu.so")]
+    let name = format!("lib{}.so", c3p_fmu::model::LIBRARY);
+    [dir.join(&name), dir.join("deps").join(&name), dir.parent()?.join(&name)]
         .into_iter()
         .find(|p| p.exists())
         .map(|p| p.to_string_lossy().into_owned())

@@ -1,6 +1,10 @@
 //! Consistency of the outputs of one instant, recomputed independently from the outputs
 //! themselves with the generated kinematics (`c3p_generated::j_ins`, `j_inx`,
-//! `kinetic_energy`): the steering and rolling constraints, power, body-frame velocity.
+//! `kinetic_energy`): the identities of the model behind the linked FMI crate ([`slip_model`]).
+//! C3P.fmu: the steering and rolling constraints, power, kinetic energy, body-frame velocity,
+//! det J_inx. C3Pslip.fmu, whose wheels slip: power, body-frame velocity and det J_inx as
+//! there, and its own, the §11 friction law at its own slips and `slip_indicator` as the norm of
+//! `slip_residual` (no rolling constraints, and T is the slip model's).
 
 use crate::harness::{vr, Fmu};
 use c3p_fmu::fmi2::types::{fmi2Component, FMI2_OK};
@@ -23,8 +27,30 @@ pub struct Snapshot {
     pub det_j_inx: f64,
     pub kinetic_energy: f64,
     pub power: f64,
-    /// All Real outputs and locals, in table order (for finiteness and bitwise comparisons).
+    /// The slip model's contact (C3Pslip.fmu), else None.
+    pub contact: Option<Contact>,
+    /// All Real outputs and locals, in table order (for finiteness and bitwise comparisons);
+    /// C3Pslip.fmu: then `mu` and `v_c`.
     pub all: Vec<f64>,
+}
+
+/// The contact quantities of the slip model at one instant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Contact {
+    pub mu: f64,
+    pub v_c: f64,
+    pub slip_long: [f64; N],
+    pub slip_lat: [f64; N],
+    pub force_long: [f64; N],
+    pub force_lat: [f64; N],
+    pub normal_load: [f64; N],
+    pub slip_residual: [f64; 2 * N],
+    pub slip_indicator: f64,
+}
+
+/// Whether the linked FMI crate is the slip model's (C3Pslip.fmu).
+pub fn slip_model() -> bool {
+    c3p_fmu::model::MODEL_IDENTIFIER == "C3Pslip"
 }
 
 struct Layout {
@@ -35,9 +61,11 @@ struct Layout {
 fn layout() -> &'static Layout {
     static L: OnceLock<Layout> = OnceLock::new();
     L.get_or_init(|| {
+        let contact_params = |v: &&c3p_fmu::variables::Variable| slip_model() && (v.name == "mu" || v.name == "v_c");
         let vars: Vec<_> = table()
             .iter()
             .filter(|v| v.ty == Type::Real && matches!(v.causality, Causality::Output | Causality::Local))
+            .chain(table().iter().filter(contact_params))
             .collect();
         Layout { vrs: vars.iter().map(|v| v.vr).collect(), names: vars.iter().map(|v| v.name.clone()).collect() }
     })
@@ -99,6 +127,17 @@ pub fn from_values(all: Vec<f64>) -> Snapshot {
         det_j_inx: one(&all, "det_J_inx"),
         kinetic_energy: one(&all, "kinetic_energy"),
         power: one(&all, "power"),
+        contact: slip_model().then(|| Contact {
+            mu: one(&all, "mu"),
+            v_c: one(&all, "v_c"),
+            slip_long: pick(&all, "slip_long"),
+            slip_lat: pick(&all, "slip_lat"),
+            force_long: pick(&all, "friction_force_long"),
+            force_lat: pick(&all, "friction_force_lat"),
+            normal_load: pick(&all, "normal_load"),
+            slip_residual: pick(&all, "slip_residual"),
+            slip_indicator: one(&all, "slip_indicator"),
+        }),
         all,
     }
 }
@@ -121,12 +160,35 @@ pub struct Residuals {
     pub det: f64,
     /// The absolute steering residual max_i |θ̇s_i − (J_ins ṗ)_i| [rad/s].
     pub steer_abs: f64,
+    /// The slip model: max_i |F_i − law(s_i)| / (μ N_i), the law `−μ N s / √(|s|² + v_c²)` at the
+    /// FMU's own slips (c3p-model.md §11).
+    pub friction: f64,
+    /// The slip model: |slip_indicator − ‖slip_residual‖| / (1 + ‖slip_residual‖).
+    pub indicator: f64,
 }
 
 impl Residuals {
     pub fn max_rel(&self) -> f64 {
-        [self.steer, self.roll, self.power, self.energy, self.body, self.det].into_iter().fold(0.0, f64::max)
+        [self.steer, self.roll, self.power, self.energy, self.body, self.det, self.friction, self.indicator]
+            .into_iter()
+            .fold(0.0, f64::max)
     }
+}
+
+/// The slip model's identities of [`Residuals`]: (friction, indicator).
+fn contact_residuals(c: &Contact) -> (f64, f64) {
+    let mut friction: f64 = 0.0;
+    for i in 0..N {
+        let (s_l, s_t) = (c.slip_long[i], c.slip_lat[i]);
+        // the norm without cancellation, as the spec's formula reads
+        let norm = s_l.hypot(s_t).hypot(c.v_c);
+        let mu_n = c.mu * c.normal_load[i];
+        let law = [-mu_n * s_l / norm, -mu_n * s_t / norm];
+        let err = (c.force_long[i] - law[0]).abs().max((c.force_lat[i] - law[1]).abs());
+        friction = friction.max(if mu_n > 0.0 { err / mu_n } else { err });
+    }
+    let r = c.slip_residual.iter().map(|x| x * x).sum::<f64>().sqrt();
+    (friction, (c.slip_indicator - r).abs() / (1.0 + r))
 }
 
 fn row_res(j: &[[f64; 3]; N], v: &[f64; 3], out: &[f64; N]) -> (f64, f64) {
@@ -161,14 +223,24 @@ pub fn residuals(p: &Params, s: &Snapshot) -> Residuals {
     } else {
         0.0
     };
-    Residuals {
-        steer,
-        roll,
-        power: (s.power - pw).abs() / pw_scale,
-        energy: (s.kinetic_energy - t).abs() / (1.0 + t.abs()),
-        body,
-        det,
-        steer_abs,
+    let energy = (s.kinetic_energy - t).abs() / (1.0 + t.abs());
+    match &s.contact {
+        None => Residuals {
+            steer,
+            roll,
+            power: (s.power - pw).abs() / pw_scale,
+            energy,
+            body,
+            det,
+            steer_abs,
+            friction: 0.0,
+            indicator: 0.0,
+        },
+        // the wheels slip: no rolling constraints, and T is the slip model's own
+        Some(c) => {
+            let (friction, indicator) = contact_residuals(c);
+            Residuals { power: (s.power - pw).abs() / pw_scale, body, det, friction, indicator, ..Residuals::default() }
+        }
     }
 }
 

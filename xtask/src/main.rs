@@ -273,9 +273,16 @@ fn task_test() -> Result<(), String> {
     stage("system packages (dpkg-query; apt-get install as root when missing)");
     println!("    {}", setup::ensure_system_packages()?);
 
-    stage("cargo test --workspace --features c3p-generated/slip");
+    stage("cargo test --workspace --features c3p-generated/slip (but c3p-stress-slip)");
     // with the slip model (a feature of c3p-generated, off for the no-slip FMUs) and its tests
-    run(Command::new(cargo()).current_dir(&root).args(["test", "--workspace", "--features", "c3p-generated/slip"]))?;
+    let workspace = ["test", "--workspace", "--features", "c3p-generated/slip", "--exclude", "c3p-stress-slip"];
+    run(Command::new(cargo()).current_dir(&root).args(workspace))?;
+
+    // The slip FMUs' fuzzing (issue 29) runs Rodas4 on the generated Jacobian thousands of times:
+    // 1 min optimised, a quarter of an hour in debug. The release dependencies are those the
+    // bench builds too.
+    stage("cargo test --release -p c3p-stress-slip (fuzzing of C3Pslip.fmu and C3Pslip3.fmu under FP traps)");
+    run(Command::new(cargo()).current_dir(&root).args(["test", "--release", "-p", "c3p-stress-slip"]))?;
 
     stage("regen --check: generated/src/c3p.rs and c3p_slip.rs are what modelgen emits from robots/c3p.toml and c3p-slip.toml");
     regen::run(&["--check".to_string()])?;

@@ -457,7 +457,8 @@ mod sampled {
                     // (∂φ̇_sensed/∂φ): zero below 1e-12 of the row's largest
                     let scale = row.iter().fold(0.0f64, |m, x| m.max(x.abs()));
                     for (j, x) in row.iter().enumerate() {
-                        if !(x.abs() <= ROUND_OFF * scale) {
+                        // NaN (no finite tangent at the sample) counts as a dependency
+                        if x.is_nan() || x.abs() > ROUND_OFF * scale {
                             NZ[i][j].store(true, Ordering::Relaxed);
                         }
                     }

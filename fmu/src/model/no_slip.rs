@@ -22,6 +22,8 @@ use c3p_model::{ModelParams, I_EINT, I_PDOT};
 
 /// `modelIdentifier` (both FMI versions) and the name of the binary.
 pub const MODEL_IDENTIFIER: &str = "C3P";
+/// The name cargo gives the library (`lib<LIBRARY>.so`).
+pub const LIBRARY: &str = "c3p_fmu";
 
 /// The generated equations' hash (`generated/src/c3p.rs`).
 pub use c3p_generated::MODEL_HASH;

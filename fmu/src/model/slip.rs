@@ -21,6 +21,8 @@ pub use c3p_model::slip::NS;
 
 /// `modelIdentifier` (both FMI versions) and the name of the binary.
 pub const MODEL_IDENTIFIER: &str = "C3Pslip";
+/// The name cargo gives the library (`lib<LIBRARY>.so`).
+pub const LIBRARY: &str = "c3p_fmu_slip";
 
 /// The slip model's parameters with the contact's prepared parameters, fresh as
 /// [`c3p_model::FreshParams`] keeps the no-slip ones: a mutable access to the no-slip part

@@ -29,6 +29,8 @@ pub fn in_trapping_child(name: &str, body: fn()) {
         .output()
         .expect("run the child test");
     let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
+    // what the child printed (a fuzz summary, say), for `--nocapture`
+    print!("{}", text(&out.stdout));
     assert!(
         out.status.success(),
         "{name} under FE_INVALID | FE_DIVBYZERO traps: {} (signal {:?}; SIGFPE is 8)\n{}\n{}",

@@ -52,6 +52,9 @@ const C: [[f64; 5]; 6] = [
 
 // Step-size control as in rodas.f: h_new = h · 0.9 err^(−1/4), 0.2 ≤ h_new/h ≤ 6.
 const SAFETY: f64 = 0.9;
+/// Below this a landing step is taken explicitly (see [`integrate`]): `1/(γh)` stays below
+/// about 4e199, far from overflow whatever the Jacobian's entries.
+const TINY_STEP: f64 = 1e-200;
 const FAC_MIN: f64 = 0.2;
 const FAC_MAX: f64 = 6.0;
 /// 1/4: the error estimate is of order 3 (local error ~ h⁴).
@@ -283,6 +286,17 @@ where
             return Err(SolverError::TooManySteps { t: *t, steps: attempts });
         }
         attempts += 1;
+        if lands && hs < TINY_STEP && lin.finite {
+            // a landing remainder too short for the iteration matrix (I/(γh) would overflow, and
+            // its products with zeros be invalid operations): one explicit Euler step, whose
+            // error O(h² |y''|) is far below the round-off of y
+            let y_new: [f64; D] = std::array::from_fn(|k| y[k] + hs * lin.f[k]);
+            if all_finite(&y_new) {
+                stats.accepted += 1;
+                (*t, *y) = (t_end, y_new);
+                return Ok(());
+            }
+        }
         let t_new = if lands { t_end } else { *t + hs };
         let step = attempt(&mut f, &lin, *t, y, hs, t_new, stats);
         let err = step.as_ref().map_or(f64::INFINITY, |(y_new, e)| err_norm(s, y, y_new, e));

@@ -36,6 +36,9 @@ impl Fuzzer {
                     start * *r.pick(&[1.0, 0.5, 2.0, 0.8, 1.25])
                 }
             }
+            // the slip model's contact (C3Pslip.fmu): v_c down to the smallest accepted, 1e-9 m/s
+            "mu" => *r.pick(&[0.8, 0.3, 0.0, 1.0, 5.0, if hostile { -0.1 } else { 0.5 }]),
+            "v_c" => *r.pick(&[1e-3, 1e-2, 1e-5, 1e-9, if hostile { 0.0 } else { 1e-4 }]),
             "rel_tol" => *r.pick(&[1e-8, 1e-6, 1e-4, 1e-10, if hostile { 0.0 } else { 1e-7 }]),
             "abs_tol" => *r.pick(&[1e-10, 1e-8, 1e-6, if hostile { -1e-10 } else { 1e-9 }]),
             "max_step" => *r.pick(&[0.05, 0.01, 1e-3, 0.2, if hostile { 0.0 } else { 0.02 }]),
