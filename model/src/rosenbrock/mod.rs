@@ -151,8 +151,8 @@ fn iteration_matrix<const D: usize>(dfdy: &[[f64; D]; D], h: f64) -> [[f64; D]; 
 }
 
 /// One attempted step of size `h` from `(t0, y)` to `t1` (t0 + h, or t_end bit for bit when the
-/// step lands): the new state and the error estimate u_6. `None` if the iteration matrix is
-/// singular or a value is not finite.
+/// step lands): the new state and the stages u_1 … u_6 (u_6 is the error estimate). `None` if
+/// the iteration matrix is singular or a value is not finite.
 fn attempt<const D: usize, F>(
     f: &mut F,
     lin: &Derivatives<D>,
@@ -161,7 +161,7 @@ fn attempt<const D: usize, F>(
     h: f64,
     t1: f64,
     stats: &mut Stats,
-) -> Option<([f64; D], [f64; D])>
+) -> Option<([f64; D], [[f64; D]; 6])>
 where
     F: FnMut(f64, &[f64; D]) -> [f64; D],
 {
@@ -189,7 +189,7 @@ where
         u[i] = lu.solve(&add_scaled_vectors(&forced, &c_over_h, &u[..i]));
     }
     let y_new: [f64; D] = std::array::from_fn(|k| arg[k] + u[5][k]);
-    (all_finite(&y_new) && all_finite(&u[5])).then_some((y_new, u[5]))
+    (all_finite(&y_new) && all_finite(&u[5])).then_some((y_new, u))
 }
 
 /// Hairer's starting step (as DOPRI5's `initial_step`), with the exact second derivative
@@ -248,8 +248,8 @@ fn shrunk(hs: f64, err: f64) -> f64 {
 /// attempted step.
 #[allow(clippy::too_many_arguments)]
 pub fn integrate<const D: usize, F, J>(
-    mut f: F,
-    mut jac: J,
+    f: F,
+    jac: J,
     s: &Settings,
     t: &mut f64,
     y: &mut [f64; D],
@@ -260,6 +260,31 @@ pub fn integrate<const D: usize, F, J>(
 where
     F: FnMut(f64, &[f64; D]) -> [f64; D],
     J: FnMut(f64, &[f64; D]) -> ([[f64; D]; D], [f64; D]),
+{
+    integrate_observed(f, jac, s, t, y, t_end, h, stats, None::<&mut fn(&Dense<D>, &mut [f64; D])>)
+}
+
+/// As [`integrate`], with `observe(step, y)` called after every accepted step with the step's
+/// continuous extension ([`Dense`]) and the new state, which it may change (a projection such as
+/// the anti-windup's hold: the next step starts from the changed state, its derivatives are
+/// evaluated there anyway). With `None` this is exactly [`integrate`] (the same operations in the
+/// same order).
+#[allow(clippy::too_many_arguments)]
+pub fn integrate_observed<const D: usize, F, J, O>(
+    mut f: F,
+    mut jac: J,
+    s: &Settings,
+    t: &mut f64,
+    y: &mut [f64; D],
+    t_end: f64,
+    h: &mut f64,
+    stats: &mut Stats,
+    mut observe: Option<&mut O>,
+) -> Result<(), SolverError>
+where
+    F: FnMut(f64, &[f64; D]) -> [f64; D],
+    J: FnMut(f64, &[f64; D]) -> ([[f64; D]; D], [f64; D]),
+    O: FnMut(&Dense<D>, &mut [f64; D]),
 {
     if *t >= t_end {
         return Ok(());
@@ -285,14 +310,19 @@ where
         attempts += 1;
         let t_new = if lands { t_end } else { *t + hs };
         let step = attempt(&mut f, &lin, *t, y, hs, t_new, stats);
-        let err = step.as_ref().map_or(f64::INFINITY, |(y_new, e)| err_norm(s, y, y_new, e));
+        let err = step.as_ref().map_or(f64::INFINITY, |(y_new, u)| err_norm(s, y, y_new, &u[5]));
         match step {
-            Some((y_new, _)) if err <= 1.0 => {
+            Some((y_new, u)) if err <= 1.0 => {
                 stats.accepted += 1;
                 *h = next_proposal(s, *h, hs, err, lands, last_rejected);
                 last_rejected = false;
+                let t0 = *t;
+                let y0 = *y;
                 *t = t_new;
                 *y = y_new;
+                if let Some(obs) = observe.as_deref_mut() {
+                    obs(&Dense::new(t0, hs, &y0, &y_new, &u), y);
+                }
                 if lands {
                     return Ok(());
                 }
@@ -304,6 +334,52 @@ where
                 *h = shrunk(hs, err);
             }
         }
+    }
+}
+
+// Dense output: rodas.f's D21 … D25, D31 … D35 for METH = 1 (subroutine ROCOE), the continuous
+// extension of order 3 of Hairer and Wanner, Sect. VI.4, evaluated as the code's CONTRO.
+const D2: [f64; 5] = [10.12623508344586, -7.487995877610167, -34.80091861555747, -7.992771707568823, 1.025137723295662];
+const D3: [f64; 5] = [-0.6762803392801253, 6.087714651680015, 16.43084320892478, 24.76722511418386, -6.594389125716872];
+
+/// The continuous extension of one accepted Rodas4 step from `t0` of size `h` (rodas.f's CONT):
+///
+/// ```text
+/// y(t0 + θh) = (1−θ) y0 + θ (y1 + (1−θ) (c2 + θ c3)),   c2 = Σ_j d2j u_j,  c3 = Σ_j d3j u_j
+/// ```
+/// (j = 1 … 5), exact at both ends; no further evaluation of f.
+#[derive(Clone, Copy, Debug)]
+pub struct Dense<const D: usize> {
+    pub t0: f64,
+    pub h: f64,
+    y0: [f64; D],
+    y1: [f64; D],
+    c2: [f64; D],
+    c3: [f64; D],
+}
+
+impl<const D: usize> Dense<D> {
+    fn new(t0: f64, h: f64, y0: &[f64; D], y1: &[f64; D], u: &[[f64; D]; 6]) -> Self {
+        Dense {
+            t0,
+            h,
+            y0: *y0,
+            y1: *y1,
+            c2: add_scaled_vectors(&[0.0; D], &D2, &u[..5]),
+            c3: add_scaled_vectors(&[0.0; D], &D3, &u[..5]),
+        }
+    }
+
+    /// The end of the step.
+    pub fn t1(&self) -> f64 {
+        self.t0 + self.h
+    }
+
+    /// The solution at `t` (within the step: t0 ≤ t ≤ t0 + h).
+    pub fn at(&self, t: f64) -> [f64; D] {
+        let s = (t - self.t0) / self.h;
+        let s1 = 1.0 - s;
+        std::array::from_fn(|i| self.y0[i] * s1 + s * (self.y1[i] + s1 * (self.c2[i] + s * self.c3[i])))
     }
 }
 

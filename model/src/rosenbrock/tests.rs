@@ -326,3 +326,61 @@ fn lu_solves_a_system_that_needs_pivoting_and_refuses_a_singular_one() {
     assert!(Lu::new([[f64::NAN, 1.0], [1.0, 1.0]]).is_none());
     assert!(Lu::new([[1.0, f64::INFINITY], [1.0, 1.0]]).is_none());
 }
+
+/// One step of size h from the exact start, rodas.f's interpolant against the exact solution at
+/// θ = 0.3, 0.5, 0.8: an extension of order 3 has a local error ~ h⁴ (halving h divides it by
+/// about 16).
+#[test]
+fn dense_output_has_order_three() {
+    let local = |h: f64| {
+        let (mut t, mut y, mut hh) = (0.0, [1.0, 0.0], h);
+        let mut st = Stats::default();
+        let mut worst = 0.0f64;
+        let mut obs = |d: &Dense<2>, _: &mut [f64; 2]| {
+            for th in [0.3, 0.5, 0.8] {
+                let tt = d.t0 + th * d.h;
+                let v = d.at(tt);
+                worst = worst.max((v[0] - tt.cos()).abs() + (v[1] + tt.sin()).abs());
+            }
+        };
+        integrate_observed(osc, osc_jac, &fixed(h), &mut t, &mut y, h, &mut hh, &mut st, Some(&mut obs)).unwrap();
+        worst
+    };
+    let (e1, e2) = (local(0.1), local(0.05));
+    let order = (e1 / e2).log2();
+    assert!((3.6..4.6).contains(&order), "local exponent {order} (expected 4: order 3)");
+}
+
+/// On the stiff Prothero–Robinson problem (y = sin t, λ = -1e6) the interpolant at every point of
+/// a fine grid stays within the tolerance's scale, and it is exact at the end of a step. The
+/// step-size control bounds the error at the steps' ends only: here the steps grow to 0.6 s and
+/// the order-3 interpolant is off by 2e-3 in their middle (h⁴ sin⁗ / 50), so the largest step is
+/// bounded as the models bound it (their `max_step`, 0.05 s by default).
+#[test]
+fn dense_output_is_within_the_tolerance_on_a_stiff_problem() {
+    let s = Settings { max_step: 0.05, ..settings(1e-6, 1e-8) };
+    let (mut t, mut y, mut h) = (0.0, [0.0], 0.0);
+    let mut st = Stats::default();
+    let (mut worst, mut ends) = (0.0f64, 0.0f64);
+    let mut obs = |d: &Dense<1>, y1: &mut [f64; 1]| {
+        ends = ends.max((d.at(d.t1())[0] - y1[0]).abs());
+        for j in 1..10 {
+            let tt = d.t0 + j as f64 / 10.0 * d.h;
+            worst = worst.max((d.at(tt)[0] - tt.sin()).abs());
+        }
+    };
+    integrate_observed(
+        prothero_robinson,
+        prothero_robinson_jac,
+        &s,
+        &mut t,
+        &mut y,
+        2.0,
+        &mut h,
+        &mut st,
+        Some(&mut obs),
+    )
+    .unwrap();
+    assert!(worst < 50.0 * 1e-6, "largest interpolation error {worst:e}");
+    assert!(ends < 1e-15, "the end of a step: {ends:e}");
+}
