@@ -39,6 +39,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod control;
+pub mod dense;
 pub mod dynamics;
 pub mod inputs;
 pub mod linalg;
@@ -55,6 +56,7 @@ pub mod step;
 pub mod tangent;
 
 pub use control::AntiWindup;
+pub use dense::{simulate_scheduled, Sampling, Schedule};
 pub use dynamics::{conditioning, derivative, det_j_inx, evaluate, finite_derivative_into, Eval};
 pub use inputs::Inputs;
 pub use outputs::{outputs, Outputs};

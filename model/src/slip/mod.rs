@@ -43,5 +43,5 @@ pub use dynamics::{derivative, evaluate, jacobian, jacobian_with_inputs, SlipEva
 pub use linearize::{linearize, SlipLinearization};
 pub use outputs::{outputs, SlipOutputs};
 pub use params::SlipParams;
-pub use simulate::{simulate, SlipTrajectory};
+pub use simulate::{simulate, simulate_scheduled, SlipTrajectory};
 pub use state::{I_EINT, I_QDOT, NS};
