@@ -210,6 +210,11 @@ fn main() {
         "generator_s": generator_s,
         "native_rtf": native.as_ref().map(|n| n.rtf),
         "native_rtf_1ms": native.as_ref().map(|n| n.rtf_1ms),
+        "native_rtf_dense_1ms": native.as_ref().map(|n| n.rtf_dense_1ms),
+        "native_ms_1ms": native.as_ref().map(|n| n.ms_1ms),
+        "native_ms_dense_1ms": native.as_ref().map(|n| n.ms_dense_1ms),
+        "native_steps_1ms": native.as_ref().map(|n| n.steps_1ms),
+        "native_steps_dense_1ms": native.as_ref().map(|n| n.steps_dense_1ms),
         "native_steps": native.as_ref().map(|n| n.steps),
         "native_evaluations": native.as_ref().map(|n| n.evaluations),
         "native_final_theta_s_deg": native.as_ref().map(|n| n.final_theta_s_deg.clone()),
@@ -364,6 +369,18 @@ fn print_table(s: &Value, rows: &[growth::Row]) {
         f("native_rtf").map(|v| v >= TARGET_NATIVE_RTF),
     );
     line("  same, native, 1 ms communication steps", fmt_opt(f("native_rtf_1ms").map(|v| format!("{v:.0}"))), "", None);
+    line(
+        "  same, native, 1 ms grid dense (landing -> dense) [ms]",
+        fmt_opt(f("native_ms_1ms").zip(f("native_ms_dense_1ms")).map(|(l, d)| format!("{l:.2} -> {d:.2}"))),
+        "",
+        None,
+    );
+    line(
+        "  steps, 1 ms grid (landing -> dense)",
+        fmt_opt(f("native_steps_1ms").zip(f("native_steps_dense_1ms")).map(|(l, d)| format!("{l:.0} -> {d:.0}"))),
+        "",
+        None,
+    );
     line("fmpy_rtf          fig9p 10 s, fmpy 1 ms", fmt_opt(f("fmpy_rtf").map(|v| format!("{v:.1}"))), "", None);
     line(
         "fmpy_rtf_slip     fig9p 8 s, C3Pslip.fmu, fmpy 1 ms",

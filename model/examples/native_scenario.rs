@@ -6,15 +6,18 @@
 //! cargo run --release -p c3p-model --example native_scenario -- --list
 //! ```
 //!
-//! This is exactly what `fmi2DoStep` runs in mode 1 (`c3p_model::simulate`, whose communication
-//! step is the FMU's: generated dynamics, sensed forward kinematics, PI velocity loop with
-//! anti-windup, damped-least-squares inverse dynamics, the Dormand–Prince solver), driven on a
-//! 5 ms grid with the reference re-set only where its slope changes. It prints the final pose, velocities and steering angles,
+//! The model is exactly what `fmi2DoStep` runs in mode 1 (generated dynamics, sensed forward
+//! kinematics, PI velocity loop with anti-windup, damped-least-squares inverse dynamics, the
+//! Dormand–Prince solver), sampled on a 5 ms grid with the reference re-set only where its slope
+//! changes. `--grid dense` (default): `c3p_model::simulate_scheduled` with `Sampling::Dense`, the
+//! samples from the solver's continuous extension, the solver stopping only where the reference
+//! changes; `--grid land`: `c3p_model::simulate`, every sample a stop, C3P.fmu's Co-Simulation
+//! bit for bit. It prints the final pose, velocities and steering angles,
 //! when each caster aligned (within 5° of its final angle for good), the wall time and the
-//! real-time factor. Options: `--t-end S`, `--dt S`, `--rel-tol X`, `--abs-tol X`, `--smoke`
+//! real-time factor. Options: `--grid dense|land`, `--t-end S`, `--dt S`, `--rel-tol X`, `--abs-tol X`, `--smoke`
 //! (1 s), `--csv PATH` (time, pose, v, θs, τ, det J_inx on the grid).
 
-use c3p_model::{simulate, Grid, InputSet, ModelParams, Outputs};
+use c3p_model::{simulate, simulate_scheduled, Grid, InputSet, ModelParams, Outputs, Sampling, Schedule};
 use std::io::Write;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -74,7 +77,7 @@ fn scenarios() -> Vec<Scenario> {
 fn usage() -> String {
     let ids: Vec<_> = scenarios().iter().map(|s| s.id).collect();
     format!(
-        "usage: native_scenario [SCENARIO] [--t-end S] [--dt S] [--rel-tol X] [--abs-tol X] [--smoke] [--csv PATH]\n\
+        "usage: native_scenario [SCENARIO] [--grid dense|land] [--t-end S] [--dt S] [--rel-tol X] [--abs-tol X] [--smoke] [--csv PATH]\n\
          scenarios: {} (default fig9p)",
         ids.join(", ")
     )
@@ -94,6 +97,7 @@ fn run() -> Result<(), String> {
     let mut args = std::env::args().skip(1);
     let (mut id, mut t_end, mut dt, mut csv) = ("fig9p".to_string(), None, 0.005, None::<String>);
     let (mut rel_tol, mut abs_tol, mut smoke) = (1e-10, 1e-12, false);
+    let mut sampling = Sampling::Dense;
     while let Some(a) = args.next() {
         let mut val = |name: &str| args.next().ok_or_else(|| format!("{name} needs a value\n{}", usage()));
         let num = |s: String| s.parse::<f64>().map_err(|e| format!("bad number {s:?}: {e}"));
@@ -103,6 +107,13 @@ fn run() -> Result<(), String> {
             "--rel-tol" => rel_tol = num(val("--rel-tol")?)?,
             "--abs-tol" => abs_tol = num(val("--abs-tol")?)?,
             "--csv" => csv = Some(val("--csv")?),
+            "--grid" => {
+                sampling = match val("--grid")?.as_str() {
+                    "dense" => Sampling::Dense,
+                    "land" => Sampling::Land,
+                    g => return Err(format!("--grid {g}: dense or land\n{}", usage())),
+                }
+            }
             "--smoke" => smoke = true,
             "--list" => {
                 for s in scenarios() {
@@ -138,8 +149,16 @@ fn run() -> Result<(), String> {
         Some(s) => InputSet { v_ref: Some(s.v_ref), a_ref: Some(s.a_ref), ..InputSet::default() },
         None => InputSet::default(),
     };
+    // The same segments as a schedule for the dense path: each a stop at its start.
+    let schedule = sc.segments.iter().fold(Schedule::new(), |s, seg| {
+        s.then(seg.t_start, InputSet { v_ref: Some(seg.v_ref), a_ref: Some(seg.a_ref), ..InputSet::default() })
+    });
     let wall0 = Instant::now();
-    let run = simulate(&mp, &grid, drive).map_err(|e| e.to_string())?;
+    let run = match sampling {
+        Sampling::Land => simulate(&mp, &grid, drive),
+        Sampling::Dense => simulate_scheduled(&mp, &grid, &schedule, Sampling::Dense),
+    }
+    .map_err(|e| e.to_string())?;
     let wall = wall0.elapsed().as_secs_f64();
     let stats = run.stats;
     let samples: Vec<(f64, Outputs)> = run.t.iter().copied().zip(run.outputs).collect();
@@ -168,7 +187,7 @@ fn run() -> Result<(), String> {
     let f3 = |v: &[f64]| v.iter().map(|a| format!("{a:.6}")).collect::<Vec<_>>().join(", ");
     let e: Vec<f64> = (0..3).map(|k| last.v_ref_eff[k] - last.v[k]).collect();
 
-    println!("{}: {}  ({} casters, {t_end} s, grid {dt} s, rel_tol {rel_tol:e})", sc.id, sc.title, n);
+    println!("{}: {}  ({} casters, {t_end} s, grid {dt} s {sampling:?}, rel_tol {rel_tol:e})", sc.id, sc.title, n);
     println!("  final pose (X, Y, phi)      = ({:.6} m, {:.6} m, {:.6} rad)", last.pose[0], last.pose[1], last.pose[2]);
     println!("  final velocity v            = ({})  [m/s, m/s, rad/s]", f3(&last.v));
     println!("  reference v_ref             = ({})", f3(&last.v_ref_eff));

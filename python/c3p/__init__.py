@@ -4,8 +4,10 @@ The model runtime of C3P.fmu (the same Rust code: the generated equations, the P
 with damped inverse dynamics, the adaptive Dormand-Prince solver) without FMI:
 
 * ``Params(**overrides)`` — every parameter of C3P.fmu by its FMI 2.0 name, checked;
-* ``simulate(p, t_end, ...)`` — a run on a communication grid, bit for bit C3P.fmu's
-  Co-Simulation outputs on the same grid;
+* ``simulate(p, t_end, ...)`` — a run sampled on an output grid: by default (``grid="dense"``)
+  from the integrator's continuous extension, the solver stopping only where an input changes;
+  with ``grid="land"`` the solver stops at every sample, bit for bit C3P.fmu's Co-Simulation
+  outputs on the same communication grid;
 * ``simulate_many(params, t_end, ...)`` — many runs on native threads;
 * ``rhs``, ``jacobian``, ``linearize`` — the Model Exchange right-hand side and its exact
   Jacobians (from the symbolic derivation), over a leading batch axis.
@@ -224,14 +226,22 @@ def _outcome(item: tuple, model: str = "c3p") -> Union[Result, Tuple[str, Option
     return reason, (Result(*partial, model=model) if partial is not None else None)
 
 
+def _check_grid(grid: str) -> str:
+    if grid not in ("dense", "land"):
+        raise ValueError(f'grid = {grid!r} must be "dense" (samples from the continuous '
+                         f'extension) or "land" (the solver stops at every sample)')
+    return grid
+
+
 def simulate(p: Params, t_end: float, *, model: Optional[str] = None, mode: Optional[int] = None,
              tau: Optional[Torques] = None, reference: Optional[Reference] = None,
              output_interval: float = 0.005, t_start: float = 0.0,
              rel_tol: Optional[float] = None, abs_tol: Optional[float] = None,
-             max_step: Optional[float] = None) -> Result:
-    """Simulates the C3P from ``t_start`` to ``t_end`` (s) as a Co-Simulation master drives
-    C3P.fmu with communication step ``output_interval`` (s): the same runtime and solver, so on
-    the same grid with the same settings the outputs are the FMU's (to round-off: bit for bit).
+             max_step: Optional[float] = None, grid: str = "dense") -> Result:
+    """Simulates the C3P from ``t_start`` to ``t_end`` (s) on the output grid of step
+    ``output_interval`` (s), with the runtime and solver of C3P.fmu. With ``grid="land"`` it runs
+    as a Co-Simulation master drives C3P.fmu with that communication step: on the same grid with
+    the same settings the outputs are the FMU's (to round-off: bit for bit).
 
     p: the parameters (``c3p.Params``); ``mode`` (0 torque input, 1 velocity loop), ``rel_tol``,
         ``abs_tol`` (1) and ``max_step`` (s) override p's when given.
@@ -245,6 +255,16 @@ def simulate(p: Params, t_end: float, *, model: Optional[str] = None, mode: Opti
         ``v_ref + a_ref (t - t_set)``), or a callable ``reference(t) -> dict or None`` called at
         every grid point (what it returns is set there; None sets nothing); None: at rest.
     Grid points: ``t_k = t_start + k output_interval``, the last exactly ``t_end``.
+    grid: ``"dense"`` (default, the fast one): the solver takes the steps its tolerance needs and
+        the outputs at the grid points come from the integrator's continuous extension (DOPRI5's
+        of order 4, Rodas4's of order 3 for the slip model); it stops only where an input changes
+        (a constant input: never; a ``reference`` callable is asked at every grid point before
+        the run and a stop is made where what it returns changes the reference function of t).
+        The same ODE as ``"land"``, other internal steps: the outputs agree within the
+        tolerance's scale, not bit for bit; the anti-windup's hold acts after every internal
+        step instead of at every grid point. A ``tau(t, outputs)`` callable reads the outputs,
+        so it lands whatever ``grid`` says. ``"land"``: the solver stops at every grid point
+        (C3P.fmu's Co-Simulation; ``res.stats`` counts a step per grid point at least).
 
     Returns a ``Result``: ``res["time"]``, ``res["X"]``, ``res["theta_s[1]"]``, … (numpy
     arrays over the grid, outputs after the inputs of each point), ``res.names``, ``res.stats``.
@@ -254,7 +274,8 @@ def simulate(p: Params, t_end: float, *, model: Optional[str] = None, mode: Opti
     _check_params(p)
     model = _model_of(p, model)
     item = _native.simulate(p, float(t_end), float(t_start), float(output_interval),
-                            _check_mode(mode), tau, reference, rel_tol, abs_tol, max_step)
+                            _check_mode(mode), tau, reference, rel_tol, abs_tol, max_step,
+                            _check_grid(grid))
     out = _outcome(item, model)
     if isinstance(out, Result):
         return out
@@ -268,7 +289,7 @@ def simulate_many(params: Sequence[Params], t_end: float, *,
                   tau: Optional[Torques] = None, reference: Optional[Reference] = None,
                   output_interval: float = 0.005, t_start: float = 0.0,
                   rel_tol: Optional[float] = None, abs_tol: Optional[float] = None,
-                  max_step: Optional[float] = None) -> List[Union[Result, RunError]]:
+                  max_step: Optional[float] = None, grid: str = "dense") -> List[Union[Result, RunError]]:
     """Runs ``simulate(p, t_end, **kwargs)`` for every ``p`` of ``params`` on native threads
     (``threads``; None: all cores), the GIL released; the results are identical to a loop of
     ``simulate``, bit for bit, whatever the thread count.
@@ -301,7 +322,8 @@ def simulate_many(params: Sequence[Params], t_end: float, *,
         raise ValueError(f"threads must be a positive integer or None (all cores), got {threads!r}")
     items = _native.simulate_many(params, float(t_end), float(t_start), float(output_interval),
                                   _check_mode(mode), tau, reference, rel_tol, abs_tol, max_step,
-                                  None if threads is None else int(threads), bool(progress))
+                                  None if threads is None else int(threads), bool(progress),
+                                  _check_grid(grid))
     out: List[Union[Result, RunError]] = []
     for i, item in enumerate(items):
         r = _outcome(item, params[i].model)

@@ -37,7 +37,7 @@ class Params:
 
 def simulate(params: Params, t_end: float, t_start: float, output_interval: float,
              mode: Optional[int], tau: Any, reference: Any, rel_tol: Any, abs_tol: Any,
-             max_step: Any) -> Union[_Run, _Failed]: ...
+             max_step: Any, grid: str = "land") -> Union[_Run, _Failed]: ...
 def _model_simulate(params: Params, t_end: float, t_start: float, output_interval: float,
                     mode: Optional[int], tau: Any, reference: Any, rel_tol: Any, abs_tol: Any,
                     max_step: Any) -> Union[_Run, _Failed]:
@@ -51,7 +51,7 @@ def _integration_seconds(params: Params, t_end: float, t_start: float, output_in
 def simulate_many(params: List[Params], t_end: float, t_start: float, output_interval: float,
                   mode: Optional[int], tau: Any, reference: Any, rel_tol: Any, abs_tol: Any,
                   max_step: Any, threads: Optional[int],
-                  progress: bool) -> List[Union[_Run, _Failed]]: ...
+                  progress: bool, grid: str = "land") -> List[Union[_Run, _Failed]]: ...
 def rhs(x: npt.NDArray[np.float64], u: npt.NDArray[np.float64], params: Params,
         mode: Optional[int] = None) -> npt.NDArray[np.float64]: ...
 def jacobian(x: npt.NDArray[np.float64], u: npt.NDArray[np.float64], params: Params,

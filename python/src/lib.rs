@@ -31,6 +31,7 @@ fn options<'a, 'py>(
     rel_tol: &'a Option<Bound<'py, PyAny>>,
     abs_tol: &'a Option<Bound<'py, PyAny>>,
     max_step: &'a Option<Bound<'py, PyAny>>,
+    grid: &'a str,
 ) -> Options<'a, 'py> {
     Options {
         t_end,
@@ -42,12 +43,15 @@ fn options<'a, 'py>(
         rel_tol: rel_tol.as_ref(),
         abs_tol: abs_tol.as_ref(),
         max_step: max_step.as_ref(),
+        grid,
     }
 }
 
-/// One run: `(time, data, stats)` or, if it failed, `(reason, partial or None)`.
+/// One run: `(time, data, stats)` or, if it failed, `(reason, partial or None)`. `grid`:
+/// "dense" (samples from the integrator's continuous extension) or "land" (the solver stops at
+/// every sample, C3P.fmu's Co-Simulation bit for bit; the default here, the package's is dense).
 #[pyfunction]
-#[pyo3(signature = (params, t_end, t_start, output_interval, mode, tau, reference, rel_tol, abs_tol, max_step))]
+#[pyo3(signature = (params, t_end, t_start, output_interval, mode, tau, reference, rel_tol, abs_tol, max_step, grid="land"))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -61,8 +65,9 @@ fn simulate<'py>(
     rel_tol: Option<Bound<'py, PyAny>>,
     abs_tol: Option<Bound<'py, PyAny>>,
     max_step: Option<Bound<'py, PyAny>>,
+    grid: &str,
 ) -> PyResult<Bound<'py, PyTuple>> {
-    let opt = options(t_end, t_start, output_interval, mode, &tau, &reference, &rel_tol, &abs_tol, &max_step);
+    let opt = options(t_end, t_start, output_interval, mode, &tau, &reference, &rel_tol, &abs_tol, &max_step, grid);
     run::run_one(py, Spec::new(params.get(), &opt)?, Engine::Lean)
 }
 
@@ -84,7 +89,7 @@ fn _model_simulate<'py>(
     abs_tol: Option<Bound<'py, PyAny>>,
     max_step: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyTuple>> {
-    let opt = options(t_end, t_start, output_interval, mode, &tau, &reference, &rel_tol, &abs_tol, &max_step);
+    let opt = options(t_end, t_start, output_interval, mode, &tau, &reference, &rel_tol, &abs_tol, &max_step, "land");
     run::run_one(py, Spec::new(params.get(), &opt)?, Engine::Model)
 }
 
@@ -108,7 +113,7 @@ fn _integration_seconds<'py>(
     max_step: Option<Bound<'py, PyAny>>,
     repeats: usize,
 ) -> PyResult<(f64, u64)> {
-    let opt = options(t_end, t_start, output_interval, mode, &tau, &reference, &rel_tol, &abs_tol, &max_step);
+    let opt = options(t_end, t_start, output_interval, mode, &tau, &reference, &rel_tol, &abs_tol, &max_step, "land");
     let spec = Spec::new(params.get(), &opt)?;
     py.detach(|| run::integration_seconds(&spec, repeats)).map_err(PyValueError::new_err)
 }
@@ -116,7 +121,7 @@ fn _integration_seconds<'py>(
 /// Many runs with the same options on `threads` native threads: a list of what [`simulate`]
 /// returns, in order.
 #[pyfunction]
-#[pyo3(signature = (params, t_end, t_start, output_interval, mode, tau, reference, rel_tol, abs_tol, max_step, threads, progress))]
+#[pyo3(signature = (params, t_end, t_start, output_interval, mode, tau, reference, rel_tol, abs_tol, max_step, threads, progress, grid="land"))]
 #[allow(clippy::too_many_arguments)]
 fn simulate_many<'py>(
     py: Python<'py>,
@@ -132,8 +137,9 @@ fn simulate_many<'py>(
     max_step: Option<Bound<'py, PyAny>>,
     threads: Option<usize>,
     progress: bool,
+    grid: &str,
 ) -> PyResult<Vec<Bound<'py, PyTuple>>> {
-    let opt = options(t_end, t_start, output_interval, mode, &tau, &reference, &rel_tol, &abs_tol, &max_step);
+    let opt = options(t_end, t_start, output_interval, mode, &tau, &reference, &rel_tol, &abs_tol, &max_step, grid);
     let mut specs = Vec::with_capacity(params.len());
     for (i, p) in params.iter().enumerate() {
         let p = p

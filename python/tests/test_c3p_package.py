@@ -64,7 +64,7 @@ def assert_same_as_fmu(res, ref):
 def test_fig9p_simulated_by_the_package_is_the_fmu_to_1e_12(fmu):
     p = fig9p_params()
     v_ref = list(FIG9P.segments[0][1])
-    res = c3p.simulate(p, FIG9P.T_end, reference={"v_ref": v_ref, "a_ref": [0.0, 0.0, 0.0]})
+    res = c3p.simulate(p, FIG9P.T_end, reference={"v_ref": v_ref, "a_ref": [0.0, 0.0, 0.0]}, grid="land")
     assert len(res) == FIG9P.n_steps + 1 and res["time"][-1] == FIG9P.T_end
     ref = fmu_run(fmu, p, res["time"], lambda t, o: {"v_ref": v_ref, "a_ref": [0.0] * 3} if t == 0 else None)
     assert_same_as_fmu(res, ref)
@@ -78,7 +78,7 @@ def test_a_torque_run_with_a_feedback_callable_is_the_fmu_to_1e_12(fmu):
     def tau(t, o):   # torques from time and a damping of the measured wheel rates
         return [0.5 * math.sin(t + 0.1) - 0.01 * o["theta_x_dot[1]"], -0.3, 0.2 - 0.01 * o["theta_x_dot[3]"]]
 
-    res = c3p.simulate(p, 1.5, tau=tau, output_interval=0.01)
+    res = c3p.simulate(p, 1.5, tau=tau, output_interval=0.01)   # a feedback callable lands
     ref = fmu_run(fmu, p, res["time"], lambda t, o: {"tau": tau(t, o)})
     assert_same_as_fmu(res, ref)
     assert np.allclose(res["tau_applied[2]"], -0.3)
@@ -86,14 +86,14 @@ def test_a_torque_run_with_a_feedback_callable_is_the_fmu_to_1e_12(fmu):
 
 def test_constant_torques_are_set_once_and_held_as_in_the_fmu(fmu):
     p = c3p.Params(theta_s_0=[0.3, -1.2, 2.0])
-    res = c3p.simulate(p, 1.0, tau=(0.3, -0.2, 0.1), output_interval=0.02, rel_tol=1e-9)
+    res = c3p.simulate(p, 1.0, tau=(0.3, -0.2, 0.1), output_interval=0.02, rel_tol=1e-9, grid="land")
     ref = fmu_run(fmu, p.replace(rel_tol=1e-9), res["time"],
                   lambda t, o: {"tau": [0.3, -0.2, 0.1]} if t == 0 else None)
     assert_same_as_fmu(res, ref)
 
 
 def _native_item(fn, p, t_end, dt, tau=None, reference=None):
-    return fn(p, float(t_end), 0.0, float(dt), None, tau, reference, None, None, None)
+    return fn(p, float(t_end), 0.0, float(dt), None, tau, reference, None, None, None)  # lands
 
 
 def _assert_items_identical(a, b):
@@ -128,6 +128,60 @@ def test_the_packages_grid_loop_is_the_runtimes_simulate_bit_for_bit(case):
     model = _native_item(c3p._native._model_simulate, p, t_end, dt, tau, ref)
     _assert_items_identical(lean, model)
     assert (len(lean) == 2) == (case == "solver stop")
+
+
+# ------------------------------------------------------------------ grid="dense" against "land"
+def _scaled_deviation(a, b, names, rel, abs_):
+    """The largest |a - b| of the outputs `names`, each relative to abs_ + rel max|b| (its scale
+    over the run), and which output."""
+    return max((np.max(np.abs(a[n] - b[n])) / (abs_ + rel * np.max(np.abs(b[n]))), n) for n in names)
+
+
+STATE_OUTPUTS = [f"{g}[{i}]" for g in ("theta_s", "theta_s_dot", "theta_x", "theta_x_dot") for i in (1, 2, 3)] + \
+    ["X", "Y", "phi", "v[1]", "v[2]", "v[3]"]
+
+
+def test_fig9p_dense_agrees_with_landing_within_the_tolerance_in_far_fewer_steps():
+    """fig9p, 8 s on a 1 ms grid, default tolerances (rel 1e-8): the samples from DOPRI5's
+    continuous extension against the run that stops at every sample, within 1e3 tolerances of
+    each output's scale (where the casters turn over, near 0.75 s, the two step sequences' global
+    errors differ most), with a thirtieth of the steps."""
+    p = c3p.Params(**FH.scenario_params(FIG9P, DEFAULT))
+    kw = dict(reference={"v_ref": [0.5, 0.5, 0.0]}, output_interval=0.001)
+    land = c3p.simulate(p, 8.0, grid="land", **kw)
+    dense = c3p.simulate(p, 8.0, **kw)
+    assert np.array_equal(dense["time"], land["time"]) and len(dense) == 8001
+    dev, name = _scaled_deviation(dense, land, STATE_OUTPUTS, 1e3 * p["rel_tol"], 1e3 * p["abs_tol"])
+    assert dev < 1.0, f"{name}: {dev}"
+    assert dense.stats["steps"] * 10 < land.stats["steps"], (dense.stats, land.stats)
+    assert land.stats["steps"] >= 8000
+
+
+def test_a_reference_callable_of_t_is_sampled_dense_with_its_changes_as_stops():
+    """A piecewise reference as a callable of t (a step at 0.4 s, a ramp from 0.7 s): the dense
+    run stops only where it changes and agrees with the landing run (which sets it at every
+    grid point); the reference in effect is exactly the callable's at every sample."""
+    p = fig9p_params()
+
+    def ref(t):
+        if t < 0.4:
+            return {"v_ref": [0.2, 0.0, 0.0]}
+        if t < 0.7:
+            return {"v_ref": [0.2, 0.3, 0.0]}
+        return {"v_ref": [0.2, 0.3 + 0.5 * (t - 0.7), 0.0], "a_ref": [0.0, 0.5, 0.0]}
+
+    land = c3p.simulate(p, 1.2, reference=ref, output_interval=0.01, grid="land")
+    dense = c3p.simulate(p, 1.2, reference=ref, output_interval=0.01)
+    want = np.array([ref(t)["v_ref"][1] for t in dense["time"]])
+    assert np.max(np.abs(dense["v_ref_eff[2]"] - want)) < 1e-14
+    dev, name = _scaled_deviation(dense, land, STATE_OUTPUTS, 1e3 * p["rel_tol"], 1e3 * p["abs_tol"])
+    assert dev < 1.0, f"{name}: {dev}"
+    assert dense.stats["steps"] < land.stats["steps"] / 2, (dense.stats, land.stats)
+
+
+def test_grid_takes_dense_or_land():
+    with pytest.raises(ValueError, match='grid = .exact. must be "dense"'):
+        c3p.simulate(c3p.Params(), 0.1, grid="exact")
 
 
 def test_a_reference_callable_is_set_at_every_grid_point():

@@ -107,7 +107,7 @@ pub(super) fn slip_run(
 /// Any run on this grid costs at least this, whatever drives it (fmpy or `simulate`). Only for
 /// constant inputs; the integration is checked to be the one `simulate` makes (its counts).
 pub fn integration_seconds(spec: &Spec, repeats: usize) -> Result<(f64, u64), String> {
-    let Spec { mp, grid, drive, contact } = spec;
+    let Spec { mp, grid, drive, contact, .. } = spec;
     if contact.is_some() {
         return Err("the integration floor is the no-slip model's".into());
     }

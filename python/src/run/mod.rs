@@ -13,10 +13,15 @@
 //! transposed. `_model_simulate` runs `c3p_model::simulate` itself, for the test that both
 //! give the same bits.
 //!
+//! With `grid="dense"` (the package's default) and inputs that are functions of t, the run is
+//! `c3p_model::simulate_scheduled`'s dense path instead (`dense.rs`): the samples from the
+//! integrator's continuous extension, the solver stopping at the inputs' breakpoints only.
+//!
 //! One concept a file: `spec.rs` (a run: parameters, grid, inputs), `samples.rs` (the samples and
-//! an early stop), `grid.rs` (the grid loops), `threads.rs` (`simulate_many`); here, what drives
-//! a run and its outcome for Python.
+//! an early stop), `grid.rs` (the grid loops), `dense.rs` (the dense path), `threads.rs`
+//! (`simulate_many`); here, what drives a run and its outcome for Python.
 
+mod dense;
 mod grid;
 mod samples;
 mod spec;
@@ -29,7 +34,7 @@ pub use threads::run_many;
 
 use crate::outputs::{flat, names_and_units, slip_flat, slip_names_and_units};
 use c3p_generated::N_CASTERS as N;
-use c3p_model::{InputSet, Outputs};
+use c3p_model::{InputSet, Outputs, Sampling};
 use grid::{run_grid, slip_run};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
@@ -75,7 +80,15 @@ fn outputs_dict<'py>(py: Python<'py>, names: &[Py<PyString>], values: &[f64]) ->
 }
 
 /// Runs `spec` through `engine` (without the GIL; a callable input takes it per grid point).
+/// `grid="dense"` with inputs that are functions of t runs the dense path ([`dense`]).
 pub fn execute(spec: &Spec, engine: Engine) -> Result<Samples, Failure> {
+    if spec.sampling == Sampling::Dense && engine == Engine::Lean {
+        match dense::schedule(spec) {
+            Some(Ok(schedule)) => return dense::run(spec, &schedule).map_err(Failure::Sim),
+            Some(Err(e)) => return Err(Failure::Callback(e)),
+            None => {} // a tau(t, outputs) callable: it lands
+        }
+    }
     match spec.slip() {
         None => drive_with(
             spec,

@@ -4,7 +4,7 @@
 use crate::params::{apply, Contact, PyParams};
 use c3p_generated::N_CASTERS as N;
 use c3p_model::slip::SlipParams;
-use c3p_model::{Grid, InputSet, ModelParams};
+use c3p_model::{Grid, InputSet, ModelParams, Sampling};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
@@ -26,6 +26,8 @@ pub struct Spec {
     pub(super) contact: Option<Contact>,
     pub(super) grid: Grid,
     pub(super) drive: Drive,
+    /// How the grid is sampled (`grid="dense"` or `"land"`).
+    pub(super) sampling: Sampling,
 }
 
 /// The keyword arguments of `simulate` beside the parameters (shared by every run of
@@ -41,6 +43,8 @@ pub struct Options<'a, 'py> {
     pub rel_tol: Option<&'a Bound<'py, PyAny>>,
     pub abs_tol: Option<&'a Bound<'py, PyAny>>,
     pub max_step: Option<&'a Bound<'py, PyAny>>,
+    /// `"dense"` or `"land"`.
+    pub grid: &'a str,
 }
 
 /// `n` finite reals from a sequence, or a ValueError naming `what` and its unit.
@@ -128,7 +132,12 @@ impl Spec {
             (_, None, Some(v)) => Drive::Constant(reference(v)?),
             (_, None, None) => Drive::Constant(InputSet::default()),
         };
-        Ok(Spec { mp, contact, grid, drive })
+        let sampling = match opt.grid {
+            "dense" => Sampling::Dense,
+            "land" => Sampling::Land,
+            g => return Err(PyValueError::new_err(format!("grid = {g:?} must be \"dense\" or \"land\""))),
+        };
+        Ok(Spec { mp, contact, grid, drive, sampling })
     }
 
     /// The slip model's parameters, if the run is of the slip model.
