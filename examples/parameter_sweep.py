@@ -9,9 +9,13 @@ before they flip; the parameter changes how violently they flip.  Two engines:
 * --engine fmu (the default): every grid point is one Dask task, a run of C3P.fmu through fmpy;
 * --engine native: the same runtime natively through the Python package c3p (`cargo xtask
   wheel`, pip install target/wheels/c3p-*.whl; no FMU needed): every Dask task runs a chunk of
-  grid points (--chunk) through ``c3p.simulate_many`` and returns only their summaries.  The
-  same results (to round-off: see python/tests/test_examples_native.py), without FMI calls
-  per step, so sweeps of 10^5 runs and more are practical.
+  grid points (--chunk) through ``c3p.simulate_many`` and returns only their summaries (rows),
+  not the trajectories.  By default (--grid dense) the outputs come from the solver's continuous
+  extension, the solver not stopping at the samples: the same results within the tolerance's
+  scale (a threshold time such as align_t by at most one grid interval); --grid land stops at
+  every sample and gives the FMU's results to round-off (see
+  python/tests/test_examples_native.py), without FMI calls per step, so sweeps of 10^5 runs and
+  more are practical.
 
     python examples/parameter_sweep.py                           # K_p x delta, LocalCluster(2)
     python examples/parameter_sweep.py --param e_l --values 0,0.25,0.5,0.75,1
@@ -90,11 +94,12 @@ def run_point(fmu_path: str, param: str, value: float, delta_deg: float, t_end: 
 
 
 def run_chunk(param: str, points: list, t_end: float, threads: int = 1, dt: float = 0.005,
-              rel_tol: float = 1e-10, abs_tol: float = 1e-12) -> list:
+              rel_tol: float = 1e-10, abs_tol: float = 1e-12, grid: str = "dense") -> list:
     """A chunk of grid points [(value, delta_deg), ...] as one Dask task: their runs through
     ``c3p.simulate_many`` on `threads` native threads (the GIL released), then only their
-    summaries (rows), not the trajectories.  The same runs as `native_run` (bit for bit:
-    simulate_many is a loop of simulate).  A run that fails (c3p.RunError) or whose parameters
+    summaries (rows), not the trajectories.  ``grid``: c3p.simulate's ("dense": sampled from
+    the continuous extension; "land": every sample a stop, the FMU's Co-Simulation).  The same
+    runs as `native_run` (bit for bit: simulate_many is a loop of simulate).  A run that fails (c3p.RunError) or whose parameters
     are refused is a row with its error; the others complete.  ``wall_s`` of a row is the
     chunk's wall time over its runs."""
     import math
@@ -117,7 +122,7 @@ def run_chunk(param: str, points: list, t_end: float, threads: int = 1, dt: floa
             for g in scs[0].segments} if scs else {0: None}
     reference = segs[0] if len(segs) == 1 else (lambda t: segs.get(int(round(t / dt))))
     results = c3p.simulate_many(params, t_end, reference=reference, output_interval=dt,
-                                threads=threads, progress=False) if params else []
+                                threads=threads, progress=False, grid=grid) if params else []
     summaries = {}
     for i, res in zip(ok, results):
         if isinstance(res, c3p.RunError):
@@ -146,9 +151,11 @@ def make_row(param: str, value: float, delta_deg: float, sc, s, err: str, wall_s
     return row
 
 
-def native_run(sc, t_end: float, dt: float = 0.005, rel_tol: float = 1e-10, abs_tol: float = 1e-12):
+def native_run(sc, t_end: float, dt: float = 0.005, rel_tol: float = 1e-10, abs_tol: float = 1e-12,
+               grid: str = "dense"):
     """`sc` through c3p.simulate, as C3PFmu.run drives C3P.fmu: the same grid, tolerances and
-    segment inputs (each set once at its start), so the same outputs."""
+    segment inputs (each set once at its start), so the same outputs (``grid="land"``: to
+    round-off; "dense": within the tolerance's scale)."""
     import math
 
     import c3p
@@ -158,7 +165,7 @@ def native_run(sc, t_end: float, dt: float = 0.005, rel_tol: float = 1e-10, abs_
     segs = {int(round(g.t_start / dt)): {"v_ref": list(g.v_ref), "a_ref": list(g.a_ref)}
             for g in sc.segments}
     reference = segs[0] if len(segs) == 1 else (lambda t: segs.get(int(round(t / dt))))
-    return c3p.simulate(p, t_end, reference=reference, output_interval=dt)
+    return c3p.simulate(p, t_end, reference=reference, output_interval=dt, grid=grid)
 
 
 _FMUS: dict = {}
@@ -255,6 +262,10 @@ def main(argv=None) -> int:
     ap.add_argument("--chunk", type=int, default=0,
                     help="--engine native: runs per Dask task (default: up to 500, at least "
                          "4 tasks per worker)")
+    ap.add_argument("--grid", choices=("dense", "land"), default="dense",
+                    help="--engine native: dense (default): outputs from the solver's continuous "
+                         "extension; land: the solver stops at every output sample (the FMU's "
+                         "Co-Simulation, to round-off)")
     ap.add_argument("--task-threads", type=int, default=1,
                     help="--engine native: native threads of simulate_many in a task (default 1: "
                          "one per worker thread)")
@@ -315,7 +326,7 @@ def main(argv=None) -> int:
         if args.engine == "native":
             chunk = args.chunk or max(1, min(500, -(-len(grid) // (4 * max(1, n_threads)))))
             futures = [client.submit(run_chunk, args.param, grid[i:i + chunk], t_end, args.task_threads,
-                                     pure=False) for i in range(0, len(grid), chunk)]
+                                     grid=args.grid, pure=False) for i in range(0, len(grid), chunk)]
             bar.set_postfix(tasks=len(futures), chunk=chunk)
         else:
             futures = [client.submit(run_point, fmu_path, args.param, v, dl, t_end, args.engine, pure=False)

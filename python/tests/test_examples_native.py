@@ -1,7 +1,9 @@
 """The examples that use the c3p package.
 
-examples/parameter_sweep.py --engine native (the runs through c3p in Dask tasks) gives the
-same table as the default engine (C3P.fmu through fmpy): the same runs, to 1e-9. Not to the
+examples/parameter_sweep.py --engine native --grid land (the runs through c3p in Dask tasks)
+gives the same table as the default engine (C3P.fmu through fmpy): the same runs, to 1e-9.
+With the default --grid dense (outputs from the continuous extension) the table agrees within
+the tolerance's scale, a threshold time (align_t) within one grid interval. Not to the
 1e-12 of test_c3p_package.py: the sweep's fmpy driver (examples/c3p_fmu.py) steps from (k-1) dt
 by dt, so the FMU's own time is a running sum that leaves the grid k dt of c3p.simulate in the
 last bits, and after 600 steps det J_inx differs by ~2e-12.
@@ -28,8 +30,8 @@ def need(*mods):
         pytest.fail(f"python modules {missing} missing: pip install -r examples/requirements.txt", pytrace=False)
 
 
-def sweep(engine, fmu_path, out):
-    cmd = [sys.executable, str(SWEEP), "--smoke", "--engine", engine, "--fmu", fmu_path, "--out", str(out)]
+def sweep(engine, fmu_path, out, *extra):
+    cmd = [sys.executable, str(SWEEP), "--smoke", "--engine", engine, "--fmu", fmu_path, "--out", str(out), *extra]
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, f"{' '.join(cmd)} failed:\n{p.stdout}\n{p.stderr}"
     with open(out / "sweep_K_p.csv", newline="") as fh:
@@ -38,17 +40,26 @@ def sweep(engine, fmu_path, out):
 
 def test_the_native_engine_of_the_sweep_gives_the_fmus_table(fmu, tmp_path):
     need("dask", "distributed", "tqdm", "matplotlib")
-    native = sweep("native", fmu.path, tmp_path / "native")
+    native = sweep("native", fmu.path, tmp_path / "native", "--grid", "land")
+    dense = sweep("native", fmu.path, tmp_path / "dense")
     via_fmu = sweep("fmu", fmu.path, tmp_path / "fmu")
-    assert len(native) == len(via_fmu) == 4
-    for a, b in zip(native, via_fmu):
-        assert a["error"] == "" and b["error"] == ""
+    assert len(native) == len(dense) == len(via_fmu) == 4
+    for a, d, b in zip(native, dense, via_fmu):
+        assert a["error"] == "" and d["error"] == "" and b["error"] == ""
         for k in a:
             if k in ("param", "error"):
-                assert a[k] == b[k], k
+                assert a[k] == b[k] == d[k], k
             elif k != "wall_s":
-                x, y = float(a[k]), float(b[k])
+                x, y, z = float(a[k]), float(b[k]), float(d[k])
                 assert abs(x - y) <= 1e-9 * max(1.0, abs(y)), f"{k}: native {x} != fmu {y}"
+                if k.startswith(("align_t", "t_tau_peak")):   # grid times: a threshold may move one sample
+                    assert abs(z - y) <= 0.005 + 1e-12, f"{k}: dense {z} against fmu {y}"
+                elif k == "det_J_inx_final":
+                    # the wheel angles (about 60 rad at 3 s) agree to 2e-8 (rel_tol 1e-10 of their
+                    # size), and det J_inx moves by ~35 per rad of them there: 1e-5
+                    assert abs(z - y) <= 1e-5, f"{k}: dense {z} against fmu {y}"
+                else:   # rel_tol 1e-10: 1e3 tolerances of the value's size
+                    assert abs(z - y) <= 1e-7 * max(1.0, abs(y)), f"{k}: dense {z} against fmu {y}"
 
 
 def test_the_native_sweep_runs_in_chunks_on_a_scheduler_address(fmu, tmp_path):
