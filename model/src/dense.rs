@@ -24,7 +24,7 @@
 //! the models' `max_step` (0.05 s by default) keeps it within the tolerance's scale.
 
 use crate::inputs::Inputs;
-use crate::outputs::outputs;
+use crate::outputs::{outputs, Outputs};
 use crate::params::ModelParams;
 use crate::simulate::{non_finite, simulate, Grid, InputSet, SimError, Trajectory};
 use crate::solver::{integrate_observed, Dense, Settings, Stats};
@@ -156,26 +156,59 @@ fn hold(mp: &ModelParams, y: &mut [f64; NS]) -> bool {
 
 /// [`Sampling::Dense`] for the no-slip model (DOPRI5 and its continuous extension).
 fn simulate_dense(mp: &ModelParams, grid: &Grid, schedule: &Schedule) -> Result<Trajectory, SimError> {
+    let n = grid.steps();
+    let (mut t, mut o) = (Vec::with_capacity(n + 1), Vec::with_capacity(n + 1));
+    let r = simulate_dense_into(mp, grid, schedule, |tk, ok| {
+        t.push(tk);
+        o.push(*ok);
+    });
+    let done = |stats: Stats, t, outputs| Box::new(Trajectory { t, outputs, stats });
+    match r {
+        Ok(stats) => Ok(Trajectory { t, outputs: o, stats }),
+        Err(SimError::Params(m)) => Err(SimError::Params(m)),
+        Err(SimError::Grid(m)) => Err(SimError::Grid(m)),
+        Err(SimError::Solver { t_end, error, done: st }) => {
+            Err(SimError::Solver { t_end, error, done: done(*st, t, o) })
+        }
+        Err(SimError::NonFinite { t: tf, name, done: st }) => {
+            Err(SimError::NonFinite { t: tf, name, done: done(*st, t, o) })
+        }
+    }
+}
+
+/// [`Sampling::Dense`] for the no-slip model with each sample handed to `push(t_k, outputs)`
+/// in grid order (every output finite) instead of stored: the solver's counts, or why it
+/// stopped (its `done`: the counts up to there, the samples pushed so far).
+pub fn simulate_dense_into(
+    mp: &ModelParams,
+    grid: &Grid,
+    schedule: &Schedule,
+    mut push: impl FnMut(f64, &Outputs),
+) -> Result<Stats, SimError<Stats>> {
     let mut mp = *mp;
     mp.refresh();
     mp.validate().map_err(SimError::Params)?;
     let mut inp = Inputs::new(grid.t_start);
     let mut run = Integration::start(&mp, grid.t_start);
     let n = grid.steps();
-    let mut out =
-        Trajectory { t: Vec::with_capacity(n + 1), outputs: Vec::with_capacity(n + 1), stats: Stats::default() };
+    let mut stats = Stats::default();
     let mut next = 0;
     schedule.apply_due(&mut next, &mut inp, run.t);
     let mut stops = schedule.breakpoints(grid.t_start, grid.t_end);
     stops.push(grid.t_end);
     let base = settings(&mp);
     let mut k = 0;
-    for &stop in &stops {
+    for (i, &stop) in stops.iter().chain(std::iter::once(&grid.t_end)).enumerate() {
         // The grid points at this stop, from the state (after the inputs set here).
-        if let Err(name) = sample_state(&mp, &inp, &run, grid, &mut k, &mut out) {
-            return Err(SimError::NonFinite { t: run.t, name, done: Box::new(out) });
+        while k <= n && grid.at(k) <= run.t {
+            let o = outputs(&mp, &inp, run.t, &run.y);
+            if let Some(name) = non_finite(&o) {
+                return Err(SimError::NonFinite { t: run.t, name, done: Box::new(stats) });
+            }
+            push(grid.at(k), &o);
+            k += 1;
         }
-        if k > n {
+        if k > n || i == stops.len() {
             break;
         }
         let s = stretch_settings(base, intervals_within(grid, run.t, stop));
@@ -189,8 +222,7 @@ fn simulate_dense(mp: &ModelParams, grid: &Grid, schedule: &Schedule) -> Result<
                 match non_finite(&o) {
                     Some(name) => bad = Some((t, name)),
                     None => {
-                        out.t.push(t);
-                        out.outputs.push(o);
+                        push(t, &o);
                         k += 1;
                     }
                 }
@@ -199,42 +231,16 @@ fn simulate_dense(mp: &ModelParams, grid: &Grid, schedule: &Schedule) -> Result<
         };
         let f = |tt: f64, yy: &[f64; NS]| crate::dynamics::derivative(&mp, &inp, tt, yy);
         let Integration { t, y, h, fsal } = &mut run;
-        let result = integrate_observed(f, &s, t, y, stop, h, fsal, &mut out.stats, Some(&mut observe));
+        let result = integrate_observed(f, &s, t, y, stop, h, fsal, &mut stats, Some(&mut observe));
         if let Some((t, name)) = bad {
-            return Err(SimError::NonFinite { t, name, done: Box::new(out) });
+            return Err(SimError::NonFinite { t, name, done: Box::new(stats) });
         }
         if let Err(error) = result {
-            return Err(SimError::Solver { t_end: stop, error, done: Box::new(out) });
+            return Err(SimError::Solver { t_end: stop, error, done: Box::new(stats) });
         }
         if schedule.apply_due(&mut next, &mut inp, run.t) {
             run.fsal = None;
         }
     }
-    // The last grid point is t_end, the last stop.
-    if let Err(name) = sample_state(&mp, &inp, &run, grid, &mut k, &mut out) {
-        return Err(SimError::NonFinite { t: run.t, name, done: Box::new(out) });
-    }
-    Ok(out)
-}
-
-/// The samples of the grid points `k`, … at or before `run.t` (a stop), from the state itself;
-/// the first non-finite output by name.
-fn sample_state(
-    mp: &ModelParams,
-    inp: &Inputs,
-    run: &Integration,
-    grid: &Grid,
-    k: &mut usize,
-    out: &mut Trajectory,
-) -> Result<(), &'static str> {
-    while *k <= grid.steps() && grid.at(*k) <= run.t {
-        let o = outputs(mp, inp, run.t, &run.y);
-        if let Some(name) = non_finite(&o) {
-            return Err(name);
-        }
-        out.t.push(grid.at(*k));
-        out.outputs.push(o);
-        *k += 1;
-    }
-    Ok(())
+    Ok(stats)
 }

@@ -56,7 +56,7 @@ pub mod step;
 pub mod tangent;
 
 pub use control::AntiWindup;
-pub use dense::{simulate_scheduled, Sampling, Schedule};
+pub use dense::{simulate_dense_into, simulate_scheduled, Sampling, Schedule};
 pub use dynamics::{conditioning, derivative, det_j_inx, evaluate, finite_derivative_into, Eval};
 pub use inputs::Inputs;
 pub use outputs::{outputs, Outputs};

@@ -8,8 +8,9 @@
 
 use super::samples::{Samples, Stop};
 use super::spec::{reference, Drive, Spec};
+use crate::outputs::{flat, N_OUT};
 use c3p_model::slip;
-use c3p_model::{simulate_scheduled, InputSet, Inputs, Sampling, Schedule, SimError};
+use c3p_model::{simulate_dense_into, InputSet, Inputs, Sampling, Schedule, SimError};
 use pyo3::prelude::*;
 
 /// Whether `set` at `t` leaves the reference function of `cur` as it is.
@@ -60,9 +61,23 @@ pub(super) fn run(spec: &Spec, schedule: &Schedule) -> Result<Samples, Stop> {
         Stop { reason: e.to_string(), partial: p }
     }
     match spec.slip() {
-        None => simulate_scheduled(&spec.mp, &spec.grid, schedule, Sampling::Dense)
-            .map(|tr| Samples::of_trajectory(&tr))
-            .map_err(|e| stop(e, Samples::of_trajectory)),
+        None => {
+            // Straight into the rows of the result (no Vec of outputs to transpose).
+            let mut samples = Samples::new(spec.grid.steps() + 1, N_OUT);
+            let r = simulate_dense_into(&spec.mp, &spec.grid, schedule, |t, o| samples.push_flat(t, &flat(o)));
+            match r {
+                Ok(stats) => {
+                    samples.stats = stats;
+                    Ok(samples)
+                }
+                Err(e) => {
+                    if let SimError::Solver { done, .. } | SimError::NonFinite { done, .. } = &e {
+                        samples.stats = **done;
+                    }
+                    Err(stop(e, |_| samples))
+                }
+            }
+        }
         Some(sp) => slip::simulate_scheduled(&sp, &spec.grid, schedule, Sampling::Dense)
             .map(|tr| Samples::of_slip(&tr))
             .map_err(|e| stop(e, Samples::of_slip)),
