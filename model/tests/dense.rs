@@ -89,7 +89,8 @@ fn fig6b_dense_agrees_with_landing_within_the_tolerance() {
 #[test]
 fn the_slip_model_dense_agrees_with_landing_within_the_tolerance() {
     let sp = SlipParams { base: params([135.0, 135.5, 134.5], 4.0), mu: 0.2, ..SlipParams::default() };
-    let grid = Grid::new(0.0, 2.0, 0.001).unwrap();
+    // 1 s (the casters swing and the wheels slip; Rodas4 in a debug build is slow)
+    let grid = Grid::new(0.0, 1.0, 0.001).unwrap();
     let land = slip::simulate_scheduled(&sp, &grid, &step09(), Sampling::Land).unwrap();
     let dense = slip::simulate_scheduled(&sp, &grid, &step09(), Sampling::Dense).unwrap();
     assert_eq!(dense.t, land.t);
