@@ -3,9 +3,12 @@
 
 * fig9p runs per second per core: through fmpy (C3P.fmu's Co-Simulation, driven as the
   project's examples/c3p_fmu.py ``C3PFmu.run`` does: a doStep/getReal loop on the 5 ms grid), through
-  ``c3p.simulate`` on the same grid (the same outputs: checked here to 1e-12), and the bare
+  ``c3p.simulate(grid="land")`` on the same grid (the same outputs: checked here to 1e-12),
+  ``c3p.simulate`` (``grid="dense"``, the default: the samples from the continuous extension,
+  within the tolerance's scale of the FMU's), and the bare
   integration of that grid in Rust (no outputs, no Python: what any run on this grid costs at
   least, so fmpy / integration is the ceiling of the simulate-vs-fmpy ratio); target >= 100x;
+* fig9p on a 1 ms grid (8 001 samples, all outputs), ``c3p.simulate`` landing against dense;
 * ``simulate_many``: a batch of fig9p variants on 1 and on 2 threads, runs/s and runs/s per
   core, and the scaling ratio (target >= 1.8x);
 * ``c3p.rhs`` per state: one state per call, and batches of 1 000 and 20 000 states, against
@@ -175,10 +178,16 @@ def measure(args) -> dict:
     fmu = c3p_fmu.C3PFmu(args.fmu)
 
     def run_c3p():
-        return c3p.simulate(p, sc.t_end, reference=reference, output_interval=dt)
+        return c3p.simulate(p, sc.t_end, reference=reference, output_interval=dt, grid="land")
+
+    def run_dense(step=dt):
+        return c3p.simulate(p, sc.t_end, reference=reference, output_interval=step)
 
     res = run_c3p()
     grid = np.array(res["time"])
+
+    def run_c3p_1ms():
+        return c3p.simulate(p, sc.t_end, reference=reference, output_interval=0.001, grid="land")
 
     def run_fmpy():
         return fmpy_run(fmu, p, reference, grid)
@@ -188,9 +197,15 @@ def measure(args) -> dict:
               for n in ref if n != "time")
     if not dev <= 1e-12:
         raise Missing(f"the fmpy/c3p ratio: c3p.simulate deviates from C3P.fmu by {dev:.2e} (> 1e-12)")
+    dense = run_dense()
+    dev_dense = max(float(np.max(np.abs(dense[n] - ref[n])) / max(1.0, float(np.max(np.abs(ref[n])))))
+                    for n in ref if n != "time")
     n_fmpy = max(2, reps)
     t_fmpy, t_c3p = alternate(run_fmpy, run_c3p, n_fmpy)
     t_c3p = min(t_c3p, best(run_c3p, 4 * reps))
+    t_dense = best(run_dense, 4 * reps)
+    t_land_1ms = best(lambda: run_c3p_1ms(), 2 * reps)
+    t_dense_1ms = best(lambda: run_dense(0.001), 2 * reps)
     t_int, evals = c3p._native._integration_seconds(p, sc.t_end, 0.0, dt, None, None, reference,
                                                    None, None, None, 4 * reps)
     if evals != res.stats["rhs_evaluations"]:
@@ -198,14 +213,22 @@ def measure(args) -> dict:
     fig.update(fig9p_points=len(res), fig9p_rhs_evaluations=evals, fig9p_max_dev_vs_fmu=dev,
                fig9p_fmpy_s=t_fmpy, fig9p_c3p_s=t_c3p, fig9p_integration_s=t_int,
                fig9p_fmpy_runs_per_s_per_core=1 / t_fmpy, fig9p_c3p_runs_per_s_per_core=1 / t_c3p,
-               fig9p_ratio=t_fmpy / t_c3p, fig9p_ratio_ceiling=t_fmpy / t_int)
+               fig9p_ratio=t_fmpy / t_c3p, fig9p_ratio_ceiling=t_fmpy / t_int,
+               fig9p_dense_s=t_dense, fig9p_dense_ratio=t_fmpy / t_dense, fig9p_dense_steps=dense.stats["steps"],
+               fig9p_dense_rhs_evaluations=dense.stats["rhs_evaluations"], fig9p_dense_max_dev_vs_fmu=dev_dense,
+               fig9p_1ms_land_s=t_land_1ms, fig9p_1ms_dense_s=t_dense_1ms)
     print(f"fig9p ({sc.t_end:g} s, {dt * 1e3:g} ms grid, {len(res)} points, {evals} rhs evaluations; "
           f"c3p = C3P.fmu to {dev:.1e}), per core:")
     print(f"  fmpy (C3P.fmu CS, doStep loop)   {t_fmpy * 1e3:8.2f} ms  {1 / t_fmpy:8.1f} runs/s")
     print(f"  c3p.simulate                     {t_c3p * 1e3:8.2f} ms  {1 / t_c3p:8.1f} runs/s   "
           f"{t_fmpy / t_c3p:.1f}x fmpy (target >= 100x)")
     print(f"  the integration alone (Rust)     {t_int * 1e3:8.2f} ms  {1 / t_int:8.1f} runs/s   "
-          f"{t_fmpy / t_int:.1f}x fmpy: the ceiling of any run on this grid")
+          f"{t_fmpy / t_int:.1f}x fmpy: the ceiling of any run landing on this grid")
+    print(f"  c3p.simulate, grid=\"dense\"       {t_dense * 1e3:8.2f} ms  {1 / t_dense:8.1f} runs/s   "
+          f"{t_fmpy / t_dense:.1f}x fmpy ({dense.stats['steps']} steps, {dense.stats['rhs_evaluations']} rhs; "
+          f"within {dev_dense:.1e} of each output's scale of C3P.fmu)")
+    print(f"fig9p on a 1 ms grid (8 001 samples, all outputs): c3p.simulate landing {t_land_1ms * 1e3:.2f} ms, "
+          f"dense {t_dense_1ms * 1e3:.2f} ms ({t_land_1ms / t_dense_1ms:.1f}x)")
 
     # ---------------------------------------------------------------- simulate_many, 1 and 2 threads
     batch = [p.replace(K_p=1.0 + 0.25 * k) for k in range(8 if args.smoke else 32)]
