@@ -101,6 +101,23 @@ def test_simulate_many_is_a_loop_of_simulate_bit_for_bit():
                 np.testing.assert_array_equal(a[n], b[n])
 
 
+def test_the_slip_model_dense_agrees_with_landing_within_the_tolerance():
+    """fig9p on μ = 0.2, 1 s, 1 ms grid: the samples from Rodas4's continuous extension (rodas.f's
+    CONTRO, order 3) against the run that stops at every sample, within 1e3 tolerances of each
+    output's scale, in fewer steps (Rodas4's steps are the stiffness's, not the grid's)."""
+    p = c3p.Params(model="c3p-slip", mode=1, mu=0.2, theta_s_0=[135 * DEG, 135.5 * DEG, 134.5 * DEG])
+    kw = dict(reference={"v_ref": [0.5, 0.5, 0.0]}, output_interval=0.001)
+    land = c3p.simulate(p, 1.0, grid="land", **kw)
+    dense = c3p.simulate(p, 1.0, **kw)
+    assert np.array_equal(dense["time"], land["time"])
+    names = ["X", "Y", "phi", "v[1]", "v[2]", "v[3]"] + [f"theta_s[{i}]" for i in (1, 2, 3)]
+    rel, abs_ = 1e3 * p["rel_tol"], 1e3 * p["abs_tol"]
+    for n in names:
+        dev = np.max(np.abs(dense[n] - land[n])) / (abs_ + rel * np.max(np.abs(land[n])))
+        assert dev < 1.0, (n, dev)
+    assert dense.stats["steps"] < land.stats["steps"], (dense.stats, land.stats)
+
+
 def test_bad_input_is_refused_by_name():
     with pytest.raises(ValueError, match="mu.*slip model"):
         c3p.Params(mu=0.3)
