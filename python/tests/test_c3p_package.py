@@ -347,7 +347,7 @@ def test_the_gil_is_released_while_runs_go_on():
     import threading
     import time
 
-    ps = sweep() * 4
+    ps = sweep() * 8   # landing runs long enough (> 0.05 s) on a fast, idle machine too
     span = {}
 
     def runs():
