@@ -82,6 +82,9 @@ const E5: f64 = -17253.0 / 339200.0;
 const E6: f64 = 22.0 / 525.0;
 const E7: f64 = -1.0 / 40.0;
 
+mod dense;
+pub use dense::Dense;
+
 const SAFETY: f64 = 0.9;
 const FAC_MIN: f64 = 0.2;
 const FAC_MAX: f64 = 5.0;
@@ -183,7 +186,7 @@ where
 /// with the same right-hand side) and receives the derivative at the end on success.
 #[allow(clippy::too_many_arguments)]
 pub fn integrate_fsal<const D: usize, F>(
-    mut f: F,
+    f: F,
     s: &Settings,
     t: &mut f64,
     y: &mut [f64; D],
@@ -194,6 +197,30 @@ pub fn integrate_fsal<const D: usize, F>(
 ) -> Result<(), SolverError>
 where
     F: FnMut(f64, &[f64; D]) -> [f64; D],
+{
+    integrate_observed(f, s, t, y, t_end, h, fsal, stats, None::<&mut fn(&Dense<D>, &mut [f64; D]) -> bool>)
+}
+
+/// As [`integrate_fsal`], with `observe(step, y)` called after every accepted step with the
+/// step's continuous extension ([`Dense`], Hairer's `CONTD5`) and the new state, which it may
+/// change (a projection such as the anti-windup's hold); it returns whether it did, and then the
+/// first-same-as-last derivative is evaluated again at the changed state. With `None` this is
+/// exactly [`integrate_fsal`] (the same operations in the same order: the landing path's bits).
+#[allow(clippy::too_many_arguments)]
+pub fn integrate_observed<const D: usize, F, O>(
+    mut f: F,
+    s: &Settings,
+    t: &mut f64,
+    y: &mut [f64; D],
+    t_end: f64,
+    h: &mut f64,
+    fsal: &mut Option<[f64; D]>,
+    stats: &mut Stats,
+    mut observe: Option<&mut O>,
+) -> Result<(), SolverError>
+where
+    F: FnMut(f64, &[f64; D]) -> [f64; D],
+    O: FnMut(&Dense<D>, &mut [f64; D]) -> bool,
 {
     if *t >= t_end {
         return Ok(());
@@ -263,9 +290,20 @@ where
 
         if err <= 1.0 {
             stats.accepted += 1;
-            *t = t_new;
-            *y = y_new;
-            k1 = k7;
+            if let Some(obs) = observe.as_deref_mut() {
+                let step = Dense::new(t0, hs, y, &y_new, [&k1, &k3, &k4, &k5, &k6, &k7]);
+                *t = t_new;
+                *y = y_new;
+                k1 = k7;
+                if obs(&step, y) {
+                    stats.evaluations += 1;
+                    k1 = f(*t, y);
+                }
+            } else {
+                *t = t_new;
+                *y = y_new;
+                k1 = k7;
+            }
             let mut fac = if err == 0.0 { FAC_MAX } else { SAFETY * libm::pow(err, -0.2) };
             fac = fac.clamp(FAC_MIN, FAC_MAX);
             if last_rejected {
@@ -391,5 +429,27 @@ mod tests {
         let r = integrate(f, &s, &mut t, &mut y, 1.0, &mut h, &mut st);
         assert!(r.is_err());
         assert!(t <= 0.5 && y[0].is_finite());
+    }
+
+    /// Without an observer the observed integration is the plain one, bit for bit.
+    #[test]
+    fn an_observer_that_changes_nothing_changes_no_bit() {
+        let s = settings(1e-7, 1e-9);
+        let run = |observed: bool| {
+            let (mut t, mut y, mut h) = (0.0, [1.0, 0.0], 0.0);
+            let mut st = Stats::default();
+            let mut obs = |_: &Dense<2>, _: &mut [f64; 2]| false;
+            for k in 1..=20 {
+                let te = k as f64 * 0.37;
+                if observed {
+                    integrate_observed(osc, &s, &mut t, &mut y, te, &mut h, &mut None, &mut st, Some(&mut obs))
+                        .unwrap();
+                } else {
+                    integrate_fsal(osc, &s, &mut t, &mut y, te, &mut h, &mut None, &mut st).unwrap();
+                }
+            }
+            (t, y, h, st)
+        };
+        assert_eq!(run(true), run(false));
     }
 }
