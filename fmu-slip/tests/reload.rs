@@ -8,73 +8,44 @@
 
 use c3p_fmu_slip::description::fmi2::guid;
 use c3p_fmu_slip::fmi2::types::*;
-use libloading::os::unix::{Library, RTLD_NOW};
+use c3p_loader::fmi2::Api;
 use std::ffi::CString;
 use std::process::Command;
 
 const CHILD: &str = "C3PSLIP_RELOAD_CHILD";
 const CYCLES: usize = 3;
 
-/// The library cargo built beside this test (`target/<profile>/libc3p_fmu_slip.so`).
-fn built_library() -> Option<std::path::PathBuf> {
-    let exe = std::env::current_exe().ok()?;
-    let deps = exe.parent()?;
-    [deps.join("libc3p_fmu_slip.so"), deps.parent()?.join("libc3p_fmu_slip.so")].into_iter().find(|p| p.exists())
-}
-
 fn vr(name: &str) -> u32 {
     c3p_fmu_slip::variables::table().iter().find(|v| v.name == name).expect("variable").vr
 }
 
-type Instantiate = unsafe extern "C" fn(
-    fmi2String,
-    fmi2Type,
-    fmi2String,
-    fmi2String,
-    *const fmi2CallbackFunctions,
-    fmi2Boolean,
-    fmi2Boolean,
-) -> fmi2Component;
-type Setup = unsafe extern "C" fn(fmi2Component, fmi2Boolean, f64, f64, fmi2Boolean, f64) -> fmi2Status;
-type Phase = unsafe extern "C" fn(fmi2Component) -> fmi2Status;
-type SetReal = unsafe extern "C" fn(fmi2Component, *const u32, usize, *const f64) -> fmi2Status;
-type DoStep = unsafe extern "C" fn(fmi2Component, f64, f64, fmi2Boolean) -> fmi2Status;
-type Free = unsafe extern "C" fn(fmi2Component);
-
-/// One cycle through the C symbols of the library at `path`.
-unsafe fn cycle(path: &std::path::Path, g: &CString, k: usize) {
-    let lib = Library::open(Some(path), RTLD_NOW).expect("dlopen");
-    let sym = |name: &[u8]| -> *mut std::ffi::c_void { *lib.get::<*mut std::ffi::c_void>(name).expect("symbol") };
-    let f = |name: &[u8]| sym(name);
-    let instantiate: Instantiate = std::mem::transmute(f(b"fmi2Instantiate\0"));
-    let setup: Setup = std::mem::transmute(f(b"fmi2SetupExperiment\0"));
-    let enter: Phase = std::mem::transmute(f(b"fmi2EnterInitializationMode\0"));
-    let exit: Phase = std::mem::transmute(f(b"fmi2ExitInitializationMode\0"));
-    let set_real: SetReal = std::mem::transmute(f(b"fmi2SetReal\0"));
-    let do_step: DoStep = std::mem::transmute(f(b"fmi2DoStep\0"));
-    let free: Free = std::mem::transmute(f(b"fmi2FreeInstance\0"));
+/// One cycle through the C symbols of the library at `path`; it must be unloaded after.
+unsafe fn cycle(path: &str, g: &CString, k: usize) {
+    let lib = c3p_loader::open(path).expect("dlopen");
+    let api = Api::from_library(&lib, "reload").expect("the fmi2 symbols");
     let cb = fmi2CallbackFunctions::NONE;
-    let c = instantiate(c"reload".as_ptr(), FMI2_CO_SIMULATION, g.as_ptr(), std::ptr::null(), &cb, 0, 0);
+    let c = (api.instantiate)(c"reload".as_ptr(), FMI2_CO_SIMULATION, g.as_ptr(), std::ptr::null(), &cb, 0, 0);
     assert!(!c.is_null(), "cycle {k}: fmi2Instantiate returned NULL");
-    assert_eq!(setup(c, 0, 0.0, 0.0, 0, 0.0), FMI2_OK);
-    assert_eq!(enter(c), FMI2_OK);
-    assert_eq!(exit(c), FMI2_OK);
+    assert_eq!((api.setup_experiment)(c, 0, 0.0, 0.0, 0, 0.0), FMI2_OK);
+    assert_eq!((api.enter_initialization_mode)(c), FMI2_OK);
+    assert_eq!((api.exit_initialization_mode)(c), FMI2_OK);
     let tau = [vr("tau[1]"), vr("tau[2]"), vr("tau[3]")];
-    assert_eq!(set_real(c, tau.as_ptr(), 3, [0.1, -0.05, 0.02].as_ptr()), FMI2_OK);
+    assert_eq!((api.set_real)(c, tau.as_ptr(), 3, [0.1, -0.05, 0.02].as_ptr()), FMI2_OK);
     for s in 0..3 {
-        assert_eq!(do_step(c, s as f64 * 1e-3, 1e-3, 1), FMI2_OK, "cycle {k}, step {s}");
+        assert_eq!((api.do_step)(c, s as f64 * 1e-3, 1e-3, 1), FMI2_OK, "cycle {k}, step {s}");
     }
-    free(c);
+    (api.free_instance)(c);
     lib.close().expect("dlclose");
+    assert!(!c3p_loader::is_loaded(path), "cycle {k}: still loaded after dlclose (nothing would be unloaded)");
 }
 
 #[test]
 fn reloading_the_slip_library_under_valgrind_loses_nothing_but_the_probe() {
-    let lib = built_library().expect("libc3p_fmu_slip.so is built beside the test binary");
+    let lib = c3p_loader::built_cdylib().expect("libc3p_fmu_slip.so is built beside the test binary");
     if let Ok(path) = std::env::var(CHILD) {
         let g = CString::new(guid()).unwrap();
         for k in 0..CYCLES {
-            unsafe { cycle(std::path::Path::new(&path), &g, k) };
+            unsafe { cycle(&path, &g, k) };
         }
         std::mem::forget(vec![0u8; 4096]); // the probe: the one leak valgrind must report
         return;
