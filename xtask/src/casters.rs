@@ -60,7 +60,7 @@ fn build(root: &Path, robot: &str, n: usize) -> Result<Built, String> {
     };
     let bytes = std::fs::read(&so).map_err(|e| format!("cannot read {}: {e}", so.display()))?;
     let (fmu, _, fmu3, _) =
-        crate::package_both(&ws.join("fmu"), crate::Model::NoSlip, &texts, &[(Platform::Linux64, bytes)])?;
+        crate::package_both(&ws.join("fmu"), crate::Model::NoSlip, &texts, &[(Platform::Linux64, bytes)], None)?;
     for f in [&fmu, &fmu3] {
         println!("    {}", crate::validate(root, f)?);
     }

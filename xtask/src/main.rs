@@ -1,12 +1,12 @@
 //! Project tasks.
 //!
 //! * `cargo xtask fmu [--all-platforms]` — build the cdylib in release (linux64; with
-//!   `--all-platforms` also win64 and aarch64-linux, see `platforms/`), write
+//!   `--all-platforms` also win64, aarch64-linux and macOS, see `platforms/`), write
 //!   modelDescription.xml and the documentation from the variable table, package
 //!   `<workspace>/target/fmu/C3P.fmu`, check that the binary accepts the XML's GUID, and validate
 //!   with fmpy when a python with fmpy is found.
 //! * `cargo xtask regen [--check]` — regenerate (or check) `generated/src/c3p.rs`.
-//! * `cargo xtask platforms [--packages]` — the three-platform FMU and only the platform tests
+//! * `cargo xtask platforms [--packages]` — the all-platform FMUs and only the platform tests
 //!   (`--packages`: print the Debian packages they need).
 //! * `cargo xtask casters` — only the N-caster stage of `cargo xtask test` (`casters.rs`): the
 //!   4- and 6-caster FMUs from `bench/robots/`, built in a variant workspace and tested.
@@ -19,8 +19,9 @@
 //!   `tests/requirements.txt` (and `examples/requirements.txt`), build and validate the FMU, run
 //!   the Python suite, build the `c3p` wheel, install it and run `python/tests` (`wheel.rs`),
 //!   regenerate, build and test a 4- and a 6-caster FMU (`casters.rs`); with
-//!   the cross tools installed (`platforms::PLATFORM_PACKAGES`) the FMU has all three platforms
-//!   and the platform stage runs win64 under wine, aarch64 under qemu.
+//!   the cross tools installed (`platforms::PLATFORM_PACKAGES`) the FMUs have all platforms
+//!   and the platform stage runs win64 under wine, aarch64 under qemu, and checks the macOS
+//!   dylibs statically.
 
 mod casters;
 mod load;
@@ -120,6 +121,8 @@ pub struct Built {
     pub fmu: PathBuf,
     pub fmu3: PathBuf,
     pub binaries: Vec<platforms::Binary>,
+    /// The macOS dylibs (with `--all-platforms`).
+    pub darwin: Option<platforms::DarwinBinaries>,
     /// The identity the descriptions were written with (the binary accepts it).
     pub guid: String,
     pub token: String,
@@ -150,7 +153,8 @@ fn identity_value<'a>(text: &'a str, key: &str) -> Result<&'a str, String> {
 fn build_model(root: &Path, model: Model, all_platforms: bool) -> Result<Built, String> {
     let t0 = Instant::now();
     let id = model.identifier();
-    let (built, descriptions) = platforms::build_all(root, all_platforms, model)?;
+    let platforms::ModelBuild { binaries: built, darwin, descriptions } =
+        platforms::build_all(root, all_platforms, model)?;
     let so = built[0].path.clone();
     let mut binaries = Vec::new();
     for b in &built {
@@ -190,7 +194,7 @@ fn build_model(root: &Path, model: Model, all_platforms: bool) -> Result<Built, 
     stage(&format!("{id}: checking that the built binary accepts the description's GUID and instantiationToken"));
     load::check_binary(&so, &guid, &token)?;
 
-    let (fmu, size, fmu3, size3) = package_both(&root.join("target/fmu"), model, &texts, &binaries)?;
+    let (fmu, size, fmu3, size3) = package_both(&root.join("target/fmu"), model, &texts, &binaries, darwin.as_ref())?;
 
     let validation = validate(root, &fmu)?;
     let validation3 = validate(root, &fmu3)?;
@@ -213,8 +217,13 @@ fn build_model(root: &Path, model: Model, all_platforms: bool) -> Result<Built, 
     for b in &built {
         println!("binary         {}", platforms::describe(b));
     }
+    if let Some(d) = &darwin {
+        for line in platforms::describe_darwin(d, &built[0].path)? {
+            println!("binary         {line}");
+        }
+    }
     println!("time           {:.1} s", t0.elapsed().as_secs_f64());
-    Ok(Built { model, fmu, fmu3, binaries: built, guid, token })
+    Ok(Built { model, fmu, fmu3, binaries: built, darwin, guid, token })
 }
 
 /// What the FMUs hold beside the binaries: modelDescription.xml and documentation/index.html of
@@ -227,40 +236,48 @@ struct Texts {
 }
 
 /// Packages `model`'s two FMUs (`C3P.fmu` and `C3P3.fmu`, or the slip model's) into `out_dir`
-/// around `binaries`, with unpacked copies of the descriptions beside them (for reading);
-/// returns both paths and sizes.
+/// around `binaries` and the darwin dylibs, with unpacked copies of the descriptions beside them
+/// (for reading); returns both paths and sizes.
 fn package_both(
     out_dir: &Path,
     model: Model,
     t: &Texts,
     binaries: &[(platforms::Platform, Vec<u8>)],
+    darwin: Option<&platforms::DarwinBinaries>,
 ) -> Result<(PathBuf, usize, PathBuf, usize), String> {
     std::fs::create_dir_all(out_dir).map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
-    let paths2: Vec<String> = binaries.iter().map(|(p, _)| p.zip_path(model)).collect();
-    let paths3: Vec<String> = binaries.iter().map(|(p, _)| p.zip_path3(model)).collect();
-    let entries = |xml: &'static str, html: &'static str, paths: &'static [String]| {
-        let mut e: Vec<(&str, &[u8])> = vec![("modelDescription.xml", xml.as_bytes())];
-        e.extend(paths.iter().zip(binaries).map(|(p, (_, b))| (p.as_str(), b.as_slice())));
-        e.push(("documentation/index.html", html.as_bytes()));
-        e
-    };
-    // The strings live until the process ends (xtask is a short-lived tool).
-    let [xml, xml3, html, html3] = [&t.xml, &t.xml3, &t.html, &t.html3].map(|s| &*s.clone().leak());
-    let (paths2, paths3): (&'static [String], &'static [String]) = (paths2.leak(), paths3.leak());
+    let mut files2: Vec<(String, Vec<u8>)> = binaries.iter().map(|(p, b)| (p.zip_path(model), b.clone())).collect();
+    let mut files3: Vec<(String, Vec<u8>)> = binaries.iter().map(|(p, b)| (p.zip_path3(model), b.clone())).collect();
+    if let Some(d) = darwin {
+        let read = |(entry, path): (String, PathBuf)| {
+            std::fs::read(&path).map(|bytes| (entry, bytes)).map_err(|e| format!("cannot read {}: {e}", path.display()))
+        };
+        let (d2, d3) = d.entries();
+        files2.extend(d2.into_iter().map(read).collect::<Result<Vec<_>, _>>()?);
+        files3.extend(d3.into_iter().map(read).collect::<Result<Vec<_>, _>>()?);
+    }
     let [name2, name3] = model.fmu_names();
-    let (fmu, size) = package_fmu(out_dir, &name2, &entries(xml, html, paths2))?;
-    let (fmu3, size3) = package_fmu(out_dir, &name3, &entries(xml3, html3, paths3))?;
+    let (fmu, size) = package_fmu(out_dir, &name2, &fmu_entries(&t.xml, &t.html, &files2))?;
+    let (fmu3, size3) = package_fmu(out_dir, &name3, &fmu_entries(&t.xml3, &t.html3, &files3))?;
     if model == Model::NoSlip {
         for (name, text) in [
-            ("modelDescription.xml", xml),
-            ("modelDescription3.xml", xml3),
-            ("index.html", html),
-            ("index3.html", html3),
+            ("modelDescription.xml", &t.xml),
+            ("modelDescription3.xml", &t.xml3),
+            ("index.html", &t.html),
+            ("index3.html", &t.html3),
         ] {
             let _ = std::fs::write(out_dir.join(name), text);
         }
     }
     Ok((fmu, size, fmu3, size3))
+}
+
+/// The entries of one FMU in archive order: the description, the binaries, the documentation.
+fn fmu_entries<'a>(xml: &'a str, html: &'a str, binaries: &'a [(String, Vec<u8>)]) -> Vec<(&'a str, &'a [u8])> {
+    let mut e: Vec<(&str, &[u8])> = vec![("modelDescription.xml", xml.as_bytes())];
+    e.extend(binaries.iter().map(|(p, b)| (p.as_str(), b.as_slice())));
+    e.push(("documentation/index.html", html.as_bytes()));
+    e
 }
 
 fn sha256_file(p: &Path) -> Option<String> {

@@ -3,7 +3,9 @@
 //! with Debian's compiler and `-Zbuild-std`; each checked against the package contract
 //! ([`super::inspect`]) as it is built.
 
+use super::darwin::{build_darwin, DarwinBinaries};
 use super::inspect::{check_binary_file, max_glibc};
+use super::macho::check_darwin_files;
 use super::{
     missing_tools, stage, which, Binary, Platform, DEB_CARGO, DEB_RUSTC, DEB_RUSTDOC, PLATFORM_PACKAGES,
     ZIG_REQUIREMENTS,
@@ -18,7 +20,7 @@ fn venv_bin(root: &Path) -> PathBuf {
 }
 
 /// `cargo-zigbuild`, from PATH or from `target/platforms/venv` (with its python for ziglang).
-fn zigbuild(root: &Path) -> Option<PathBuf> {
+pub(super) fn zigbuild(root: &Path) -> Option<PathBuf> {
     let local = venv_bin(root).join("cargo-zigbuild");
     if local.is_file() {
         return Some(local);
@@ -27,7 +29,7 @@ fn zigbuild(root: &Path) -> Option<PathBuf> {
 }
 
 /// PATH with the venv's bin first, so that cargo-zigbuild finds `python3 -m ziglang`.
-fn path_with_venv(root: &Path) -> std::ffi::OsString {
+pub(super) fn path_with_venv(root: &Path) -> std::ffi::OsString {
     let mut dirs = vec![venv_bin(root)];
     if let Some(p) = std::env::var_os("PATH") {
         dirs.extend(std::env::split_paths(&p));
@@ -170,9 +172,17 @@ pub fn build_cross(root: &Path, p: Platform, model: Model) -> Result<Binary, Str
     Ok(Binary { platform: p, model, path, route, seconds: t0.elapsed().as_secs_f64() })
 }
 
-/// Builds the binaries of `model`'s FMUs: linux64 always, win64 and aarch64-linux with `all`;
-/// and the `descriptions` example of the linux64 build.
-pub fn build_all(root: &Path, all: bool, model: Model) -> Result<(Vec<Binary>, PathBuf), String> {
+/// What `cargo xtask fmu` builds of one model: the ELF/PE binaries (linux64 first), the darwin
+/// dylibs (with `--all-platforms`), and the `descriptions` example of the linux64 build.
+pub struct ModelBuild {
+    pub binaries: Vec<Binary>,
+    pub darwin: Option<DarwinBinaries>,
+    pub descriptions: PathBuf,
+}
+
+/// Builds the binaries of `model`'s FMUs: linux64 always; win64, aarch64-linux and the two
+/// darwin slices (merged into the universal darwin64 file) with `all`; each checked as built.
+pub fn build_all(root: &Path, all: bool, model: Model) -> Result<ModelBuild, String> {
     if all {
         let miss = missing_tools();
         if !miss.is_empty() {
@@ -185,15 +195,20 @@ pub fn build_all(root: &Path, all: bool, model: Model) -> Result<(Vec<Binary>, P
         ensure_zig_venv(root)?;
     }
     let (linux64, descriptions) = build_linux64(root, model)?;
-    let mut out = vec![linux64];
+    let mut binaries = vec![linux64];
+    let mut darwin = None;
     if all {
-        out.push(build_cross(root, Platform::Win64, model)?);
-        out.push(build_cross(root, Platform::Aarch64Linux, model)?);
+        binaries.push(build_cross(root, Platform::Win64, model)?);
+        binaries.push(build_cross(root, Platform::Aarch64Linux, model)?);
+        darwin = Some(build_darwin(root, model)?);
     }
-    for b in &out {
+    for b in &binaries {
         check_binary_file(b)?;
     }
-    Ok((out, descriptions))
+    if let Some(d) = &darwin {
+        check_darwin_files(d, &binaries[0].path)?;
+    }
+    Ok(ModelBuild { binaries, darwin, descriptions })
 }
 
 /// One summary line per binary for `cargo xtask fmu`.

@@ -1,4 +1,6 @@
-//! The three platforms of C3P.fmu: `linux64`, `win64` and `aarch64-linux` (spec "Platforms").
+//! The platforms of the FMUs: `linux64`, `win64` and `aarch64-linux`, run and compared here, and
+//! macOS (`darwin64` universal; FMI 3.0 `x86_64-darwin`, `aarch64-darwin`), built and checked
+//! statically, not run (spec "Platforms").
 //!
 //! Route (chosen on Debian 12, where no rustup target can be downloaded):
 //!
@@ -16,6 +18,10 @@
 //!   `gcc-aarch64-linux-gnu` (then GLIBC_2.34). The rustup toolchain has no `rust-src` component
 //!   here (and rustup cannot fetch one), and `rust-web-src` 1.96 only builds with the 1.96
 //!   compiler it belongs to, hence Debian's compiler for the cross builds.
+//! * **macOS** (`x86_64-apple-darwin`, `aarch64-apple-darwin`): the same compiler and
+//!   `-Zbuild-std`, linked by Debian's `ld64.lld` against the ziglang wheel's libSystem stubs
+//!   (it signs arm64 ad hoc), merged into one universal file: [`darwin`]; checked by [`macho`]
+//!   and [`codesign`].
 //!
 //! The platform tests (`cargo xtask test`, [`test_stage`]) run the foreign binaries here: the DLL
 //! under `wine64` (with a test-only `bcryptprimitives.dll` stub, which Wine 8 lacks), the aarch64
@@ -28,16 +34,24 @@
 //! Files: this one holds the platforms ([`Platform`], [`Binary`]) and the tools they need;
 //! [`build`] the builds, [`inspect`] what a built binary exports, imports and needs of glibc,
 //! [`packaged`] the binaries read back out of the FMUs, [`runners`] wine and qemu, [`master`]
-//! the C master, its scenarios and plans, [`test`](mod@test) the platform stage.
+//! the C master, its scenarios and plans, [`test`](mod@test) the platform stage; [`darwin`] the
+//! macOS builds, [`macho`] what a Mach-O slice holds and must hold, [`codesign`] its signature,
+//! [`faults`] the broken copies the Mach-O checks must refuse.
 
 mod build;
+mod codesign;
+mod darwin;
+mod faults;
 mod inspect;
+mod macho;
 mod master;
 mod packaged;
 mod runners;
 mod test;
 
-pub use build::{build_all, cargo_artifact, describe, ensure_zig_venv};
+pub use build::{build_all, cargo_artifact, describe, ensure_zig_venv, ModelBuild};
+pub use darwin::DarwinBinaries;
+pub use macho::describe_darwin;
 pub use test::test_stage;
 
 use crate::model::Model;
@@ -55,6 +69,7 @@ pub const PLATFORM_PACKAGES: &[&str] = &[
     "libc6-dev-arm64-cross",
     "wine64",
     "qemu-user",
+    "lld-19",
 ];
 
 /// PyPI requirements of the glibc-2.17 linker (cargo-zigbuild + ziglang), relative to the root.
@@ -168,6 +183,7 @@ pub fn missing_tools() -> Vec<String> {
         ("x86_64-w64-mingw32-objdump", "binutils-mingw-w64-x86-64"),
         ("aarch64-linux-gnu-gcc", "gcc-aarch64-linux-gnu"),
         ("/usr/aarch64-linux-gnu/lib/libc.so.6", "libc6-arm64-cross"),
+        (darwin::LD64_LLD, "lld-19"),
     ] {
         let found = if what.starts_with('/') { Path::new(what).exists() } else { which(what).is_some() };
         if !found {

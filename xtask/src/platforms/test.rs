@@ -2,14 +2,21 @@
 //! glibc baseline and DLL imports, the Rust tests of `fmu/` and `generated/` on both foreign
 //! targets, C3P.fmu and C3P3.fmu as packaged, and the scenarios through the C master on every
 //! platform: through the fmi2 functions bit-identical to linux64, and through the fmi3 functions
-//! (C3P3.fmu's copy of the binary) bit-identical to the fmi2 run on the same platform.
+//! (C3P3.fmu's copy of the binary) bit-identical to the fmi2 run on the same platform; the
+//! macOS dylibs as packaged checked statically (Mach-O contract, code signature, and broken
+//! copies that must be refused), since nothing runs them here.
 
 use super::build::cross_cargo;
+use super::darwin::DarwinArch;
+use super::faults::check_broken_copies;
 use super::inspect::check_shipped;
+use super::inspect::elf_exports;
+use super::macho::{check_dylib, describe};
 use super::master::{build_master, first_difference3, plans, run_master, scenarios, Plans, Scenario};
-use super::packaged::{unpack, validate3};
+use super::packaged::{unpack, validate3, Packaged, PackagedDarwin};
 use super::runners::{self, missing_runners, prepare_wine, wine_env};
 use super::{missing_tools, stage, Platform, PLATFORM_PACKAGES};
+use crate::model::Model;
 use std::path::Path;
 use std::time::Instant;
 
@@ -40,7 +47,7 @@ pub fn test_stage(root: &Path, built: &[crate::Built]) -> Result<(), String> {
     let t0 = Instant::now();
     let mut miss = missing_tools();
     miss.extend(missing_runners());
-    if !miss.is_empty() || built.iter().any(|b| b.binaries.len() < 3) {
+    if !miss.is_empty() || built.iter().any(|b| b.binaries.len() < 3 || b.darwin.is_none()) {
         let msg = format!(
             "platform tests (win64 under wine, aarch64-linux under qemu) SKIPPED: missing {}; \
              install with: apt-get install {}",
@@ -60,6 +67,19 @@ pub fn test_stage(root: &Path, built: &[crate::Built]) -> Result<(), String> {
     for b in built {
         check_shipped(&b.binaries)?;
     }
+    let mut tally = Tally::default();
+
+    // Both models' FMUs as packaged; their darwin dylibs checked statically first (fast, and
+    // nothing here runs them).
+    let mut packaged = Vec::new();
+    for b in built {
+        let [name2, name3] = b.model.fmu_names();
+        stage(&format!("{name2} and {name3} as packaged: the binaries, the darwin dylibs' Mach-O checks"));
+        let (runnable, darwin) = unpack(root, b.model, &b.binaries, b.darwin.as_ref())?;
+        let darwin = darwin.ok_or_else(|| format!("{name2} was built without the darwin dylibs"))?;
+        check_packaged_darwin(b, &darwin, &mut tally)?;
+        packaged.push(runnable);
+    }
 
     // The Rust tests of fmu/ and generated/ on both foreign targets: the FMI layer, which both
     // models share (the slip model's bits are compared by the master runs below).
@@ -75,9 +95,8 @@ pub fn test_stage(root: &Path, built: &[crate::Built]) -> Result<(), String> {
     }
     // The win64 master loads C3P.dll, which imports bcryptprimitives.dll: the stub sits beside it.
     std::fs::copy(&stub, root.join("target/platforms/master/win64/bcryptprimitives.dll")).map_err(|e| e.to_string())?;
-    let mut tally = Tally::default();
-    for b in built {
-        run_model(root, b, &masters, &work, &mut tally)?;
+    for (b, packaged) in built.iter().zip(&packaged) {
+        run_model(root, b, packaged, &masters, &work, &mut tally)?;
     }
     println!("platforms: {} passed, {} failed", tally.passed, tally.failed);
     println!("    (platform stage {:.0} s)", t0.elapsed().as_secs_f64());
@@ -110,16 +129,14 @@ fn check_plan_rows(b: &crate::Built, plans: &Plans, s: &Scenario) -> Result<(), 
 fn run_model(
     root: &Path,
     b: &crate::Built,
+    packaged: &[Packaged],
     masters: &[Vec<String>],
     work: &Path,
     tally: &mut Tally,
 ) -> Result<(), String> {
     let id = b.model.identifier();
     let [name2, name3] = b.model.fmu_names();
-    stage(&format!(
-        "{name2} and {name3} as packaged; the scenarios through tests/platforms/fmi_master.c, FMI 2.0 and 3.0"
-    ));
-    let packaged = unpack(root, b.model, &b.binaries)?;
+    stage(&format!("{name2} and {name3}: the scenarios through tests/platforms/fmi_master.c, FMI 2.0 and 3.0"));
     validate3(root, b.model)?;
     let (guid, token) = (b.guid.as_str(), b.token.as_str());
     for s in scenarios() {
@@ -130,7 +147,7 @@ fn run_model(
         std::fs::write(&plan3, &plans.fmi3).map_err(|e| e.to_string())?;
         let shared = plans.columns.iter().flatten().count();
         let mut reference: Option<String> = None;
-        for ((bin, m), lib) in b.binaries.iter().zip(masters).zip(&packaged) {
+        for ((bin, m), lib) in b.binaries.iter().zip(masters).zip(packaged) {
             let p = bin.platform;
             let run = |version: u8, lib: &Path, id_: &str, plan: &Path| -> Result<(String, f64), String> {
                 let t = Instant::now();
@@ -176,6 +193,35 @@ fn run_model(
             if c.is_none() {
                 println!("    ({name} has no FMI 3.0 variable of its own, see variables3::AXES: not compared)");
             }
+        }
+    }
+    Ok(())
+}
+
+/// The darwin dylibs as packaged, statically (they are not run here): the universal file of
+/// FMI 2.0 and the slices of FMI 3.0 against the Mach-O contract ([`check_dylib`]), and for
+/// C3P.fmu the broken copies that the checks must refuse ([`check_broken_copies`]).
+fn check_packaged_darwin(b: &crate::Built, d: &PackagedDarwin, tally: &mut Tally) -> Result<(), String> {
+    let exports = elf_exports(&b.binaries[0].path)?;
+    let read = |p: &Path| std::fs::read(p).map_err(|e| format!("cannot read {}: {e}", p.display()));
+    let id = b.model.identifier();
+    let universal = read(&d.universal)?;
+    let zip_path = format!("binaries/darwin64/{id}.dylib");
+    let reports = check_dylib(&universal, &DarwinArch::ALL, &exports).map_err(|e| format!("{zip_path}: {e}"))?;
+    for line in describe(&zip_path, &reports) {
+        println!("    {line}");
+    }
+    tally.passed += 1;
+    for (arch, path) in &d.slices {
+        let zip_path3 = format!("binaries/{}/{id}.dylib", arch.fmi3_dir());
+        check_dylib(&read(path)?, &[*arch], &exports).map_err(|e| format!("{zip_path3}: {e}"))?;
+        println!("    {zip_path3}: the {} slice passes the same checks", arch.name());
+        tally.passed += 1;
+    }
+    if b.model == Model::NoSlip {
+        for line in check_broken_copies(&universal, &exports)? {
+            println!("    broken copy of {zip_path}: {line}");
+            tally.passed += 1;
         }
     }
     Ok(())
