@@ -1,7 +1,12 @@
 //! `cargo xtask wheel`: the Python package `c3p` (crate `python/`, PyO3 + numpy) built by
-//! maturin into `target/wheels/c3p-<version>-cp39-abi3-<platform>.whl`, one wheel for every
-//! CPython from 3.9. maturin comes from PyPI into its own build venv, `target/wheel-venv`,
-//! made by this command on first use (a fresh machine needs only python3 with venv).
+//! maturin into `target/wheels/c3p-<version>-cp39-abi3-manylinux2014_x86_64.manylinux_2_17_x86_64.whl`,
+//! one wheel for every CPython from 3.9 on every x86-64 Linux with glibc 2.17 or later, as the
+//! FMU's linux64 binary (pip refuses a `manylinux_2_34` wheel on RHEL 8, Ubuntu 20.04 and most
+//! clusters). maturin links through zig (`--zig`: the same `ziglang` wheel as the FMU's linker,
+//! pinned in `tests/platforms/requirements.txt`) and its tag and symbol versions are checked as
+//! the FMU's are. maturin and ziglang come from PyPI into its own build venv,
+//! `target/wheel-venv`, made by this command on first use (a fresh machine needs only python3
+//! with venv).
 //!
 //! [`test_stage`] (a stage of `cargo xtask test`): the wheel installed into `tests/.venv` and
 //! its tests (`python/tests/`, against C3P.fmu through fmpy).
@@ -13,7 +18,21 @@ use std::process::Command;
 /// The maturin of the build venv (PyPI), pinned so that the wheel does not depend on the day.
 const MATURIN: &str = "1.16.0";
 
-/// `target/wheel-venv` with maturin [`MATURIN`] in it; returns its python.
+/// The platform tag of the wheel: glibc 2.17, as the FMU's linux64 binary.
+const MANYLINUX: &str = "manylinux2014";
+
+/// The ziglang pin of `tests/platforms/requirements.txt` (one version of zig for FMU and wheel).
+fn ziglang_requirement(root: &Path) -> Result<String, String> {
+    let req = root.join(crate::platforms::ZIG_REQUIREMENTS);
+    let text = std::fs::read_to_string(&req).map_err(|e| format!("cannot read {}: {e}", req.display()))?;
+    text.lines()
+        .map(str::trim)
+        .find(|l| l.starts_with("ziglang=="))
+        .map(str::to_string)
+        .ok_or_else(|| format!("{} pins no ziglang==", req.display()))
+}
+
+/// `target/wheel-venv` with maturin [`MATURIN`] and the pinned ziglang in it; returns its python.
 fn build_venv(root: &Path) -> Result<PathBuf, String> {
     let venv = root.join("target/wheel-venv");
     let py = venv.join("bin/python");
@@ -23,10 +42,19 @@ fn build_venv(root: &Path) -> Result<PathBuf, String> {
     }
     let have = Command::new(&py).args(["-m", "maturin", "--version"]).output().ok();
     let have = have.filter(|o| o.status.success()).map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string());
-    if have.as_deref() != Some(&format!("maturin {MATURIN}")) {
-        stage(&format!("pip install maturin=={MATURIN} into {}", venv.display()));
+    let zig = ziglang_requirement(root)?;
+    let has_zig = Command::new(&py)
+        .args([
+            "-c",
+            &format!("import importlib.metadata as m, sys; sys.exit(m.version('ziglang') != '{}')", &zig[9..]),
+        ])
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if have.as_deref() != Some(&format!("maturin {MATURIN}")) || !has_zig {
+        stage(&format!("pip install maturin=={MATURIN} {zig} into {}", venv.display()));
         let pip = ["-m", "pip", "install", "--disable-pip-version-check", "-q"];
-        run(Command::new(&py).args(pip).arg(format!("maturin=={MATURIN}")))?;
+        run(Command::new(&py).args(pip).arg(format!("maturin=={MATURIN}")).arg(&zig))?;
     }
     Ok(py)
 }
@@ -44,10 +72,14 @@ pub fn build(root: &Path) -> Result<PathBuf, String> {
             }
         }
     }
-    stage("maturin build --release (python/Cargo.toml) -> target/wheels");
+    stage(&format!("maturin build --release --zig --compatibility {MANYLINUX} (python/Cargo.toml) -> target/wheels"));
     let mut cmd = Command::new(&py);
     cmd.current_dir(root).args(["-m", "maturin", "build", "--release", "--manifest-path", "python/Cargo.toml"]);
-    cmd.arg("--out").arg(&out);
+    cmd.args(["--zig", "--compatibility", MANYLINUX]).arg("--out").arg(&out);
+    // maturin finds zig as `python3 -m ziglang`: the venv's python first on PATH.
+    let mut path = vec![py.parent().expect("venv/bin").to_path_buf()];
+    path.extend(std::env::var_os("PATH").map(|p| std::env::split_paths(&p).collect::<Vec<_>>()).unwrap_or_default());
+    cmd.env("PATH", std::env::join_paths(path).map_err(|e| e.to_string())?);
     // maturin runs cargo itself; cargo's variables for xtask's own run must not leak into it.
     for (k, _) in std::env::vars() {
         if k.starts_with("CARGO_") && k != "CARGO_HOME" && k != "CARGO_TARGET_DIR" {
@@ -63,7 +95,54 @@ pub fn build(root: &Path) -> Result<PathBuf, String> {
         .ok_or_else(|| format!("maturin wrote no c3p-*.whl into {}", out.display()))?;
     let size = std::fs::metadata(&wheel).map(|m| m.len()).unwrap_or(0);
     println!("    {} ({} KiB)", wheel.display(), size / 1024);
+    check_manylinux(root, &wheel)?;
     Ok(wheel)
+}
+
+/// The wheel is what its name says: tagged manylinux2014 (file name and `WHEEL`), and its
+/// extension module needs at most GLIBC_2.17, as the FMU's linux64 binary.
+fn check_manylinux(root: &Path, wheel: &Path) -> Result<(), String> {
+    use std::io::Read;
+    // maturin writes both names of the glibc-2.17 platform (PEP 600 and PEP 599), in its order.
+    let tags = ["manylinux2014_x86_64", "manylinux_2_17_x86_64"];
+    let name = wheel.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let platform = name.strip_suffix(".whl").and_then(|n| n.rsplit('-').next()).unwrap_or_default();
+    let mut found: Vec<&str> = platform.split('.').collect();
+    found.sort();
+    if found != tags {
+        return Err(format!("{name} is tagged {platform}, expected {}", tags.join(".")));
+    }
+    let tag = platform;
+    let file = std::fs::File::open(wheel).map_err(|e| format!("cannot open {}: {e}", wheel.display()))?;
+    let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("{name}: {e}"))?;
+    let mut read = |pick: &dyn Fn(&str) -> bool| -> Result<(String, Vec<u8>), String> {
+        let entry = zip
+            .file_names()
+            .filter_map(Result::ok)
+            .find(|n| pick(n))
+            .map(|n| n.into_owned())
+            .ok_or_else(|| format!("{name} has no such entry"))?;
+        let mut bytes = Vec::new();
+        zip.by_name(&entry).and_then(|mut f| Ok(f.read_to_end(&mut bytes)?)).map_err(|e| format!("{entry}: {e}"))?;
+        Ok((entry, bytes))
+    };
+    let (_, wheel_meta) = read(&|n| n.ends_with(".dist-info/WHEEL"))?;
+    let wheel_meta = String::from_utf8_lossy(&wheel_meta);
+    for t in tags {
+        if !wheel_meta.lines().any(|l| l.trim() == format!("Tag: cp39-abi3-{t}")) {
+            return Err(format!("{name}: WHEEL has no `Tag: cp39-abi3-{t}`:\n{wheel_meta}"));
+        }
+    }
+    let (entry, so) = read(&|n| n.starts_with("c3p/_native") && n.ends_with(".so"))?;
+    let unpacked = root.join("target/wheels/unpacked/_native.so");
+    std::fs::create_dir_all(unpacked.parent().expect("target/wheels/unpacked")).map_err(|e| e.to_string())?;
+    std::fs::write(&unpacked, so).map_err(|e| format!("cannot write {}: {e}", unpacked.display()))?;
+    let glibc = crate::platforms::max_glibc(&unpacked)?.unwrap_or((0, 0));
+    if glibc > (2, 17) {
+        return Err(format!("{name}: {entry} needs GLIBC_{}.{}, more than the 2.17 of {MANYLINUX}", glibc.0, glibc.1));
+    }
+    println!("    {name}: tagged {tag}, {entry} needs at most GLIBC_{}.{}", glibc.0, glibc.1);
+    Ok(())
 }
 
 /// Builds the wheel and installs it into the venv of `py` (tests/.venv).

@@ -51,6 +51,7 @@ mod test;
 
 pub use build::{build_all, cargo_artifact, describe, ensure_zig_venv, ModelBuild};
 pub use darwin::DarwinBinaries;
+pub use inspect::max_glibc;
 pub use macho::describe_darwin;
 pub use test::test_stage;
 
