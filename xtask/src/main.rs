@@ -12,7 +12,8 @@
 //!   4- and 6-caster FMUs from `bench/robots/`, built in a variant workspace and tested.
 //! * `cargo xtask wheel` — the Python package `c3p` (crate `python/`) built by maturin (from
 //!   PyPI, into `target/wheel-venv`) into `target/wheels/c3p-*.whl` (`wheel.rs`); `--test`: only
-//!   the package stage of `cargo xtask test` (needs `tests/.venv` and the built FMU).
+//!   the package stage of `cargo xtask test` (needs `tests/.venv` and the built FMU);
+//!   `--all-platforms`: also the aarch64-linux wheel (`target/wheels/aarch64-linux/`).
 //! * `cargo xtask lint` — `cargo fmt --check`, `cargo doc --workspace --no-deps` and `cargo
 //!   clippy --workspace --all-targets`, warnings denied.
 //! * `cargo xtask test`  — cargo test --workspace, regen --check, lint, set up `tests/.venv` from
@@ -433,7 +434,7 @@ fn task_casters() -> Result<(), String> {
 }
 
 fn usage() -> String {
-    "usage: cargo xtask <fmu [--all-platforms] | regen [--check] [--robot FILE] | test | lint | platforms [--packages] | bench [--smoke] | casters | wheel [--test]>".into()
+    "usage: cargo xtask <fmu [--all-platforms] | regen [--check] [--robot FILE] | test | lint | platforms [--packages] | bench [--smoke] | casters | wheel [--test | --all-platforms]>".into()
 }
 
 fn main() -> ExitCode {
@@ -451,6 +452,9 @@ fn main() -> ExitCode {
         Some("bench") => task_bench(&args[1..]),
         Some("casters") => task_casters(),
         Some("wheel") if args.get(1).map(String::as_str) == Some("--test") => wheel::task_test(&workspace_root()),
+        Some("wheel") if args.get(1).map(String::as_str) == Some("--all-platforms") => {
+            wheel::build_all_platforms(&workspace_root()).map(|_| ())
+        }
         Some("wheel") => wheel::build(&workspace_root()).map(|_| ()),
         _ => Err(usage()),
     };

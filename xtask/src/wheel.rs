@@ -59,10 +59,46 @@ fn build_venv(root: &Path) -> Result<PathBuf, String> {
     Ok(py)
 }
 
-/// Builds the wheel (release) and returns its path.
+/// The platforms a wheel is built for: x86-64 Linux with the workspace's toolchain, and with
+/// `--all-platforms` 64-bit ARM Linux with Debian's compiler and `-Zbuild-std` (the route of the
+/// FMU's aarch64-linux binary; maturin's zig links it for glibc 2.17 too). The win64 and macOS
+/// wheels are not built: see README.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum WheelPlatform {
+    X86_64Linux,
+    Aarch64Linux,
+}
+
+impl WheelPlatform {
+    fn arch(self) -> &'static str {
+        match self {
+            WheelPlatform::X86_64Linux => "x86_64",
+            WheelPlatform::Aarch64Linux => "aarch64",
+        }
+    }
+    /// Where its wheel goes: the host's in `target/wheels` (the one `install` takes), the
+    /// others in a folder each below it.
+    fn out_dir(self, root: &Path) -> PathBuf {
+        match self {
+            WheelPlatform::X86_64Linux => root.join("target/wheels"),
+            WheelPlatform::Aarch64Linux => root.join("target/wheels/aarch64-linux"),
+        }
+    }
+}
+
+/// Builds the x86-64 Linux wheel (release) and returns its path.
 pub fn build(root: &Path) -> Result<PathBuf, String> {
+    build_for(root, WheelPlatform::X86_64Linux)
+}
+
+/// `cargo xtask wheel --all-platforms`: the wheels of every [`WheelPlatform`].
+pub fn build_all_platforms(root: &Path) -> Result<Vec<PathBuf>, String> {
+    [WheelPlatform::X86_64Linux, WheelPlatform::Aarch64Linux].into_iter().map(|p| build_for(root, p)).collect()
+}
+
+fn build_for(root: &Path, platform: WheelPlatform) -> Result<PathBuf, String> {
     let py = build_venv(root)?;
-    let out = root.join("target/wheels");
+    let out = platform.out_dir(root);
     // Only this build's wheel is left, so there is no doubt which one to install.
     if let Ok(dir) = std::fs::read_dir(&out) {
         for e in dir.flatten() {
@@ -72,7 +108,11 @@ pub fn build(root: &Path) -> Result<PathBuf, String> {
             }
         }
     }
-    stage(&format!("maturin build --release --zig --compatibility {MANYLINUX} (python/Cargo.toml) -> target/wheels"));
+    let arch = platform.arch();
+    stage(&format!(
+        "maturin build --release --zig --compatibility {MANYLINUX} ({arch} Linux, python/Cargo.toml) -> {}",
+        out.display()
+    ));
     let mut cmd = Command::new(&py);
     cmd.current_dir(root).args(["-m", "maturin", "build", "--release", "--manifest-path", "python/Cargo.toml"]);
     cmd.args(["--zig", "--compatibility", MANYLINUX]).arg("--out").arg(&out);
@@ -86,6 +126,11 @@ pub fn build(root: &Path) -> Result<PathBuf, String> {
             cmd.env_remove(k);
         }
     }
+    if platform == WheelPlatform::Aarch64Linux {
+        crate::platforms::debian_cross_env(&mut cmd);
+        cmd.args(["--target", "aarch64-unknown-linux-gnu", "-Z", "build-std=std,panic_unwind", "--target-dir"]);
+        cmd.arg(root.join("target/platforms/wheel-cargo"));
+    }
     run(&mut cmd)?;
     let wheel = std::fs::read_dir(&out)
         .map_err(|e| format!("cannot read {}: {e}", out.display()))?
@@ -95,19 +140,19 @@ pub fn build(root: &Path) -> Result<PathBuf, String> {
         .ok_or_else(|| format!("maturin wrote no c3p-*.whl into {}", out.display()))?;
     let size = std::fs::metadata(&wheel).map(|m| m.len()).unwrap_or(0);
     println!("    {} ({} KiB)", wheel.display(), size / 1024);
-    check_manylinux(root, &wheel)?;
+    check_manylinux(root, &wheel, arch)?;
     Ok(wheel)
 }
 
 /// The wheel is what its name says: tagged manylinux2014 (file name and `WHEEL`), and its
 /// extension module needs at most GLIBC_2.17, as the FMU's linux64 binary.
-fn check_manylinux(root: &Path, wheel: &Path) -> Result<(), String> {
+fn check_manylinux(root: &Path, wheel: &Path, arch: &str) -> Result<(), String> {
     use std::io::Read;
     // maturin writes both names of the glibc-2.17 platform (PEP 600 and PEP 599), in its order.
-    let tags = ["manylinux2014_x86_64", "manylinux_2_17_x86_64"];
+    let tags = [format!("manylinux2014_{arch}"), format!("manylinux_2_17_{arch}")];
     let name = wheel.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let platform = name.strip_suffix(".whl").and_then(|n| n.rsplit('-').next()).unwrap_or_default();
-    let mut found: Vec<&str> = platform.split('.').collect();
+    let mut found: Vec<String> = platform.split('.').map(str::to_string).collect();
     found.sort();
     if found != tags {
         return Err(format!("{name} is tagged {platform}, expected {}", tags.join(".")));
@@ -134,7 +179,7 @@ fn check_manylinux(root: &Path, wheel: &Path) -> Result<(), String> {
         }
     }
     let (entry, so) = read(&|n| n.starts_with("c3p/_native") && n.ends_with(".so"))?;
-    let unpacked = root.join("target/wheels/unpacked/_native.so");
+    let unpacked = root.join("target/wheels/unpacked").join(arch).join("_native.so");
     std::fs::create_dir_all(unpacked.parent().expect("target/wheels/unpacked")).map_err(|e| e.to_string())?;
     std::fs::write(&unpacked, so).map_err(|e| format!("cannot write {}: {e}", unpacked.display()))?;
     let glibc = crate::platforms::max_glibc(&unpacked)?.unwrap_or((0, 0));

@@ -131,6 +131,15 @@ pub fn build_linux64(root: &Path, model: Model) -> Result<(Binary, PathBuf), Str
     Ok((binary, paths[1].clone()))
 }
 
+/// The environment of Debian's compiler for a `-Zbuild-std` build run by another tool (maturin).
+pub fn debian_cross_env(cmd: &mut Command) {
+    cmd.env("CARGO", DEB_CARGO)
+        .env("RUSTC", DEB_RUSTC)
+        .env("RUSTDOC", DEB_RUSTDOC)
+        .env("RUSTC_BOOTSTRAP", "1")
+        .env_remove("RUSTUP_TOOLCHAIN");
+}
+
 /// Debian's compiler with -Zbuild-std for `p` (win64 or aarch64-linux), in `target/platforms`.
 pub(super) fn cross_cargo(root: &Path, p: Platform, subcommand: &str) -> (Command, String) {
     let zb = if p == Platform::Aarch64Linux { zigbuild(root) } else { None };

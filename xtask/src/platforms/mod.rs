@@ -49,7 +49,7 @@ mod packaged;
 mod runners;
 mod test;
 
-pub use build::{build_all, cargo_artifact, describe, ensure_zig_venv, ModelBuild};
+pub use build::{build_all, cargo_artifact, debian_cross_env, describe, ensure_zig_venv, ModelBuild};
 pub use darwin::DarwinBinaries;
 pub use inspect::max_glibc;
 pub use macho::describe_darwin;
