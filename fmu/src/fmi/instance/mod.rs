@@ -315,6 +315,7 @@ impl Instance {
 
     pub fn reset(&mut self) -> Status {
         self.core = Core::new();
+        self.bad_params = self.core.params.validate().err();
         self.cache = None;
         self.fsal = None;
         self.windup = windup::WindupWatch::default();

@@ -201,3 +201,18 @@ fn reference_extrapolation_and_t_set() {
     assert!((get(&mut i, "v_ref_eff[2]") - 0.3).abs() < 1e-15);
     assert!((i.core.inputs.t_set[1] - 1.0).abs() < 1e-12);
 }
+
+#[test]
+fn out_of_range_parameters_are_not_evaluated_until_valid_again_or_reset() {
+    let mut i = inst();
+    assert_eq!(i.set_real(&[vr("m_w")], &[0.0]), Status::Ok);
+    let mut v = [0.0];
+    assert_eq!(i.get_real(&[vr("kinetic_energy")], &mut v), Status::Error);
+    assert!(last_msg(&i).contains("m_w"), "{}", last_msg(&i));
+    assert_eq!(i.set_real(&[vr("m_w")], &[0.5]), Status::Ok);
+    assert_eq!(i.get_real(&[vr("kinetic_energy")], &mut v), Status::Ok);
+    // fmi2Reset restores the defaults, which are evaluated again
+    assert_eq!(i.set_real(&[vr("m_w")], &[0.0]), Status::Ok);
+    assert_eq!(i.reset(), Status::Ok);
+    assert_eq!(i.get_real(&[vr("kinetic_energy")], &mut v), Status::Ok, "{}", last_msg(&i));
+}
